@@ -13,6 +13,7 @@ set(VPI_TESTS
   test_population
   test_integrator
   test_particle_system
+  test_vertex_budget
   test_triangulate
   test_mesh_io
   test_point_io

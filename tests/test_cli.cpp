@@ -184,6 +184,8 @@ TEST_F(CliTest, NonsenseOptionValues)
     expectRefused(sphere + " --scale 0 --points " + pts, {"--scale"}, {pts});
     expectRefused(sphere + " --threads 0 --points " + pts, {"--threads"}, {pts});
     expectRefused(sphere + " --iso banana --points " + pts, {"--iso"}, {pts});
+    expectRefused(sphere + " --target-verts 0 --points " + pts, {"--target-verts"}, {pts});
+    expectRefused(sphere + " --target-verts -5 --points " + pts, {"--target-verts"}, {pts});
     expectRefused(sphere + " --points " + path("p.txt"), {"--points", "p.txt"});
     expectRefused(sphere, {"nothing to write"});
 }
@@ -198,6 +200,19 @@ TEST_F(CliTest, PointsRunKeepsStdoutCleanAndWritesStats)
     EXPECT_TRUE(fs::exists(pts));
     const std::string json = slurp(stats);
     for (const char* key : {"\"input\"", "\"grid\"", "\"isovalue\"", "\"seeds\"", "\"stages\""}) {
+        EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+    }
+}
+
+TEST_F(CliTest, TargetVertsEndsWithinFivePercentAndSaysHowManyAdjustments)
+{
+    const std::string mesh = path("b.obj"), stats = path("b.json");
+    const RunResult r = run(sphere + " -o " + mesh + " --target-verts 60 --stats " + stats + " -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    const std::size_t v = vpi::readMesh(mesh).vertices.size();
+    EXPECT_LE(std::abs(double(v) - 60.0), 3.0) << v << " vertices";
+    const std::string json = slurp(stats);
+    for (const char* key : {"\"budget\"", "\"adjustments\"", "\"reached\": true", "\"rounds\""}) {
         EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
     }
 }

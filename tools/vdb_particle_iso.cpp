@@ -1,6 +1,7 @@
 // vdb_particle_iso — the command: a thin layer over the library.
 //
-//   vdb_particle_iso INPUT -o OUTPUT [--grid NAME] [--iso S] [--scale K] [--points FILE.vdb]
+//   vdb_particle_iso INPUT -o OUTPUT [--grid NAME] [--iso S] [--scale K] [--target-verts N]
+//                    [--points FILE.vdb]
 //                    [--stats FILE.json] [--report FILE.json] [--preview FILE.png [--view AZ EL]]
 //                    [--threads N]
 //                    [-q|-v] [--help] [--version]
@@ -39,6 +40,7 @@ struct Options
     std::string grid;
     std::optional<double> iso;
     double scale = 1.0;
+    std::size_t targetVerts = 0;
     std::string points;
     std::string stats;
     std::string preview;
@@ -103,6 +105,18 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
                       {"particle_steps", ps.particleSteps},
                       {"rejected_steps", ps.rejectedSteps},
                       {"stop_reason", ps.stopReason}};
+    nlohmann::json rounds = nlohmann::json::array();
+    for (const vpi::BudgetRound& b : r.budget.rounds) {
+        rounds.push_back({{"scale", b.scale}, {"vertices", b.vertices}, {"iterations", b.iterations},
+                          {"stop_reason", b.stopReason}});
+    }
+    if (opt.targetVerts > 0) {
+        j["budget"] = {{"target_vertices", opt.targetVerts},
+                       {"reached", r.budget.reached},
+                       {"adjustments", r.budget.adjustments()},
+                       {"final_scale", r.budget.rounds.back().scale},
+                       {"rounds", rounds}};
+    }
     const vpi::TriangulationStats& ts = r.triangulationStats;
     j["triangulation"] = {{"holes_filled", ts.holesFilled},
                           {"holes_left_open", ts.holesLeftOpen},
@@ -144,6 +158,7 @@ int run(const Options& opt)
     vpi::ExtractSettings settings;
     settings.isovalue = opt.iso;
     settings.particles.scale = opt.scale;
+    if (opt.targetVerts > 0) settings.targetVertices = opt.targetVerts;
     ProgressPrinter printer(!opt.quiet);
     const vpi::ExtractResult result = vpi::extractIsosurface(
         vol, settings, [&](const char* stage, double f) { return printer(stage, f); });
@@ -157,6 +172,19 @@ int run(const Options& opt)
                      result.particleStats.iterations, result.particleStats.stopReason.c_str());
     }
 
+    if (opt.targetVerts > 0) {
+        if (opt.verbose) {
+            for (const vpi::BudgetRound& b : result.budget.rounds) {
+                std::fprintf(stderr, "%s: scale %.4g: %zu vertices after %d iterations (%s)\n",
+                             kName, b.scale, b.vertices, b.iterations, b.stopReason.c_str());
+            }
+        }
+        if (!result.budget.reached && !opt.quiet) {
+            std::fprintf(stderr, "%s: warning: --target-verts %zu: ended at %zu vertices after %d "
+                         "scale adjustments\n", kName, opt.targetVerts, result.mesh.vertices.size(),
+                         result.budget.adjustments());
+        }
+    }
     if (!opt.points.empty()) {
         vpi::writePoints(opt.points, result.particles, vol.grid->transform());
         if (!opt.quiet) std::fprintf(stderr, "%s: wrote %zu particles to %s\n", kName, result.particles.size(), opt.points.c_str());
@@ -200,6 +228,9 @@ int main(int argc, char** argv)
     app.add_option("--iso", opt.iso, "Isovalue (default: 0 for level sets, 0.5 for fog volumes)");
     app.add_option("--scale", opt.scale, "Level of detail: larger gives fewer, larger triangles")
         ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    app.add_option("--target-verts", opt.targetVerts,
+                   "Vertex budget: adjust the scale (from --scale) until the mesh has N vertices +-5%")
         ->check(CLI::PositiveNumber);
     app.add_option("--points", opt.points, "Also write the particles as a VDB PointDataGrid (.vdb)");
     app.add_option("--stats", opt.stats, "Write counts and stage times as JSON");

@@ -54,6 +54,12 @@ void validate(const ExtractSettings& s)
         throw Error(Error::Kind::Settings, "--iso: must be a finite number");
     }
     s.particles.validate();
+    if (s.targetVertices) {
+        VertexBudget b;
+        b.target = *s.targetVertices;
+        b.tolerance = s.targetTolerance;
+        validate(b);
+    }
 }
 
 ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& settings,
@@ -89,15 +95,37 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         return result;
     }
     settings.particles.validate(*field);
-    {
-        StageClock clock(result.times, "particles", progress);
-        result.particles = runParticleSystem(*field, seeds, settings.particles,
-                                             &result.particleStats, progress);
-    }
-    {
-        StageClock clock(result.times, "triangulation", progress);
-        result.mesh = triangulate(result.particles, *field, settings.triangulation,
-                                  &result.triangulationStats);
+    if (settings.targetVertices) {
+        // Particles and triangulation alternate round by round: one stage.
+        StageClock clock(result.times, "particles+triangulation", progress);
+        ParticleSystem system(*field, seeds, settings.particles);
+        VertexBudget budget;
+        budget.target = *settings.targetVertices;
+        budget.tolerance = settings.targetTolerance;
+        BudgetResult b = meshToBudget(system, settings.particles.scale, *field,
+                                      settings.triangulation, budget, progress);
+        result.particles = std::move(b.particles);
+        result.mesh = std::move(b.mesh);
+        result.triangulationStats = b.triangulationStats;
+        result.budget = std::move(b.budget);
+        result.particleStats = system.stats();
+    } else {
+        {
+            StageClock clock(result.times, "particles", progress);
+            result.particles = runParticleSystem(*field, seeds, settings.particles,
+                                                 &result.particleStats, progress);
+        }
+        {
+            StageClock clock(result.times, "triangulation", progress);
+            result.mesh = triangulate(result.particles, *field, settings.triangulation,
+                                      &result.triangulationStats);
+        }
+        BudgetRound round;
+        round.scale = settings.particles.scale;
+        round.vertices = result.mesh.vertices.size();
+        round.iterations = result.particleStats.iterations;
+        round.stopReason = result.particleStats.stopReason;
+        result.budget.rounds.push_back(round);
     }
     result.meshed = true;
     return result;

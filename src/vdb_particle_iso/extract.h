@@ -14,6 +14,7 @@
 #include "vdb_particle_iso/particles.h"
 #include "vdb_particle_iso/progress.h"
 #include "vdb_particle_iso/triangulate.h"
+#include "vdb_particle_iso/vertex_budget.h"
 #include "vdb_particle_iso/volume.h"
 
 #include <memory>
@@ -31,6 +32,10 @@ struct ExtractSettings
     /// section 4): larger gives fewer, larger particles.
     ParticleSettings particles;
     TriangulationSettings triangulation;
+    /// Vertex budget: when set, the scale is adjusted (starting from particles.scale) until the
+    /// mesh has this many vertices within targetTolerance (vertex_budget.h).
+    std::optional<std::size_t> targetVertices;
+    double targetTolerance = 0.05;
     /// Stop after seeding (the particles are the seeds, no mesh): for inspecting the seeds.
     bool seedsOnly = false;
 };
@@ -51,6 +56,8 @@ struct ExtractResult
     bool meshed = false;
     ParticleStats particleStats;
     TriangulationStats triangulationStats;
+    /// The rounds of the vertex budget (one round, at particles.scale, without a budget).
+    BudgetStats budget;
     std::vector<StageTime> times;
 };
 

@@ -93,6 +93,8 @@ public:
 
     void init(const Seeds& seeds);
     void run(const Progress& progress);
+    void setScale(double scale);
+    std::size_t size() const { return mState.size(); }
     Particles output();
 
 private:
@@ -103,12 +105,13 @@ private:
     void motion();
 
     const Field& mField;
-    const ParticleSettings& mS;
+    ParticleSettings mS;   // a copy: setScale() changes the scale between runs
     ParticleStats& mStats;
     double mVoxel;
     double mRMax;        // flat-region cap of the curvature radius (voxels)
     double mSigmaCap;    // largest sigma (world)
     double mPhi = 0.0;
+    std::uint64_t mIteration = 0;   // over all runs: the hashed draws never repeat
     std::uint64_t mNextId = 0;
     State mState;
     Bins mBins;
@@ -419,12 +422,14 @@ void System::run(const Progress& progress)
         if (progress && !progress("particles", double(it) / double(std::max(1, mS.maxIterations))))
             throw Error(Error::Kind::Cancelled, "particles: cancelled");
         mLastChanges = 0;
-        if (it > 0) population(std::uint64_t(it));            // split or kill particles
+        // Split or kill particles; not in the very first iteration, which has no forces yet.
+        if (mIteration > 0) population(mIteration);
+        ++mIteration;
         if (st.size() == 0) { mStats.stopReason = "all particles died"; break; }
         updateBins(false);                                     // adjust bin size
         webAndForces(true);                                    // web connections, repulsion
         motion();                                              // radii, velocities, positions
-        mStats.iterations = it + 1;
+        ++mStats.iterations;
 
         // Paper, section 5: equilibrium when the changes in radii, positions and population are
         // all small: the RMS displacement, and the 90th percentile of the relative changes of the
@@ -443,8 +448,22 @@ void System::run(const Progress& progress)
         if (quiet >= mS.quietIterations) { mStats.stopReason = "equilibrium"; break; }
     }
     mStats.finalPhi = mPhi;
+    mStats.finalCount = st.size();
     if (progress && !progress("particles", 1.0))
         throw Error(Error::Kind::Cancelled, "particles: cancelled");
+}
+
+void System::setScale(double scale)
+{
+    // The stored curvature is scale * c (paper, section 4): rescale it, and the desired radii
+    // relax toward the new values in the next run; the population follows by births and deaths
+    // (paper, section 8: "the system starts from the current particle configuration").
+    const double ratio = scale / mS.scale;
+    for (double& c : mState.curvature) c *= ratio;
+    mS.scale = scale;
+    // A new run of the paper's loop: phi(t) starts again, so the steps are not held at the
+    // small stability limit that the grown feedback term imposed at the end of the last run.
+    mPhi = mS.phiStart;
 }
 
 Particles System::output()
@@ -473,38 +492,73 @@ Particles System::output()
                 dst.push_back(j);
         }
     }
-    mStats.finalCount = n;
     return out;
 }
 
 } // namespace
 
+struct ParticleSystem::Impl
+{
+    Impl(const Field& field, const ParticleSettings& settings)
+        : arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic),
+          system(field, settings, stats)
+    {}
+
+    template<typename F> void timed(const F& body)
+    {
+        const auto t0 = Clock::now();
+        arena.execute(body);
+        stats.secondsTotal += since(t0);
+    }
+
+    ParticleStats stats;
+    tbb::task_arena arena;
+    System system;
+};
+
+ParticleSystem::ParticleSystem(const Field& field, const Seeds& seeds,
+                               const ParticleSettings& settings)
+{
+    settings.validate(field);
+    mImpl = std::make_unique<Impl>(field, settings);
+    mImpl->timed([&] { mImpl->system.init(seeds); });
+    mImpl->stats.finalCount = mImpl->system.size();
+    if (seeds.positions.empty()) mImpl->stats.stopReason = "no seeds";
+}
+
+ParticleSystem::~ParticleSystem() = default;
+
+void ParticleSystem::run(const Progress& progress)
+{
+    if (mImpl->system.size() == 0) return;
+    mImpl->timed([&] { mImpl->system.run(progress); });
+}
+
+void ParticleSystem::setScale(double scale)
+{
+    if (!(scale > 0.0) || !std::isfinite(scale))
+        throw Error(Error::Kind::Settings, "--scale: must be a positive number");
+    mImpl->system.setScale(scale);
+}
+
+std::size_t ParticleSystem::size() const { return mImpl->system.size(); }
+
+const ParticleStats& ParticleSystem::stats() const { return mImpl->stats; }
+
+Particles ParticleSystem::particles()
+{
+    Particles out;
+    mImpl->timed([&] { out = mImpl->system.output(); });
+    return out;
+}
+
 Particles runParticleSystem(const Field& field, const Seeds& seeds, const ParticleSettings& settings,
                             ParticleStats* stats, const Progress& progress)
 {
-    settings.validate(field);
-    ParticleStats local;
-    ParticleStats& s = stats ? *stats : local;
-    s = ParticleStats{};
-    const auto t0 = Clock::now();
-    Particles out;
-    auto body = [&] {
-        System system(field, settings, s);
-        system.init(seeds);
-        if (seeds.positions.empty()) {
-            s.stopReason = "no seeds";
-            return;
-        }
-        system.run(progress);
-        out = system.output();
-    };
-    if (settings.threads > 0) {
-        tbb::task_arena arena(settings.threads);
-        arena.execute(body);
-    } else {
-        body();
-    }
-    s.secondsTotal = since(t0);
+    ParticleSystem system(field, seeds, settings);
+    system.run(progress);
+    Particles out = system.particles();
+    if (stats) *stats = system.stats();
     return out;
 }
 

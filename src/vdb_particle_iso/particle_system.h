@@ -32,10 +32,13 @@
 #include "vdb_particle_iso/seeding.h"
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 namespace vpi {
 
+/// Counters and times; for a ParticleSystem that ran several times they add up over the runs,
+/// except stopReason, finalPhi and finalCount, which are those of the last run.
 struct ParticleStats
 {
     int iterations = 0;                ///< iterations run
@@ -56,7 +59,39 @@ struct ParticleStats
     double secondsTotal = 0.0;
 };
 
-/// Run the particle system on @a field from @a seeds.
+/// The particle system as an object that can run more than once: after a run, setScale() changes
+/// the level of detail and the next run() redistributes the existing particles to the new density
+/// (paper, section 8), instead of starting again from the seeds. Holds a reference to @a field,
+/// which must outlive it. Work runs in a TBB arena of ParticleSettings::threads threads.
+class ParticleSystem
+{
+public:
+    /// Seeds the system (the particles start with sigma = sigma-hat = initialRadius).
+    /// @throw vpi::Error (Settings) for bad settings (ParticleSettings::validate(field)).
+    ParticleSystem(const Field& field, const Seeds& seeds, const ParticleSettings& settings = {});
+    ~ParticleSystem();
+    ParticleSystem(const ParticleSystem&) = delete;
+    ParticleSystem& operator=(const ParticleSystem&) = delete;
+
+    /// Iterate until equilibrium or ParticleSettings::maxIterations more iterations.
+    /// @throw vpi::Error (Cancelled) when @a progress returns false (polled once per iteration).
+    void run(const Progress& progress = {});
+    /// New global scale factor for the next run(): the curvatures (scale * c) are rescaled, the
+    /// desired radii relax toward them, births and deaths follow; phi(t) restarts at phiStart.
+    /// @throw vpi::Error (Settings) when @a scale is not a positive finite number.
+    void setScale(double scale);
+
+    std::size_t size() const;
+    const ParticleStats& stats() const;
+    /// The current particles with their web recomputed at the current positions.
+    Particles particles();
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> mImpl;
+};
+
+/// Run the particle system on @a field from @a seeds: ParticleSystem, run(), particles().
 Particles runParticleSystem(const Field& field, const Seeds& seeds,
                             const ParticleSettings& settings = {}, ParticleStats* stats = nullptr,
                             const Progress& progress = {});

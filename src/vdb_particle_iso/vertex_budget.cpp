@@ -1,0 +1,92 @@
+#include "vdb_particle_iso/vertex_budget.h"
+
+#include "vdb_particle_iso/error.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace vpi {
+
+void validate(const VertexBudget& b)
+{
+    if (b.target == 0) throw Error(Error::Kind::Settings, "--target-verts: must be a positive count");
+    if (!(b.tolerance > 0.0 && b.tolerance < 1.0))
+        throw Error(Error::Kind::Settings, "--target-verts: the tolerance must be in (0, 1)");
+    if (b.maxAdjustments < 0)
+        throw Error(Error::Kind::Settings, "--target-verts: the number of adjustments must be >= 0");
+}
+
+bool withinBudget(std::size_t vertices, const VertexBudget& b)
+{
+    const double t = double(b.target);
+    return std::abs(double(vertices) - t) <= b.tolerance * t;
+}
+
+double nextScale(const std::vector<BudgetRound>& rounds, const VertexBudget& b)
+{
+    const double target = double(b.target);
+    auto logCount = [](const BudgetRound& r) {
+        return std::log(double(std::max<std::size_t>(r.vertices, 1)));
+    };
+    // The bracket: the largest scale that gave too many vertices and the smallest that gave too
+    // few. Inside it, interpolate log(count) linearly in log(scale) (count ~ A scale^-k locally),
+    // kept away from the ends so that every round shrinks the bracket.
+    const BudgetRound* tooMany = nullptr;
+    const BudgetRound* tooFew = nullptr;
+    for (const BudgetRound& r : rounds) {
+        if (double(r.vertices) > target && (!tooMany || r.scale > tooMany->scale)) tooMany = &r;
+        if (double(r.vertices) < target && (!tooFew || r.scale < tooFew->scale)) tooFew = &r;
+    }
+    if (tooMany && tooFew) {
+        const double s0 = std::log(tooMany->scale), s1 = std::log(tooFew->scale);
+        if (s0 >= s1) return std::exp(0.5 * (s0 + s1));   // not monotone (path effects): bisect
+        double t = (logCount(*tooMany) - std::log(target)) / (logCount(*tooMany) - logCount(*tooFew));
+        t = std::clamp(t, 0.2, 0.8);
+        return std::exp(s0 + t * (s1 - s0));
+    }
+    // Not bracketed yet: extrapolate with k from the last two rounds (2 after the first, the count
+    // of a surface sampled at a spacing proportional to the scale), at most a factor 4 in count.
+    const BudgetRound& last = rounds.back();
+    double k = 2.0;
+    if (rounds.size() >= 2) {
+        const BudgetRound& prev = rounds[rounds.size() - 2];
+        const double ds = std::log(last.scale / prev.scale);
+        const double dv = logCount(last) - logCount(prev);
+        if (std::abs(ds) > 1e-6 && -dv / ds > 0.0) k = std::clamp(-dv / ds, 1.0, 4.0);
+    }
+    const double ratio = std::clamp(double(std::max<std::size_t>(last.vertices, 1)) / target, 0.25, 4.0);
+    return last.scale * std::pow(ratio, 1.0 / k);
+}
+
+BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field& field,
+                          const TriangulationSettings& triangulation, const VertexBudget& budget,
+                          const Progress& progress)
+{
+    validate(budget);
+    BudgetResult out;
+    out.budget.target = budget.target;
+    double scale = startScale;
+    for (int round = 0;; ++round) {
+        const auto t0 = std::chrono::steady_clock::now();
+        if (round > 0) system.setScale(scale);
+        const int before = system.stats().iterations;
+        system.run(progress);
+        out.particles = system.particles();
+        out.triangulationStats = TriangulationStats{};
+        out.mesh = triangulate(out.particles, field, triangulation, &out.triangulationStats);
+        BudgetRound r;
+        r.scale = scale;
+        r.vertices = out.mesh.vertices.size();
+        r.iterations = system.stats().iterations - before;
+        r.stopReason = system.stats().stopReason;
+        r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        out.budget.rounds.push_back(r);
+        out.budget.reached = withinBudget(r.vertices, budget);
+        if (out.budget.reached || round >= budget.maxAdjustments) break;
+        scale = nextScale(out.budget.rounds, budget);
+    }
+    return out;
+}
+
+} // namespace vpi

@@ -1,0 +1,81 @@
+// vertex_budget.h — a mesh with a given number of vertices, by the level of detail of the
+// particle system (paper, section 8).
+//
+// The scale factor sets the density (particle_settings.h): the vertex count falls roughly as
+// scale^-k with k about 2. meshToBudget() runs the particle system, triangulates, and while the
+// mesh's vertex count is more than the tolerance away from the target, changes the scale and lets
+// the EXISTING particles redistribute (ParticleSystem::setScale + run: births and deaths, no
+// restart from the seeds), up to maxAdjustments times. The next scale comes from nextScale(): until
+// a round with too many and one with too few vertices bracket the target, a power law through the
+// last two rounds (k = 2 after the first, each change at most a factor of 4 in count); then
+// log-log interpolation inside the bracket, which shrinks every round.
+//
+// The count at equilibrium depends a little on the path (a particle splits when sigma exceeds
+// sigma-hat but dies only below 0.7 sigma-hat), which the fit absorbs by re-estimating k.
+// Deterministic: the same input gives the same rounds at any thread count.
+#pragma once
+
+#include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/mesh.h"
+#include "vdb_particle_iso/particle_system.h"
+#include "vdb_particle_iso/particles.h"
+#include "vdb_particle_iso/progress.h"
+#include "vdb_particle_iso/triangulate.h"
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace vpi {
+
+struct VertexBudget
+{
+    std::size_t target = 0;      ///< wanted vertex count (> 0)
+    double tolerance = 0.05;     ///< accepted relative distance |V - target| / target
+    int maxAdjustments = 12;     ///< scale changes after the first round
+};
+
+/// One run of the particle system and the triangulation at one scale.
+struct BudgetRound
+{
+    double scale = 0.0;
+    std::size_t vertices = 0;    ///< the mesh's vertex count
+    int iterations = 0;          ///< particle-system iterations of this round
+    std::string stopReason;      ///< of this round's particle run
+    double seconds = 0.0;        ///< particles + triangulation of this round
+};
+
+struct BudgetStats
+{
+    std::size_t target = 0;
+    std::vector<BudgetRound> rounds;   ///< rounds.size() - 1 adjustments were made
+    bool reached = false;              ///< the last round is within the tolerance
+    int adjustments() const { return rounds.empty() ? 0 : int(rounds.size()) - 1; }
+};
+
+/// @throw vpi::Error (Settings) naming --target-verts for a zero target, a tolerance outside
+///        (0, 1) or a negative maxAdjustments.
+void validate(const VertexBudget& budget);
+
+bool withinBudget(std::size_t vertices, const VertexBudget& budget);
+
+/// The scale for the next round from the rounds so far (at least one): see the header comment.
+double nextScale(const std::vector<BudgetRound>& rounds, const VertexBudget& budget);
+
+struct BudgetResult
+{
+    Particles particles;
+    TriangleMesh mesh;
+    TriangulationStats triangulationStats;   ///< of the last round
+    BudgetStats budget;
+};
+
+/// Run @a system (fresh or already run) and triangulate, adjusting the scale until the mesh's
+/// vertex count is within the budget or the adjustments are used up (then the last round's mesh
+/// is returned, with budget.reached false). @a startScale is the system's current scale.
+/// @throw vpi::Error (Cancelled) from @a progress.
+BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field& field,
+                          const TriangulationSettings& triangulation, const VertexBudget& budget,
+                          const Progress& progress = {});
+
+} // namespace vpi

@@ -1,0 +1,172 @@
+// The vertex budget (vertex_budget.h): the scale search on synthetic count laws, and the real
+// thing on a level-set torus, where the existing particles redistribute after each scale change.
+#include "vdb_particle_iso/vertex_budget.h"
+
+#include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/extract.h"
+#include "vdb_particle_iso/mesh_analysis.h"
+#include "vdb_particle_iso/samples.h"
+
+#include <tbb/global_control.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <iostream>
+
+namespace {
+
+vpi::BudgetRound round(double scale, std::size_t vertices)
+{
+    vpi::BudgetRound r;
+    r.scale = scale;
+    r.vertices = vertices;
+    return r;
+}
+
+/// Runs nextScale() against a count law until the budget is met; returns the adjustments used,
+/// or -1 when maxAdjustments did not suffice.
+int search(const std::function<std::size_t(double)>& law, const vpi::VertexBudget& b, double s0)
+{
+    std::vector<vpi::BudgetRound> rounds{round(s0, law(s0))};
+    while (!vpi::withinBudget(rounds.back().vertices, b)) {
+        if (int(rounds.size()) - 1 >= b.maxAdjustments) return -1;
+        const double s = vpi::nextScale(rounds, b);
+        rounds.push_back(round(s, law(s)));
+    }
+    return int(rounds.size()) - 1;
+}
+
+TEST(VertexBudget, FirstAdjustmentAssumesTheSquareLaw)
+{
+    vpi::VertexBudget b;
+    b.target = 250;
+    // 1000 vertices at scale 1, a quarter wanted: twice the scale.
+    EXPECT_NEAR(vpi::nextScale({round(1.0, 1000)}, b), 2.0, 1e-12);
+    b.target = 4000;
+    EXPECT_NEAR(vpi::nextScale({round(1.0, 1000)}, b), 0.5, 1e-12);
+    // Never more than a factor 4 in count in one step.
+    b.target = 10;
+    EXPECT_NEAR(vpi::nextScale({round(1.0, 1000)}, b), 2.0, 1e-12);
+}
+
+TEST(VertexBudget, SecondAdjustmentFitsTheExponent)
+{
+    // count = 1000 s^-3: from (1, 1000) and (2, 125) the fit recovers k = 3 exactly.
+    vpi::VertexBudget b;
+    b.target = 100;   // not bracketed: both rounds have too many
+    const double s = vpi::nextScale({round(1.0, 1000), round(2.0, 125)}, b);
+    EXPECT_NEAR(s, std::pow(10.0, 1.0 / 3.0), 1e-9);
+}
+
+TEST(VertexBudget, InsideTheBracketTheNextScaleStaysInside)
+{
+    vpi::VertexBudget b;
+    b.target = 300;
+    const double s = vpi::nextScale({round(1.0, 1000), round(2.0, 100)}, b);
+    EXPECT_GT(s, 1.0);
+    EXPECT_LT(s, 2.0);
+    // Log-log interpolation: t = ln(1000/300) / ln(10) = 0.523 of the way in log(scale).
+    EXPECT_NEAR(s, std::pow(2.0, std::log(1000.0 / 300.0) / std::log(10.0)), 1e-9);
+}
+
+TEST(VertexBudget, ConvergesOnLawsThatAreNotPowerLaws)
+{
+    vpi::VertexBudget b;
+    b.maxAdjustments = 12;
+    // A steep floor (the desired radius hitting its minimum) and a plateau.
+    const auto floorLaw = [](double s) {
+        return std::size_t(9000.0 / (1.0 + 2.0 * std::pow(std::max(s - 0.3, 0.0) / 0.3, 2.5)));
+    };
+    const auto stepLaw = [](double s) { return std::size_t(2000.0 / (s * s) + (s < 0.8 ? 3000 : 0)); };
+    for (std::size_t target : {200u, 1000u, 2500u, 5000u, 8000u}) {
+        b.target = target;
+        const int a = search(floorLaw, b, 1.0);
+        EXPECT_GE(a, 0) << "floor law, target " << target;
+        EXPECT_LE(a, 10) << "floor law, target " << target;
+    }
+    for (std::size_t target : {500u, 3000u, 6000u}) {
+        b.target = target;
+        EXPECT_GE(search(stepLaw, b, 1.0), 0) << "step law, target " << target;
+    }
+}
+
+TEST(VertexBudget, BadBudgetsAreRefusedNamingTheOption)
+{
+    vpi::VertexBudget b;
+    b.target = 0;
+    try {
+        vpi::validate(b);
+        FAIL() << "a zero target was accepted";
+    } catch (const vpi::Error& e) {
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::Settings);
+        EXPECT_NE(std::string(e.what()).find("--target-verts"), std::string::npos) << e.what();
+    }
+    b.target = 10;
+    b.tolerance = 0.0;
+    EXPECT_THROW(vpi::validate(b), vpi::Error);
+}
+
+vpi::ExtractResult extractTorus(std::optional<std::size_t> target, int threads = 0)
+{
+    vpi::initialize();
+    std::optional<tbb::global_control> limit;
+    if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
+    const vpi::Volume vol = vpi::makeVolume(vpi::samples::torus(14.0, 6.0), "torus");
+    vpi::ExtractSettings s;
+    s.targetVertices = target;
+    return vpi::extractIsosurface(vol, s);
+}
+
+void printRounds(const vpi::ExtractResult& r)
+{
+    for (const vpi::BudgetRound& b : r.budget.rounds)
+        std::cout << "  scale " << b.scale << ": " << b.vertices << " vertices, " << b.iterations
+                  << " iterations (" << b.stopReason << ")\n";
+}
+
+TEST(VertexBudget, TorusReachesCoarserAndFinerBudgetsFromTheSameParticles)
+{
+    const vpi::ExtractResult free = extractTorus(std::nullopt);
+    const std::size_t n = free.mesh.vertices.size();
+    ASSERT_GT(n, 400u);
+    ASSERT_EQ(free.budget.rounds.size(), 1u);
+    for (const double share : {0.3, 1.6}) {
+        const std::size_t target = std::size_t(share * double(n));
+        const vpi::ExtractResult r = extractTorus(target);
+        printRounds(r);
+        ASSERT_TRUE(r.budget.reached) << "target " << target;
+        const std::size_t v = r.mesh.vertices.size();
+        EXPECT_LE(std::abs(double(v) - double(target)), 0.05 * double(target));
+        EXPECT_GE(r.budget.adjustments(), 1);
+        // The first round is the free run; the later ones continue from its particles: the
+        // particle system's iterations add up over the rounds, its seed count is the one run's.
+        EXPECT_EQ(r.budget.rounds.front().vertices, n);
+        int iterations = 0;
+        for (const auto& b : r.budget.rounds) iterations += b.iterations;
+        EXPECT_EQ(r.particleStats.iterations, iterations);
+        // Still the product's mesh: one closed genus-1 surface.
+        const vpi::TopologyReport t = vpi::analyzeTopology(r.mesh);
+        ASSERT_EQ(t.components.size(), 1u);
+        EXPECT_TRUE(t.components[0].closed);
+        EXPECT_EQ(t.components[0].genus, 1);
+    }
+}
+
+TEST(VertexBudget, SameRoundsAndMeshAtOneAndTwoThreads)
+{
+    const vpi::ExtractResult a = extractTorus(300, 1);
+    const vpi::ExtractResult b = extractTorus(300, 2);
+    ASSERT_EQ(a.budget.rounds.size(), b.budget.rounds.size());
+    for (std::size_t i = 0; i < a.budget.rounds.size(); ++i) {
+        EXPECT_EQ(a.budget.rounds[i].scale, b.budget.rounds[i].scale);
+        EXPECT_EQ(a.budget.rounds[i].vertices, b.budget.rounds[i].vertices);
+    }
+    ASSERT_EQ(a.mesh.vertices.size(), b.mesh.vertices.size());
+    for (std::size_t i = 0; i < a.mesh.vertices.size(); ++i)
+        ASSERT_EQ(a.mesh.vertices[i], b.mesh.vertices[i]) << "vertex " << i;
+    EXPECT_EQ(a.mesh.triangles, b.mesh.triangles);
+}
+
+} // namespace
