@@ -5,6 +5,7 @@
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/mesh_io.h"
 #include "vdb_particle_iso/quality_report.h"
+#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/volume.h"
 
 #include <nlohmann/json.hpp>
@@ -197,6 +198,33 @@ TEST(QualityReport, HoleShowsInCoverageAndBoundary)
     EXPECT_EQ(r.components[0].topology.genus, 0);
     EXPECT_EQ(r.components[0].orientation, vpi::ComponentOrientation::Outward);
     EXPECT_LT(r.vertexAccuracy.rms, 0.05); // what is there is still accurate
+}
+
+TEST(QualityReport, OpenFogSurfaceCoverageIgnoresTheCapsAtTheDataBox)
+{
+    // The hyperboloid's sheets run into the faces of its dense 32^3 box; volumeToMesh closes
+    // them there along the faces. A mesh of the sheets alone (the reference without the cap
+    // triangles, i.e. those with a vertex outside the field's domain) covers the isosurface:
+    // its coverage must stay under a voxel, the cap samples being left out, not counted as holes.
+    vpi::initialize();
+    const vpi::Volume volume = vpi::makeVolume(vpi::samples::hyperboloid(), "hyperboloid");
+    const vpi::Field field(volume, vpi::samples::kHyperboloidIso);
+    const vpi::TriangleMesh dense = denseMesh(*volume.grid, true, field.isovalue());
+    vpi::Field::Sampler smp = field.sampler();
+    vpi::TriangleMesh sheets = dense;
+    sheets.triangles.clear();
+    for (const auto& t : dense.triangles) {
+        if (smp.inDomain(dense.vertices[t[0]]) && smp.inDomain(dense.vertices[t[1]]) &&
+            smp.inDomain(dense.vertices[t[2]]))
+            sheets.triangles.push_back(t);
+    }
+    ASSERT_LT(sheets.triangles.size(), dense.triangles.size()) << "no cap to drop";
+    const vpi::QualityReport r = vpi::judgeMesh(sheets, field);
+    ASSERT_TRUE(r.coverageComputed);
+    EXPECT_GT(r.coverage.outOfDomain, 0u);
+    EXPECT_GT(r.coverage.samples, r.coverage.outOfDomain);
+    EXPECT_LT(r.coverage.max, 1.0);
+    EXPECT_EQ(r.components.size(), 2u);   // the two sheets
 }
 
 TEST(QualityReport, OffsetByHalfAVoxelMeasuresHalfAVoxel)

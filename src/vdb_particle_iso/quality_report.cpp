@@ -288,13 +288,21 @@ void computeCoverage(const TriangleMesh& mesh, const Field& field, QualityReport
     rep.referenceVertices = points.size();
     rep.referenceTriangles = tris.size() + 2 * quads.size();
 
+    // For a fog volume, volumeToMesh also closes the surface where the active values meet the
+    // inactive background (the faces of the data's box for the hyperboloid): those caps are not
+    // part of the isosurface. Their samples lie in cells with an inactive corner, outside the
+    // field's domain, and are left out (counted in outOfDomain), like the accuracy samples.
     const TriangleGrid grid(mesh, field.voxelLength());
     const double invVoxel = 1.0 / field.voxelLength();
+    const double excluded = std::numeric_limits<double>::quiet_NaN();
     std::vector<double> dist(samples.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, samples.size(), 256),
                       [&](const tbb::blocked_range<std::size_t>& r) {
+                          Field::Sampler sampler(field);
                           for (std::size_t i = r.begin(); i != r.end(); ++i)
-                              dist[i] = grid.distance(samples[i]) * invVoxel;
+                              dist[i] = sampler.inDomain(samples[i])
+                                            ? grid.distance(samples[i]) * invVoxel
+                                            : excluded;
                       });
     rep.coverage = unweightedStats(dist);
     rep.coverage.rms = 0.0;

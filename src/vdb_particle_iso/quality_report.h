@@ -14,6 +14,8 @@
 //    tools::volumeToMesh at the field's isovalue, adaptivity 0, quads split in two) to the
 //    judged mesh, sampled at the reference's vertices and triangle centroids, in voxels
 //    (99th percentile and maximum). A hole in the judged mesh shows up as a large maximum.
+//    Reference samples outside the field's domain are left out (coverage.outOfDomain): for a
+//    fog volume they are volumeToMesh's caps where the active data ends, not the isosurface.
 //  - topology: mesh_analysis.h analyzeTopology() and findSelfIntersections(); per component
 //    its genus, closedness and orientation (see ComponentOrientation).
 //
