@@ -14,6 +14,8 @@
 #include <openvdb/tools/VolumeToMesh.h>
 #include <tbb/global_control.h>
 
+#include "scratch_dir.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -345,9 +347,6 @@ class MeshReportCli : public ::testing::Test
 protected:
     void SetUp() override
     {
-        dir = fs::temp_directory_path() / ("vpi_test_quality_report_" + std::to_string(::getpid()) + "_" +
-                                           ::testing::UnitTest::GetInstance()->current_test_info()->name());
-        fs::create_directories(dir);
         vdb = (dir / "sphere.vdb").string();
         obj = (dir / "sphere.obj").string();
         openvdb::io::File f(vdb);
@@ -355,9 +354,8 @@ protected:
         f.close();
         vpi::writeMesh(obj, sphere().mesh);
     }
-    void TearDown() override { fs::remove_all(dir); }
-
-    fs::path dir;
+    vpi_test::ScratchDir scratch{"quality_report"};
+    const fs::path& dir = scratch.dir;
     std::string vdb, obj;
 };
 
@@ -379,6 +377,30 @@ TEST_F(MeshReportCli, PrintsJson)
     ASSERT_EQ(w.status, 0) << w.err;
     EXPECT_TRUE(w.out.empty());
     EXPECT_EQ(nlohmann::json::parse(slurp(out)), j);
+}
+
+TEST_F(MeshReportCli, PreviewIsAPngOfTheGivenSize)
+{
+    const std::string png = (dir / "sphere.png").string();
+    const CommandResult r = runReport(dir, obj + " " + vdb + " --no-coverage --preview " + png +
+                                               " --size 120 50 --view 10 20 --pink");
+    ASSERT_EQ(r.status, 0) << r.err;
+    const std::string bytes = slurp(png);
+    ASSERT_GT(bytes.size(), 24u);
+    EXPECT_EQ(bytes.substr(1, 3), "PNG");
+    // IHDR: width and height, big-endian, at bytes 16-23.
+    auto be32 = [&](std::size_t o) {
+        return (unsigned(std::uint8_t(bytes[o])) << 24) | (unsigned(std::uint8_t(bytes[o + 1])) << 16) |
+               (unsigned(std::uint8_t(bytes[o + 2])) << 8) | unsigned(std::uint8_t(bytes[o + 3]));
+    };
+    EXPECT_EQ(be32(16), 120u);
+    EXPECT_EQ(be32(20), 50u);
+
+    const std::string jpg = (dir / "sphere.jpg").string();
+    const CommandResult bad = runReport(dir, obj + " " + vdb + " --preview " + jpg);
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.err.find("--preview"), std::string::npos) << bad.err;
+    EXPECT_FALSE(fs::exists(jpg));
 }
 
 TEST_F(MeshReportCli, BadMeshPathIsOneLineError)

@@ -1,13 +1,16 @@
 // vdb_mesh_report MESH VOLUME.vdb — judge any triangle mesh (ours or a peer's) against the
 // isosurface of a volume with the same code as `vdb_particle_iso --report` (quality_report.h).
-// The JSON report goes to stdout, or atomically to -o FILE; errors are one line on stderr with
-// a non-zero exit status (vpi::Error::exitCode(), 2 for bad options).
+// The JSON report goes to stdout, or atomically to -o FILE; --preview FILE.png also renders the
+// mesh like `vdb_particle_iso --preview`, framed on the volume's box so that pictures of
+// several meshes of one volume share the camera. Errors are one line on stderr with a non-zero
+// exit status (vpi::Error::exitCode(), 2 for bad options).
 #include "cli_common.h"
 
 #include "vdb_particle_iso/atomic_file.h"
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/mesh_io.h"
+#include "vdb_particle_iso/preview.h"
 #include "vdb_particle_iso/quality_report.h"
 #include "vdb_particle_iso/volume.h"
 
@@ -17,6 +20,7 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -24,7 +28,10 @@ constexpr const char* kName = "vdb_mesh_report";
 
 struct Options
 {
-    std::string mesh, volume, grid, output;
+    std::string mesh, volume, grid, output, preview;
+    std::vector<double> view;   // azimuth, elevation; empty: automatic
+    std::vector<int> size;      // width, height; empty: the preview default
+    bool pink = false;
     std::optional<double> iso;
     double samples = vpi::ReportSettings{}.samplesPerVoxelArea;
     bool noCoverage = false, noIntersections = false;
@@ -33,6 +40,8 @@ struct Options
 int run(const Options& opt)
 {
     vpi::initialize();
+    if (!opt.output.empty()) vpi::checkWritable(opt.output);
+    if (!opt.preview.empty()) vpi::checkWritable(opt.preview);
     const vpi::TriangleMesh mesh = vpi::readMesh(opt.mesh);
     const vpi::Volume volume = vpi::loadVolume(opt.volume, opt.grid);
     const vpi::Field field(volume, opt.iso ? *opt.iso : volume.defaultIsovalue());
@@ -45,6 +54,22 @@ int run(const Options& opt)
         std::cout << json << std::flush;
     } else {
         vpi::writeFileAtomically(opt.output, [&](std::ostream& os) { os << json; });
+    }
+    if (!opt.preview.empty()) {
+        vpi::PreviewSettings ps;
+        if (opt.view.size() == 2) ps.view = vpi::View{opt.view[0], opt.view[1]};
+        if (opt.size.size() == 2) {
+            ps.width = opt.size[0];
+            ps.height = opt.size[1];
+        }
+        if (opt.pink) ps.color = vpi::kMarchingCubesPink;
+        const openvdb::BBoxd box = field.worldBounds();
+        for (int c = 0; c < 8; ++c) {
+            ps.framePoints.emplace_back(c & 1 ? box.max()[0] : box.min()[0],
+                                        c & 2 ? box.max()[1] : box.min()[1],
+                                        c & 4 ? box.max()[2] : box.min()[2]);
+        }
+        vpi::writePreviewPng(opt.preview, mesh, ps);
     }
     return 0;
 }
@@ -67,8 +92,19 @@ int main(int argc, char** argv)
         ->check(CLI::PositiveNumber);
     app.add_flag("--no-coverage", opt.noCoverage, "Skip the coverage (no reference mesh is built)");
     app.add_flag("--no-intersections", opt.noIntersections, "Skip the search for intersecting triangles");
+    app.add_option("--preview", opt.preview, "Also render the mesh to a PNG, framed on the volume's box");
+    app.add_option("--view", opt.view, "Preview camera: azimuth and elevation in degrees (default 45 30)")
+        ->expected(2);
+    app.add_option("--size", opt.size, "Preview size in pixels: width and height")
+        ->expected(2)
+        ->check(CLI::Range(2, 16384));
+    app.add_flag("--pink", opt.pink, "Preview in the paper's marching-cubes pink instead of red");
 
     if (const int status = vpi::cli::parse(app, argc, argv, kName); status >= 0) return status;
+    if (!opt.preview.empty() && !vpi::cli::hasExtension(opt.preview, ".png")) {
+        std::fprintf(stderr, "%s: error: --preview '%s': must be a .png file\n", kName, opt.preview.c_str());
+        return 2;
+    }
 
     return vpi::cli::guarded(kName, [&] { return run(opt); });
 }
