@@ -1,6 +1,7 @@
 // Benchmark of triangulate.h (paper, section 6) on evenly packed particles on a torus
 // (tests/particle_fixtures.h), from ~25k to ~100k particles: the time should grow linearly
-// with the particle count. Counters: the stage timings of TriangulationStats (seconds).
+// with the particle count. Counters: the stage timings of TriangulationStats (seconds), and the
+// quality repair's flips and removed vertices.
 #include "../tests/particle_fixtures.h"
 
 #include "vdb_particle_iso/triangulate.h"
@@ -40,6 +41,9 @@ void BM_Triangulate(benchmark::State& state)
     state.counters["stars_s"] = st.secondsStars;
     state.counters["merge_s"] = st.secondsMerge;
     state.counters["repair_s"] = st.secondsRepair;
+    state.counters["quality_s"] = st.secondsQuality;
+    state.counters["flips"] = double(st.flips);
+    state.counters["removed"] = double(st.removedVertices);
     state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(P.size()));
 }
 

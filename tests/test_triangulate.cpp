@@ -29,6 +29,9 @@ struct Expected
     std::vector<int> genus;            // per component, any order
     std::vector<std::size_t> loops;    // boundary loops per component, any order
     bool checkQuality = true;
+    /// Particles the quality repair may take out of the mesh (TriangulationStats::
+    /// removedVertices); no other particle may be left unreferenced.
+    std::size_t maxRemoved = 0;
 };
 
 /// Asserts every point of the contract; prints the numbers for the report.
@@ -72,7 +75,8 @@ void checkContract(const std::string& name, const Particles& P, const TriangleMe
               << topo.unreferencedVertices << " selfIntersections " << pairs.size()
               << " | minAngle " << q.minAngleDeg << " p5 " << q.p5MinAngleDeg << " under30 "
               << 100.0 * q.fractionUnder30 << "% under20 " << 100.0 * q.fractionUnder20
-              << "% | unanimous " << st.unanimous << " majority " << st.majority << " rejected "
+              << "% | flips " << st.flips << " removed " << st.removedVertices
+              << " | unanimous " << st.unanimous << " majority " << st.majority << " rejected "
               << st.rejected << " holesFilled " << st.holesFilled << " (" << st.holeTriangles
               << " tris) leftOpen " << st.holesLeftOpen << " | stars " << st.secondsStars
               << " s merge " << st.secondsMerge << " s repair " << st.secondsRepair << " s\n";
@@ -82,7 +86,9 @@ void checkContract(const std::string& name, const Particles& P, const TriangleMe
     EXPECT_EQ(topo.misorientedEdges, 0u);
     EXPECT_EQ(topo.duplicateTriangles, 0u);
     EXPECT_EQ(topo.degenerateTriangles, 0u);
-    EXPECT_EQ(topo.unreferencedVertices, 0u);
+    EXPECT_EQ(topo.unreferencedVertices, st.removedVertices);
+    EXPECT_EQ(st.unreferencedVertices, topo.unreferencedVertices);
+    EXPECT_LE(st.removedVertices, e.maxRemoved);
     EXPECT_EQ(inverted, 0u);
     EXPECT_EQ(strayBoundary, 0u);
     EXPECT_EQ(st.holesLeftOpen, 0u);
@@ -167,12 +173,21 @@ const Particles& cached(const std::string& name)
     return cache.emplace(name, fx::sample(s, o)).first->second;
 }
 
-void run(const std::string& name, const Expected& e)
+void run(const std::string& name, const Expected& e, const TriangulationSettings& s = {})
 {
     const Particles& P = cached(name);
     TriangulationStats st;
-    const TriangleMesh M = triangulate(P, {}, &st);
+    const TriangleMesh M = triangulate(P, s, &st);
     checkContract(name, P, M, st, e);
+}
+
+/// The settings without the quality repair (step 4): steps 1-3 alone.
+TriangulationSettings withoutQualityRepair()
+{
+    TriangulationSettings s;
+    s.qualityTargetDeg = 0.0;
+    s.removeBelowDeg = 0.0;
+    return s;
 }
 
 } // namespace
@@ -187,18 +202,19 @@ TEST(Triangulate, HyperboloidTwoSheetsStayOpen) { run("hyperboloid2", {2, {0, 0}
 TEST(Triangulate, HyperboloidOneSheetStaysOpen) { run("hyperboloid1", {1, {0}, {2}}); }
 
 // Badly packed input: the greedy stars disagree a lot; the repair must still close the surface.
+// Steps 1-3 alone (the quality repair, which may leave particles out, is tested below).
 TEST(Triangulate, JitteredSphereIsStillClosed)
 {
     Expected e{1, {0}, {0}};
     e.checkQuality = false;
-    run("jitteredSphere", e);
+    run("jitteredSphere", e, withoutQualityRepair());
 }
 
 TEST(Triangulate, HeavilyJitteredTorusIsStillClosed)
 {
     Expected e{1, {1}, {0}};
     e.checkQuality = false;
-    run("heavyJitterTorus", e);
+    run("heavyJitterTorus", e, withoutQualityRepair());
 }
 
 TEST(Triangulate, AdaptiveSpacingSphere) { run("adaptiveSphere", {1, {0}, {0}}); }
@@ -207,7 +223,7 @@ TEST(Triangulate, HolesInThePackingAreRepaired)
 {
     Expected e{1, {0}, {0}};
     e.checkQuality = false;
-    run("sphereWithGaps", e);
+    run("sphereWithGaps", e, withoutQualityRepair());
 }
 
 TEST(Triangulate, AsymmetricWeb) { run("torusOneSidedWeb", {1, {1}, {0}}); }
@@ -301,4 +317,121 @@ TEST(Triangulate, RejectsInconsistentInput)
     } catch (const Error& e) {
         EXPECT_EQ(e.kind(), Error::Kind::Settings);
     }
+}
+
+// ---- Step 4: the quality repair ---------------------------------------------------------------
+
+namespace {
+
+/// The sphere packing with one extra particle at 12% of the way from particle @a k to its
+/// nearest neighbor (on the sphere): a pair much closer than the rest, which no triangulation
+/// keeping both particles can mesh without a sliver.
+Particles sphereWithClosePair(std::uint32_t k)
+{
+    Particles P = cached("sphere");
+    const std::uint32_t j = P.neighbors[k].front();   // nearest first
+    Vec3d x = P.positions[k] + (P.positions[j] - P.positions[k]) * 0.12;
+    x.normalize();   // onto the unit sphere
+    P.positions.push_back(x);
+    P.normals.push_back(x);
+    P.radius.push_back(P.radius[k]);
+    P.desiredRadius.push_back(P.desiredRadius[k]);
+    P.curvature.push_back(P.curvature[k]);
+    P.onBoundary.push_back(0);
+    fx::buildWeb(P);
+    return P;
+}
+
+} // namespace
+
+TEST(Triangulate, QualityRepairMendsACloseParticlePair)
+{
+    for (std::uint32_t k : {0u, 100u, 500u}) {
+        const Particles P = sphereWithClosePair(k);
+        // Without the repair the pair gives a sliver (the fixture is what it claims to be).
+        const TriangleMesh raw = triangulate(P, withoutQualityRepair());
+        EXPECT_LT(triangleQuality(raw).minAngleDeg, 20.0);
+        TriangulationStats st;
+        const TriangleMesh M = triangulate(P, {}, &st);
+        Expected e{1, {0}, {0}};
+        e.maxRemoved = 1;   // one of the pair, nothing else
+        checkContract("sphereWithClosePair" + std::to_string(k), P, M, st, e);
+        EXPECT_EQ(st.removedVertices, 1u);
+    }
+}
+
+TEST(Triangulate, QualityRepairImprovesBadPackingsAndKeepsTheContract)
+{
+    struct Case
+    {
+        const char* name;
+        Expected e;
+    };
+    for (Case c : {Case{"jitteredSphere", {1, {0}, {0}}}, Case{"heavyJitterTorus", {1, {1}, {0}}},
+                   Case{"sphereWithGaps", {1, {0}, {0}}}}) {
+        const Particles& P = cached(c.name);
+        const TriangleQuality before = triangleQuality(triangulate(P, withoutQualityRepair()));
+        TriangulationSettings s;
+        TriangulationStats st;
+        const TriangleMesh M = triangulate(P, s, &st);
+        c.e.checkQuality = false;   // a badly packed input: not every triangle can be mended
+        c.e.maxRemoved = std::size_t(s.maxRemovedFraction * double(P.size()));
+        checkContract(std::string(c.name) + "+quality", P, M, st, c.e);
+        const TriangleQuality after = triangleQuality(M);
+        std::cout << "  before: minAngle " << before.minAngleDeg << " under20 "
+                  << 100.0 * before.fractionUnder20 << "% under30 " << 100.0 * before.fractionUnder30
+                  << "%\n";
+        EXPECT_GT(st.flips + st.removedVertices, 0u) << c.name;
+        EXPECT_GE(after.minAngleDeg, before.minAngleDeg) << c.name;
+        EXPECT_LT(after.fractionUnder30, before.fractionUnder30) << c.name;
+        EXPECT_LE(after.fractionUnder20, before.fractionUnder20) << c.name;
+    }
+}
+
+TEST(Triangulate, QualityRepairByteIdenticalForAnyThreadCount)
+{
+    const Particles& P = cached("heavyJitterTorus");   // many flips and removals
+    TriangulationSettings s;
+    s.grainSize = 64;
+    std::vector<std::array<std::uint32_t, 3>> one, two;
+    TriangulationStats st1, st2;
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        one = triangulate(P, s, &st1).triangles;
+    }
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+        two = triangulate(P, s, &st2).triangles;
+    }
+    ASSERT_GT(st1.flips, 0u);
+    ASSERT_GT(st1.removedVertices, 0u);
+    ASSERT_EQ(one.size(), two.size());
+    EXPECT_EQ(0, std::memcmp(one.data(), two.data(), one.size() * sizeof(one[0])));
+    EXPECT_EQ(st1.flips, st2.flips);
+    EXPECT_EQ(st1.removedVertices, st2.removedVertices);
+}
+
+TEST(Triangulate, RejectsBadQualitySettings)
+{
+    const Particles& P = cached("sphere");
+    auto expectSettingsError = [&](const TriangulationSettings& s) {
+        try {
+            triangulate(P, s);
+            ADD_FAILURE() << "no throw";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), Error::Kind::Settings);
+        }
+    };
+    TriangulationSettings s;
+    s.qualityTargetDeg = 60.0;
+    expectSettingsError(s);
+    s = {};
+    s.removeBelowDeg = s.qualityTargetDeg + 1.0;
+    expectSettingsError(s);
+    s = {};
+    s.maxFractionUnderTarget = -0.1;
+    expectSettingsError(s);
+    s = {};
+    s.maxRemovedFraction = 1.5;
+    expectSettingsError(s);
 }

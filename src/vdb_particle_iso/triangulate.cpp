@@ -54,6 +54,13 @@
 //      d. When a round leaves no open hole and inserts nothing, crossing triangle pairs are
 //         searched (uniform grid of boxes, segment-triangle tests); both triangles of each pair
 //         are removed and the next round closes the holes. The last round only fills.
+//   4. Quality (class QualityRepair): Lawson flips of the edges of triangles under
+//      qualityTargetDeg that raise the pair's smallest angle, then removal of vertices whose
+//      link, re-triangulated by the max-min-angle fill, beats their fan (slivers between two
+//      particles much closer to each other than to the rest, which no flip can mend); each
+//      change is checked like the repair's (step-2 rules, outward, no duplicate, no crossing)
+//      and taken back otherwise, so the guarantees of steps 2-3 survive. Removed particles stay
+//      in the vertex array, unreferenced (TriangulationStats::removedVertices).
 //
 // Steps 2 and 3 are sequential but touch each candidate once (a sort and a linear scan), so
 // they cost a small share of step 1; the whole is O(particles * web size).
@@ -875,8 +882,10 @@ private:
     bool onBoundary(std::uint32_t i) const { return mBorder[i] != 0; }
 
     /// A pocket is closed only when it is a sliver along the border: at most 8 edges, every
-    /// vertex within 1.5 sigma of the chord. Anything wider is taken to be the surface's own
-    /// border (never capped).
+    /// vertex within 2 sigma of the chord (one particle spacing: a particle that the
+    /// repulsion from its border neighbors pushed one row inward, about 1.25 sigma from the
+    /// face, lies up to ~1.8 sigma from the chord). Anything wider is taken to be the surface's
+    /// own border (never capped).
     bool thinPocket(const std::vector<std::uint32_t>& poly) const
     {
         if (poly.size() > 9) return false;
@@ -886,7 +895,7 @@ private:
         for (std::size_t i = 1; i + 1 < poly.size(); ++i) {
             const Vec3d ap = mP.positions[poly[i]] - a;
             const double t = l2 > 0.0 ? std::clamp(ap.dot(ab) / l2, 0.0, 1.0) : 0.0;
-            if ((ap - ab * t).length() > 1.5 * mP.radius[poly[i]]) return false;
+            if ((ap - ab * t).length() > 2.0 * mP.radius[poly[i]]) return false;
         }
         return true;
     }
@@ -1010,6 +1019,462 @@ private:
     std::vector<std::vector<std::uint32_t>> mFailed;   // loops left open this round
 };
 
+/// Step 4: triangle quality. The mesh from steps 2-3 is manifold, outward and free of crossings
+/// but keeps the shape of the particle packing: where the particle system has not settled (a
+/// particle much closer to one neighbor than to the others, a thin gap) some triangles are
+/// needles or caps. Two local, deterministic operations raise the smallest angle; both keep
+/// the vertices where they are (the particles lie on the isosurface) and both are taken back
+/// unless every rule below holds, so the contract of steps 2-3 is kept:
+///
+///   a. Flip. For a bad triangle (a, b, c) and the triangle (b, a, d) across one of its edges,
+///      the pair is replaced by (a, d, c), (d, b, c) when that raises the smaller of the two
+///      triangles' smallest angles (Lawson's max-min rule, which on a plane converges to the
+///      Delaunay triangulation; each accepted flip raises the pair's minimum, so the sorted
+///      angle list grows lexicographically and the flipping terminates). A flip is accepted
+///      only if: a and b keep at least three triangles each and c-d is not yet an edge (no
+///      duplicate or non-manifold edge, no two-triangle pinch); both new triangles pass the
+///      rules of step 2 (free directed edges, counter-clockwise non-overlapping sectors in the
+///      tangent plane of each of their vertices: no fold at a vertex); both face outward
+///      (normal agrees with their particles' normals) and are not folded against each other
+///      more than the old pair (normals at most 90 degrees apart, or no worse than before);
+///      neither crosses a triangle of the mesh (segment-triangle tests against the triangles
+///      of the particles near it, from a grid of the particles; the two triangles lie inside the
+///      old pair's neighbourhood so nothing farther can be hit).
+///   b. Remove a vertex. Flips cannot mend a triangle whose two vertices are much closer to
+///      each other than to the rest (any triangulation keeping both has a sliver). For a
+///      triangle still under TriangulationSettings::removeBelowDeg after flipping, each of its
+///      vertices that is interior (not on the volume's boundary, its triangles one closed fan)
+///      is tried: its triangles are removed and its link polygon is re-triangulated by the
+///      max-min-angle dynamic programme of the hole fill, under the same rules as a flip
+///      (diagonals new, step-2 rules, outward, no duplicate, no crossing). The candidate with
+///      the largest smallest angle is kept if it beats the smallest angle of the vertex's old
+///      fan; the particle is then left out of the mesh (TriangulationStats::removedVertices).
+///      Replacing a closed disk (the fan of k triangles) by a triangulated disk with the same
+///      border (k - 2 triangles, k - 3 new diagonals) keeps the surface closed and manifold and
+///      its topology: V changes by -1, E by -k + (k - 3) = -3 (spokes out, diagonals in), F by
+///      -k + (k - 2) = -2, so V - E + F by -1 + 3 - 2 = 0, and the component stays connected
+///      through the border.
+///   c. Budget. Removing vertices trades detail for angles, so beyond the triangles under
+///      removeBelowDeg (which are always worked on: the contract allows none) the triangles
+///      under qualityTargetDeg are worked on, worst first, only while more than
+///      maxFractionUnderTarget of all triangles are under it; and no more than
+///      maxRemovedFraction of the particles are ever removed (on a badly packed input the
+///      worst triangles get the removals, the rest keeps its vertices).
+/// Rounds of flipping and removal alternate until a round changes nothing (at most 8). Every
+/// step is sequential over a list sorted by (angle, vertex ids): the result does not depend on
+/// the thread count.
+class QualityRepair
+{
+public:
+    QualityRepair(const Particles& P, const std::vector<std::uint8_t>& border, MeshBuilder& mesh,
+                  const TriangulationSettings& s, TriangulationStats& stats)
+        : mP(P), mBorder(border), mMesh(mesh), mSettings(s), mStats(stats)
+    {
+    }
+
+    void run()
+    {
+        const double target = mSettings.qualityTargetDeg * kPi / 180.0;
+        const double removeBelow = mSettings.removeBelowDeg * kPi / 180.0;
+        if (!(target > 0.0) || badTriangles(target).empty()) return;   // nothing to mend
+        for (int round = 0; round < 8; ++round) {
+            std::size_t changed = 0;
+            for (int pass = 0; pass < 32; ++pass) {
+                const std::size_t f = flipPass(target);
+                changed += f;
+                if (f == 0) break;
+            }
+            if (removeBelow > 0.0) changed += removalPass(removeBelow, target, /*budget=*/false);
+            if (removeBelow > 0.0 && mSettings.maxFractionUnderTarget < 1.0)
+                changed += removalPass(target, target, /*budget=*/true);
+            if (changed == 0) break;
+        }
+    }
+
+private:
+    double quality(const Tri& t) const
+    {
+        return minAngle(mP.positions[t[0]], mP.positions[t[1]], mP.positions[t[2]]);
+    }
+
+    Vec3d faceNormal(const Tri& t) const
+    {
+        const Vec3d& a = mP.positions[t[0]];
+        return (mP.positions[t[1]] - a).cross(mP.positions[t[2]] - a);
+    }
+
+    bool facesOutward(const Tri& t) const
+    {
+        return faceNormal(t).dot(mP.normals[t[0]] + mP.normals[t[1]] + mP.normals[t[2]]) > 0.0;
+    }
+
+    /// Live triangles under @a below, worst first (ties by vertex ids): the work list of a
+    /// pass. Triangles are named by their vertices: a trial that is taken back restores them
+    /// under new ids.
+    std::vector<Tri> badTriangles(double below) const
+    {
+        std::vector<std::pair<double, Tri>> bad;
+        const auto& tris = mMesh.triangles();
+        for (std::uint32_t id = 0; id < tris.size(); ++id)
+            if (mMesh.alive(id)) {
+                const double q = quality(tris[id]);
+                if (q < below) bad.emplace_back(q, tris[id]);
+            }
+        std::sort(bad.begin(), bad.end());
+        std::vector<Tri> out;
+        for (const auto& b : bad) out.push_back(b.second);
+        return out;
+    }
+
+    /// The id of live triangle @a t, or -1 when it is no longer in the mesh.
+    std::int64_t find(const Tri& t) const
+    {
+        const std::int64_t id = mMesh.triangleWith(t[0], t[1]);   // the half-edge t0 -> t1
+        if (id < 0) return -1;
+        const Tri& u = mMesh.triangles()[std::size_t(id)];
+        return (u[0] == t[2] || u[1] == t[2] || u[2] == t[2]) ? id : -1;
+    }
+
+    std::size_t liveTriangles() const
+    {
+        std::size_t n = 0;
+        for (std::uint32_t id = 0; id < mMesh.triangles().size(); ++id) n += mMesh.alive(id);
+        return n;
+    }
+
+    /// Grid of the live triangles' bounding boxes (cell: twice the mean edge length); triangles
+    /// added later are entered by add(), dead ones are skipped when found.
+    void buildGrid()
+    {
+        double sum = 0.0;
+        std::size_t count = 0;
+        const auto& tris = mMesh.triangles();
+        for (std::uint32_t id = 0; id < tris.size(); ++id)
+            if (mMesh.alive(id)) {
+                sum += (mP.positions[tris[id][1]] - mP.positions[tris[id][0]]).length();
+                ++count;
+            }
+        mCell = count ? 2.0 * sum / double(count) : 0.0;
+        if (!(mCell > 0.0)) return;
+        for (std::uint32_t id = 0; id < tris.size(); ++id)
+            if (mMesh.alive(id)) enter(id);
+    }
+
+    /// Cell range of the bounding box of @a t.
+    std::array<std::int64_t, 6> cells(const Tri& t) const
+    {
+        Vec3d lo = mP.positions[t[0]], hi = lo;
+        for (int i = 1; i < 3; ++i) {
+            lo = openvdb::math::minComponent(lo, mP.positions[t[i]]);
+            hi = openvdb::math::maxComponent(hi, mP.positions[t[i]]);
+        }
+        auto key = [this](double x) { return std::int64_t(std::floor(x / mCell)); };
+        return {key(lo.x()), key(lo.y()), key(lo.z()), key(hi.x()), key(hi.y()), key(hi.z())};
+    }
+
+    static std::uint64_t hashCell(std::int64_t i, std::int64_t j, std::int64_t k)
+    {
+        return (std::uint64_t(i + (1 << 20)) << 42) ^ (std::uint64_t(j + (1 << 20)) << 21) ^
+               std::uint64_t(k + (1 << 20));
+    }
+
+    static std::int64_t span(const std::array<std::int64_t, 6>& c)
+    {
+        return (c[3] - c[0] + 1) * (c[4] - c[1] + 1) * (c[5] - c[2] + 1);
+    }
+
+    void enter(std::uint32_t id)
+    {
+        const auto c = cells(mMesh.triangles()[id]);
+        if (span(c) > 512) {   // a huge triangle (a bridged void): checked against everything
+            mLarge.push_back(id);
+            return;
+        }
+        for (std::int64_t i = c[0]; i <= c[3]; ++i)
+            for (std::int64_t j = c[1]; j <= c[4]; ++j)
+                for (std::int64_t k = c[2]; k <= c[5]; ++k) mGrid[hashCell(i, j, k)].push_back(id);
+    }
+
+    /// Adds @a t to the mesh and to the grid.
+    void add(const Tri& t, const MeshBuilder::Sectors* sw = nullptr)
+    {
+        mMesh.add(t, sw);
+        if (mGridBuilt && mCell > 0.0) enter(std::uint32_t(mMesh.triangles().size() - 1));
+    }
+
+    /// True when triangle @a t (not in the mesh) crosses a live triangle of the mesh.
+    bool crossesMesh(const Tri& t)
+    {
+        if (!mGridBuilt) {   // built on first use: most meshes need few or no changes
+            buildGrid();
+            mGridBuilt = true;
+        }
+        if (!(mCell > 0.0)) return true;   // all triangles degenerate: change nothing
+        const auto c = cells(t);
+        mIds = mLarge;
+        if (span(c) > 512) {
+            for (std::uint32_t id = 0; id < mMesh.triangles().size(); ++id) mIds.push_back(id);
+        } else {
+            for (std::int64_t i = c[0]; i <= c[3]; ++i)
+                for (std::int64_t j = c[1]; j <= c[4]; ++j)
+                    for (std::int64_t k = c[2]; k <= c[5]; ++k) {
+                        auto it = mGrid.find(hashCell(i, j, k));
+                        if (it != mGrid.end()) mIds.insert(mIds.end(), it->second.begin(), it->second.end());
+                    }
+        }
+        std::sort(mIds.begin(), mIds.end());
+        mIds.erase(std::unique(mIds.begin(), mIds.end()), mIds.end());
+        for (std::uint32_t id : mIds)
+            if (mMesh.alive(id) && trianglesCross(mP.positions, t, mMesh.triangles()[id])) return true;
+        return false;
+    }
+
+    /// A triangle with the same three vertices is already in the mesh (either orientation).
+    bool duplicate(const Tri& t) const
+    {
+        for (std::uint32_t id : mMesh.incident(t[0])) {
+            const Tri& u = mMesh.triangles()[id];
+            int same = 0;
+            for (std::uint32_t a : u) same += (a == t[1] || a == t[2]);
+            if (same == 2) return true;
+        }
+        return false;
+    }
+
+    /// Adds @a tris in order if every one passes the rules (step 2, outward, no duplicate, no
+    /// crossing); otherwise adds none.
+    bool addChecked(const std::vector<Tri>& tris)
+    {
+        std::size_t added = 0;
+        for (const Tri& t : tris) {
+            MeshBuilder::Sectors sw;
+            if (!facesOutward(t) || duplicate(t) || !mMesh.canAdd(t, &sw) || crossesMesh(t)) {
+                mMesh.removeLast(added);
+                return false;
+            }
+            add(t, &sw);
+            ++added;
+        }
+        return true;
+    }
+
+    std::size_t valence(std::uint32_t v) const { return mMesh.incident(v).size(); }
+
+    /// One pass of step a over the bad triangles; returns the number of flips.
+    std::size_t flipPass(double target)
+    {
+        std::size_t flips = 0;
+        for (const Tri& bad : badTriangles(target)) {
+            const std::int64_t found = find(bad);
+            if (found < 0) continue;
+            const auto id = std::uint32_t(found);
+            const Tri t = mMesh.triangles()[id];
+            // The best of the three flips by the max-min rule.
+            double bestGain = 0.0;
+            int bestEdge = -1;
+            for (int e = 0; e < 3; ++e) {
+                const std::uint32_t a = t[e], b = t[(e + 1) % 3], c = t[(e + 2) % 3];
+                const std::int64_t nb = mMesh.triangleWith(b, a);
+                if (nb < 0) continue;
+                const Tri& u = mMesh.triangles()[std::size_t(nb)];
+                const int ia = u[0] == a ? 0 : (u[1] == a ? 1 : 2);
+                const std::uint32_t d = u[(ia + 1) % 3];
+                if (d == c || valence(a) <= 3 || valence(b) <= 3 || mMesh.edgeExists(c, d)) continue;
+                const double before = std::min(quality(t), quality(u));
+                const double after = std::min(quality({a, d, c}), quality({d, b, c}));
+                if (after > before + kAngleEps && after - before > bestGain) {
+                    bestGain = after - before;
+                    bestEdge = e;
+                }
+            }
+            if (bestEdge < 0) continue;
+            if (flip(id, bestEdge)) ++flips;
+        }
+        mStats.flips += flips;
+        return flips;
+    }
+
+    /// Flips edge @a e of triangle @a id if every rule holds; else leaves the mesh as it was.
+    bool flip(std::uint32_t id, int e)
+    {
+        const Tri t = mMesh.triangles()[id];
+        const std::uint32_t a = t[e], b = t[(e + 1) % 3], c = t[(e + 2) % 3];
+        const auto nb = std::uint32_t(mMesh.triangleWith(b, a));
+        const Tri u = mMesh.triangles()[nb];
+        const int ia = u[0] == a ? 0 : (u[1] == a ? 1 : 2);
+        const std::uint32_t d = u[(ia + 1) % 3];
+        const Tri n1{a, d, c}, n2{d, b, c};
+        // Not folded against each other more than the old pair (nor beyond 90 degrees).
+        Vec3d o1 = faceNormal(t), o2 = faceNormal(u), f1 = faceNormal(n1), f2 = faceNormal(n2);
+        const double lo1 = o1.length(), lo2 = o2.length(), lf1 = f1.length(), lf2 = f2.length();
+        if (!(lf1 > 0.0 && lf2 > 0.0 && lo1 > 0.0 && lo2 > 0.0)) return false;
+        const double oldDot = o1.dot(o2) / (lo1 * lo2), newDot = f1.dot(f2) / (lf1 * lf2);
+        if (newDot < std::min(oldDot, 0.0)) return false;
+        mMesh.remove(id);
+        mMesh.remove(nb);
+        if (addChecked({n1, n2})) return true;
+        add(t);   // restored under new ids
+        add(u);
+        return false;
+    }
+
+    /// The link of interior vertex v in counter-clockwise order (the border of its fan), or
+    /// empty when v is on the volume's boundary or its triangles are not one closed fan.
+    std::vector<std::uint32_t> link(std::uint32_t v) const
+    {
+        std::vector<std::uint32_t> poly;
+        if (mBorder[v]) return poly;
+        const auto& inc = mMesh.incident(v);
+        if (inc.size() < 3) return poly;
+        std::unordered_map<std::uint32_t, std::uint32_t> next;   // a -> b for triangles (v, a, b)
+        for (std::uint32_t id : inc) {
+            const Tri& t = mMesh.triangles()[id];
+            const int i = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
+            if (!next.emplace(t[(i + 1) % 3], t[(i + 2) % 3]).second) return {};
+        }
+        const Tri& t0 = mMesh.triangles()[inc.front()];
+        const int i0 = t0[0] == v ? 0 : (t0[1] == v ? 1 : 2);
+        const std::uint32_t start = t0[(i0 + 1) % 3];
+        std::uint32_t x = start;
+        do {
+            poly.push_back(x);
+            auto it = next.find(x);
+            if (it == next.end() || poly.size() > inc.size()) return {};
+            x = it->second;
+        } while (x != start);
+        if (poly.size() != inc.size()) return {};
+        return poly;
+    }
+
+    /// Max-min-angle triangulation of the closed polygon @a poly (hole on its left, i.e. the
+    /// link of a removed vertex) under the rules of the hole fill; score -1 when none.
+    double bestFill(const std::vector<std::uint32_t>& poly, std::vector<Tri>& out) const
+    {
+        const std::size_t m = poly.size();
+        out.clear();
+        if (m < 3 || m > mSettings.maxHoleVertices) return -1.0;
+        std::vector<double> score(m * m, -1.0);
+        std::vector<std::uint32_t> split(m * m, 0);
+        auto at = [m](std::size_t i, std::size_t j) { return i * m + j; };
+        for (std::size_t i = 0; i + 1 < m; ++i) score[at(i, i + 1)] = kPi;
+        for (std::size_t len = 2; len < m; ++len)
+            for (std::size_t i = 0; i + len < m; ++i) {
+                const std::size_t j = i + len;
+                for (std::size_t k = i + 1; k < j; ++k) {
+                    const double s1 = score[at(i, k)], s2 = score[at(k, j)];
+                    if (s1 < 0.0 || s2 < 0.0) continue;
+                    const Tri t{poly[i], poly[k], poly[j]};
+                    auto side = [m](std::size_t x, std::size_t y) { return y == x + 1 || (x == 0 && y == m - 1); };
+                    if ((!side(i, k) && mMesh.edgeExists(t[0], t[1])) ||
+                        (!side(k, j) && mMesh.edgeExists(t[1], t[2])) ||
+                        (!side(i, j) && mMesh.edgeExists(t[0], t[2])))
+                        continue;
+                    if (!facesOutward(t) || !mMesh.canAdd(t)) continue;
+                    const double q = std::min(std::min(s1, s2), quality(t));
+                    if (q > score[at(i, j)]) {
+                        score[at(i, j)] = q;
+                        split[at(i, j)] = std::uint32_t(k);
+                    }
+                }
+            }
+        if (score[at(0, m - 1)] < 0.0) return -1.0;
+        std::vector<std::pair<std::size_t, std::size_t>> stack{{0, m - 1}};
+        while (!stack.empty()) {
+            const auto [i, j] = stack.back();
+            stack.pop_back();
+            if (j - i < 2) continue;
+            const std::size_t k = split[at(i, j)];
+            out.push_back({poly[i], poly[k], poly[j]});
+            stack.push_back({i, k});
+            stack.push_back({k, j});
+        }
+        std::sort(out.begin(), out.end());
+        return score[at(0, m - 1)];
+    }
+
+    /// The smallest angle of the best re-triangulation of interior vertex v's link (with v
+    /// removed) when it beats the smallest angle of v's fan, else -1. The mesh is unchanged.
+    double removalScore(std::uint32_t v)
+    {
+        const std::vector<std::uint32_t> poly = link(v);
+        if (poly.empty()) return -1.0;
+        const std::vector<std::uint32_t> inc = mMesh.incident(v);
+        std::vector<Tri> old;
+        double oldQ = kPi;
+        for (std::uint32_t id : inc) {
+            old.push_back(mMesh.triangles()[id]);
+            oldQ = std::min(oldQ, quality(old.back()));
+        }
+        for (std::uint32_t id : inc) mMesh.remove(id);
+        std::vector<Tri> fill;
+        const double q = bestFill(poly, fill);
+        for (const Tri& t : old) add(t);   // restored under new ids
+        return q > oldQ + kAngleEps ? q : -1.0;
+    }
+
+    /// Removes interior vertex v and fills its link, if the fill passes every rule; else the
+    /// mesh is left as it was. @a underTarget is updated by the change in the number of
+    /// triangles under @a target.
+    bool remove(std::uint32_t v, double target, std::size_t& underTarget)
+    {
+        const std::vector<std::uint32_t> poly = link(v);
+        if (poly.empty()) return false;
+        const std::vector<std::uint32_t> inc = mMesh.incident(v);
+        std::vector<Tri> old;
+        for (std::uint32_t id : inc) old.push_back(mMesh.triangles()[id]);
+        for (std::uint32_t id : inc) mMesh.remove(id);
+        std::vector<Tri> fill;
+        if (bestFill(poly, fill) >= 0.0 && addChecked(fill)) {
+            for (const Tri& t : old) underTarget -= quality(t) < target;
+            for (const Tri& t : fill) underTarget += quality(t) < target;
+            return true;
+        }
+        for (const Tri& t : old) add(t);
+        return false;
+    }
+
+    /// One pass of step b over the triangles under @a below, worst first; with @a budget, only
+    /// while more than maxFractionUnderTarget of the triangles are under @a target. Returns the
+    /// number of vertices removed.
+    std::size_t removalPass(double below, double target, bool budget)
+    {
+        std::size_t removed = 0;
+        std::size_t live = liveTriangles(), under = badTriangles(target).size();
+        const double allowed = mSettings.maxFractionUnderTarget;
+        const auto cap = std::size_t(mSettings.maxRemovedFraction * double(mP.size()));
+        for (const Tri& bad : badTriangles(below)) {
+            if (budget && double(under) <= allowed * double(live)) break;
+            if (mStats.removedVertices + removed >= cap) break;
+            const std::int64_t found = find(bad);
+            if (found < 0) continue;
+            const Tri t = mMesh.triangles()[std::size_t(found)];
+            std::array<std::pair<double, int>, 3> order;
+            for (int i = 0; i < 3; ++i) order[std::size_t(i)] = {-removalScore(t[i]), i};
+            std::sort(order.begin(), order.end());   // best fill first
+            for (const auto& o : order) {
+                if (o.first > 0.0) break;   // no fill beats the fan
+                if (remove(t[std::size_t(o.second)], target, under)) {
+                    ++removed;
+                    live -= 2;   // a fan of k triangles becomes a fill of k - 2
+                    break;
+                }
+            }
+        }
+        mStats.removedVertices += removed;
+        return removed;
+    }
+
+    const Particles& mP;
+    const std::vector<std::uint8_t>& mBorder;
+    MeshBuilder& mMesh;
+    const TriangulationSettings& mSettings;
+    TriangulationStats& mStats;
+    bool mGridBuilt = false;
+    double mCell = 0.0;
+    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> mGrid;   // cell -> triangle ids
+    std::vector<std::uint32_t> mLarge, mIds;
+};
+
 void validate(const Particles& P, const TriangulationSettings& s)
 {
     const std::size_t n = P.positions.size();
@@ -1043,6 +1508,14 @@ void validate(const Particles& P, const TriangulationSettings& s)
         badS("maxCircumradiusFactor must be > 0");
     if (s.maxHoleVertices < 3) badS("maxHoleVertices must be >= 3");
     if (s.grainSize < 1) badS("grainSize must be >= 1");
+    if (!(s.qualityTargetDeg >= 0.0 && s.qualityTargetDeg < 60.0))
+        badS("qualityTargetDeg must be in [0, 60)");
+    if (!(s.removeBelowDeg >= 0.0 && s.removeBelowDeg <= s.qualityTargetDeg))
+        badS("removeBelowDeg must be in [0, qualityTargetDeg]");
+    if (!(s.maxFractionUnderTarget >= 0.0 && s.maxFractionUnderTarget <= 1.0))
+        badS("maxFractionUnderTarget must be in [0, 1]");
+    if (!(s.maxRemovedFraction >= 0.0 && s.maxRemovedFraction <= 1.0))
+        badS("maxRemovedFraction must be in [0, 1]");
 }
 
 struct Candidate
@@ -1148,6 +1621,11 @@ TriangleMesh triangulateImpl(const Particles& P, const std::vector<std::uint8_t>
     t0 = std::chrono::steady_clock::now();
     HoleRepair(P, web, border, mesh, settings, stats).run();
     stats.secondsRepair = seconds(t0);
+
+    // Step 4: quality.
+    t0 = std::chrono::steady_clock::now();
+    QualityRepair(P, border, mesh, settings, stats).run();
+    stats.secondsQuality = seconds(t0);
 
     TriangleMesh result;
     result.vertices = P.positions;

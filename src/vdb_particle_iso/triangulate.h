@@ -22,7 +22,15 @@
 //     breaking the rules above (TriangulationStats::holesLeftOpen);
 //   - crossing triangles found by the final check are removed and their holes re-closed;
 //   - particles in no triangle are inserted where they project into the mesh, so that on a
-//     reasonable packing every particle is a vertex of the mesh (unreferencedVertices).
+//     reasonable packing every particle is a vertex of the mesh (unreferencedVertices), except
+//     those the quality repair takes out (removedVertices, see below);
+//   - triangle quality (issue 4: no smallest angle under 20 degrees, at most 2% under 30):
+//     edge flips raise the smallest angles where the packing allows it; where two particles are
+//     too close for any triangulation keeping both, one of them is left out of the mesh and its
+//     neighbourhood re-triangulated (TriangulationSettings::removeBelowDeg,
+//     maxFractionUnderTarget). Each change keeps every guarantee above (it is taken back
+//     otherwise), so a triangle stays under the thresholds only where no such change is
+//     possible. Vertices never move: every vertex is a particle's position.
 // Closed sheets therefore come out as closed, outward-wound 2-manifolds with the sheet's
 // topology, as long as the web connects each sheet and separates different sheets.
 // The output is identical (byte for byte) for any number of threads.
@@ -58,6 +66,24 @@ struct TriangulationSettings
     std::size_t maxHoleVertices = 200;
     /// Particles per TBB task in the parallel star construction. Must be >= 1.
     std::size_t grainSize = 512;
+    /// Quality repair (step 4 in triangulate.cpp): triangles whose smallest angle is below this
+    /// (degrees) get edge flips that raise the smaller of the two triangles' smallest angles.
+    /// 0 turns the quality repair off. Must be in [0, 60).
+    double qualityTargetDeg = 30.0;
+    /// A triangle still under this smallest angle (degrees) after flipping has one of its
+    /// vertices removed from the mesh (the particle stays in the vertex array, unreferenced)
+    /// when re-triangulating that vertex's link raises the smallest angle there. 0: never.
+    /// Must be in [0, qualityTargetDeg].
+    double removeBelowDeg = 20.0;
+    /// While more than this share of the triangles is under qualityTargetDeg after the steps
+    /// above, vertices of the worst of them are removed as well (same rule), worst first, until
+    /// the share is reached or nothing helps. 1 turns this off (as does removeBelowDeg = 0).
+    /// Must be in [0, 1].
+    double maxFractionUnderTarget = 0.018;
+    /// The quality repair removes at most this share of the particles (worst triangles first):
+    /// on a badly packed input it mends the worst places and keeps the rest of the detail.
+    /// Must be in [0, 1].
+    double maxRemovedFraction = 0.1;
 };
 
 struct TriangulationStats
@@ -74,11 +100,14 @@ struct TriangulationStats
     std::size_t domainBoundaryLoops = 0; ///< loops of onBoundary edges, and wide runs between
                                          ///< boundary particles: the border, kept open
     std::size_t intersectionsRemoved = 0;///< intersecting triangle pairs removed (and refilled)
-    std::size_t unreferencedVertices = 0;///< particles in no triangle
+    std::size_t flips = 0;               ///< edge flips of the quality repair
+    std::size_t removedVertices = 0;     ///< particles the quality repair took out of the mesh
+    std::size_t unreferencedVertices = 0;///< particles in no triangle (removedVertices included)
     std::size_t triangles = 0;
     double secondsStars = 0.0;           ///< parallel star construction
     double secondsMerge = 0.0;           ///< consensus and acceptance
     double secondsRepair = 0.0;          ///< hole repair
+    double secondsQuality = 0.0;         ///< quality repair (flips, vertex removal)
 };
 
 /// Triangulate the particles (see the contract above).

@@ -1,0 +1,234 @@
+// Tests for extract.h through the whole pipeline (field, seeds, particle system, triangulation)
+// on the analytic sample volumes of samples.h: the triangulation's output contract (issue 4)
+// must hold on what the particle system really produces, not only on the synthetic packings of
+// test_triangulate.cpp. Every point of the contract is asserted with mesh_analysis.h and
+// quality_report.h:
+//   - a closed isosurface gives a closed 2-manifold: no boundary edge, no non-manifold edge or
+//     vertex, no duplicate or degenerate triangle;
+//   - consistent outward winding (no misoriented edge; every component judged Outward by
+//     judgeMesh against the field's gradient; closed components have positive signed volume);
+//   - no two triangles intersect (findSelfIntersections);
+//   - the isosurface's topology (components, genus, boundary loops);
+//   - triangle quality: at least 98% of the triangles have a smallest angle >= 30 degrees and
+//     none is under 20 degrees;
+//   - vertices are the particles' positions and vertex normals are the field's outward gradient
+//     direction at the particle.
+// Sizes are small so that each test takes a few seconds in a Release build.
+#include "vdb_particle_iso/extract.h"
+#include "vdb_particle_iso/mesh_analysis.h"
+#include "vdb_particle_iso/quality_report.h"
+#include "vdb_particle_iso/samples.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <iostream>
+#include <map>
+
+using namespace vpi;
+using Vec3d = openvdb::math::Vec3d;
+
+namespace {
+
+struct Expected
+{
+    std::vector<int> genus;           // per component, any order
+    std::vector<std::size_t> loops;   // boundary loops per component, same order as genus
+};
+
+ExtractResult extract(openvdb::FloatGrid::Ptr grid, const std::string& name,
+                      std::optional<double> iso = std::nullopt)
+{
+    openvdb::initialize();
+    const Volume volume = makeVolume(grid, name);
+    ExtractSettings s;
+    s.isovalue = iso;
+    return extractIsosurface(volume, s);
+}
+
+/// Asserts every point of the contract on the pipeline's result; prints the numbers.
+void checkContract(const std::string& name, const ExtractResult& r, const Expected& e)
+{
+    const TriangleMesh& M = r.mesh;
+    const Particles& P = r.particles;
+    ASSERT_TRUE(r.meshed);
+    ASSERT_TRUE(r.field);
+    const Field& field = *r.field;
+
+    // Vertices are the particles; normals are the outward gradient direction at the particle.
+    ASSERT_EQ(M.vertices.size(), P.size());
+    ASSERT_EQ(M.normals.size(), P.size());
+    Field::Sampler sampler = field.sampler();
+    std::size_t badNormals = 0;
+    for (std::size_t i = 0; i < P.size(); ++i) {
+        ASSERT_EQ(M.vertices[i], P.positions[i]);
+        ASSERT_EQ(M.normals[i], P.normals[i]);
+        double F = 0.0;
+        Vec3d g;
+        if (!sampler.sample(P.positions[i], F, g) || !(g.length() > 0.0)) {
+            ++badNormals;
+            continue;
+        }
+        const Vec3d n = g * (field.outsideSign() / g.length());
+        if ((n - M.normals[i]).length() > 1e-3) ++badNormals;
+    }
+    EXPECT_EQ(badNormals, 0u);
+
+    const TopologyReport topo = analyzeTopology(M);
+    const TriangleQuality q = triangleQuality(M);
+    const auto pairs = findSelfIntersections(M, 100);
+    ReportSettings rs;
+    rs.coverage = false;
+    rs.intersections = false;
+    const QualityReport rep = judgeMesh(M, field, rs);
+    const TriangulationStats& st = r.triangulationStats;
+
+    std::cout << "[" << name << "] particles " << P.size() << " triangles " << M.triangles.size()
+              << " components " << topo.components.size() << " genus/loops";
+    for (const auto& c : topo.components) std::cout << " " << c.genus << "/" << c.boundaryLoops;
+    std::cout << " boundaryEdges " << topo.boundaryEdges << " nonManifoldE/V "
+              << topo.nonManifoldEdges << "/" << topo.nonManifoldVertices << " misoriented "
+              << topo.misorientedEdges << " unreferenced " << topo.unreferencedVertices
+              << " (removed " << st.removedVertices << ", flips " << st.flips << ") intersections "
+              << pairs.size() << " | minAngle " << q.minAngleDeg << " under20 "
+              << 100.0 * q.fractionUnder20 << "% under30 " << 100.0 * q.fractionUnder30 << "% |";
+    for (const auto& t : r.times) std::cout << " " << t.stage << " " << t.seconds << " s";
+    std::cout << "\n";
+
+    // Manifold, no duplicates or degenerate triangles, consistently wound.
+    EXPECT_EQ(topo.nonManifoldEdges, 0u);
+    EXPECT_EQ(topo.nonManifoldVertices, 0u);
+    EXPECT_EQ(topo.misorientedEdges, 0u);
+    EXPECT_EQ(topo.duplicateTriangles, 0u);
+    EXPECT_EQ(topo.degenerateTriangles, 0u);
+    // No intersections.
+    EXPECT_TRUE(pairs.empty()) << pairs.size() << " intersecting pairs";
+    // Particles left out of the mesh: only those the quality repair removed plus the few the
+    // triangulator could not place, and few of them.
+    EXPECT_EQ(topo.unreferencedVertices, st.unreferencedVertices);
+    EXPECT_LE(st.removedVertices, st.unreferencedVertices);
+    EXPECT_LE(double(topo.unreferencedVertices), 0.08 * double(P.size()));
+    // Quality.
+    EXPECT_GE(q.minAngleDeg, 20.0);
+    EXPECT_EQ(q.fractionUnder20, 0.0);
+    EXPECT_LE(q.fractionUnder30, 0.02);
+
+    // Topology and orientation per component.
+    ASSERT_EQ(topo.components.size(), e.genus.size());
+    ASSERT_EQ(rep.components.size(), topo.components.size());
+    std::vector<std::pair<int, std::size_t>> got, want;
+    for (std::size_t k = 0; k < topo.components.size(); ++k) {
+        const auto& c = topo.components[k];
+        got.emplace_back(c.genus, c.boundaryLoops);
+        EXPECT_TRUE(c.manifold);
+        EXPECT_EQ(rep.components[k].orientation, ComponentOrientation::Outward)
+            << "component " << k << " outward area " << rep.components[k].outwardAreaFraction;
+        if (c.boundaryLoops == 0) {
+            EXPECT_TRUE(c.closed);
+            EXPECT_GT(c.signedVolume, 0.0);   // outward
+        }
+    }
+    for (std::size_t k = 0; k < e.genus.size(); ++k) want.emplace_back(e.genus[k], e.loops[k]);
+    std::sort(got.begin(), got.end());
+    std::sort(want.begin(), want.end());
+    EXPECT_EQ(got, want);
+    const bool allClosed =
+        std::all_of(e.loops.begin(), e.loops.end(), [](std::size_t l) { return l == 0; });
+    if (allClosed) {
+        EXPECT_EQ(topo.boundaryEdges, 0u);
+        EXPECT_TRUE(topo.closedManifold());
+    }
+}
+
+/// Every vertex of a boundary edge lies within its repulsion radius of a face of @a box (world).
+void checkBoundaryOnFaces(const ExtractResult& r, const openvdb::BBoxd& box)
+{
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> edges;
+    for (const auto& t : r.mesh.triangles)
+        for (int i = 0; i < 3; ++i) {
+            const auto a = t[i], b = t[(i + 1) % 3];
+            ++edges[{std::min(a, b), std::max(a, b)}];
+        }
+    std::size_t boundary = 0, off = 0;
+    double worst = 0.0;   // largest distance to a face, in repulsion radii
+    for (const auto& [ed, count] : edges) {
+        if (count != 1) continue;
+        ++boundary;
+        for (std::uint32_t v : {ed.first, ed.second}) {
+            const Vec3d& x = r.particles.positions[v];
+            double d = std::numeric_limits<double>::infinity();
+            for (int k = 0; k < 3; ++k)
+                d = std::min({d, std::abs(x[k] - box.min()[k]), std::abs(box.max()[k] - x[k])});
+            worst = std::max(worst, d / r.particles.radius[v]);
+            if (d > r.particles.radius[v]) ++off;
+        }
+    }
+    EXPECT_GT(boundary, 0u);
+    EXPECT_EQ(off, 0u) << "boundary-edge vertices away from the volume's faces, worst at "
+                       << worst << " radii";
+}
+
+} // namespace
+
+TEST(ExtractContract, Torus)
+{
+    const ExtractResult r = extract(samples::torus(12.0, 5.0), "torus");
+    checkContract("torus", r, {{1}, {0}});
+}
+
+TEST(ExtractContract, HydrogenThreeComponentsRingOfGenus1)
+{
+    const ExtractResult r = extract(samples::hydrogen(), "hydrogen", samples::kHydrogenIso);
+    checkContract("hydrogen", r, {{1, 0, 0}, {0, 0, 0}});
+}
+
+TEST(ExtractContract, HyperboloidTwoOpenSheetsBorderOnTheFaces)
+{
+    const ExtractResult r = extract(samples::hyperboloid(), "hyperboloid", samples::kHyperboloidIso);
+    checkContract("hyperboloid", r, {{0, 0}, {1, 1}});
+    checkBoundaryOnFaces(r, r.field->worldBounds());
+}
+
+TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
+{
+    const ExtractResult r = extract(samples::twoSpheres(8.0, 0.6), "two_spheres");
+    checkContract("twoSpheres", r, {{0, 0}, {0, 0}});
+}
+
+TEST(ExtractContract, Genus2)
+{
+    const ExtractResult r = extract(samples::genus2(), "genus2");
+    checkContract("genus2", r, {{2}, {0}});
+}
+
+TEST(ExtractContract, ThinNeck)
+{
+    const ExtractResult r = extract(samples::thinNeck(2.5), "thin_neck");
+    checkContract("thinNeck", r, {{0}, {0}});
+}
+
+TEST(ExtractContract, MeshByteIdenticalForOneAndTwoThreads)
+{
+    std::vector<std::array<std::uint32_t, 3>> one, two;
+    TriangulationStats s1, s2;
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        const ExtractResult r = extract(samples::torus(12.0, 5.0), "torus");
+        one = r.mesh.triangles;
+        s1 = r.triangulationStats;
+    }
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+        const ExtractResult r = extract(samples::torus(12.0, 5.0), "torus");
+        two = r.mesh.triangles;
+        s2 = r.triangulationStats;
+    }
+    ASSERT_FALSE(one.empty());
+    ASSERT_EQ(one.size(), two.size());
+    EXPECT_EQ(0, std::memcmp(one.data(), two.data(), one.size() * sizeof(one[0])));
+    EXPECT_EQ(s1.flips, s2.flips);
+    EXPECT_EQ(s1.removedVertices, s2.removedVertices);
+}
