@@ -43,3 +43,13 @@ target_compile_definitions(test_cli PRIVATE VPI_CLI_PATH="$<TARGET_FILE:vdb_part
 add_dependencies(test_cli vdb_particle_iso)
 vpi_set_warnings(test_cli)
 gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The peers of vdb_iso_compare (tools/compare), only when CGAL was found for the tool.
+if(TARGET vpi_compare)
+  add_executable(test_peers test_peers.cpp)
+  target_link_libraries(test_peers PRIVATE vpi_compare GTest::gtest_main)
+  target_compile_definitions(test_peers PRIVATE VPI_ISO_COMPARE_PATH="$<TARGET_FILE:vdb_iso_compare>")
+  add_dependencies(test_peers vdb_iso_compare)
+  vpi_set_warnings(test_peers)
+  gtest_discover_tests(test_peers DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()

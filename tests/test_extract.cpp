@@ -58,14 +58,21 @@ void checkContract(const std::string& name, const ExtractResult& r, const Expect
     ASSERT_TRUE(r.field);
     const Field& field = *r.field;
 
-    // Vertices are the particles; normals are the outward gradient direction at the particle.
-    ASSERT_EQ(M.vertices.size(), P.size());
-    ASSERT_EQ(M.normals.size(), P.size());
+    // Vertices are the particles (those in some triangle, in particle order); normals are the
+    // outward gradient direction at the particle.
+    ASSERT_EQ(M.vertices.size(), r.particleOfVertex.size());
+    ASSERT_EQ(M.normals.size(), M.vertices.size());
+    ASSERT_EQ(P.size() - M.vertices.size(), r.triangulationStats.unreferencedVertices);
     Field::Sampler sampler = field.sampler();
     std::size_t badNormals = 0;
-    for (std::size_t i = 0; i < P.size(); ++i) {
-        ASSERT_EQ(M.vertices[i], P.positions[i]);
-        ASSERT_EQ(M.normals[i], P.normals[i]);
+    for (std::size_t k = 0; k < M.vertices.size(); ++k) {
+        const std::size_t i = r.particleOfVertex[k];
+        ASSERT_LT(i, P.size());
+        if (k > 0) {
+            ASSERT_GT(i, r.particleOfVertex[k - 1]);
+        }
+        ASSERT_EQ(M.vertices[k], P.positions[i]);
+        ASSERT_EQ(M.normals[k], P.normals[i]);
         double F = 0.0;
         Vec3d g;
         if (!sampler.sample(P.positions[i], F, g) || !(g.length() > 0.0)) {
@@ -73,7 +80,7 @@ void checkContract(const std::string& name, const ExtractResult& r, const Expect
             continue;
         }
         const Vec3d n = g * (field.outsideSign() / g.length());
-        if ((n - M.normals[i]).length() > 1e-3) ++badNormals;
+        if ((n - M.normals[k]).length() > 1e-3) ++badNormals;
     }
     EXPECT_EQ(badNormals, 0u);
 
@@ -108,9 +115,10 @@ void checkContract(const std::string& name, const ExtractResult& r, const Expect
     EXPECT_TRUE(pairs.empty()) << pairs.size() << " intersecting pairs";
     // Particles left out of the mesh: only those the quality repair removed plus the few the
     // triangulator could not place, and few of them.
-    EXPECT_EQ(topo.unreferencedVertices, st.unreferencedVertices);
+    // The mesh itself has no isolated vertex.
+    EXPECT_EQ(topo.unreferencedVertices, 0u);
     EXPECT_LE(st.removedVertices, st.unreferencedVertices);
-    EXPECT_LE(double(topo.unreferencedVertices), 0.08 * double(P.size()));
+    EXPECT_LE(double(st.unreferencedVertices), 0.08 * double(P.size()));
     // Quality.
     EXPECT_GE(q.minAngleDeg, 20.0);
     EXPECT_EQ(q.fractionUnder20, 0.0);
@@ -158,12 +166,13 @@ void checkBoundaryOnFaces(const ExtractResult& r, const openvdb::BBoxd& box)
         if (count != 1) continue;
         ++boundary;
         for (std::uint32_t v : {ed.first, ed.second}) {
-            const Vec3d& x = r.particles.positions[v];
+            const std::uint32_t p = r.particleOfVertex[v];
+            const Vec3d& x = r.particles.positions[p];
             double d = std::numeric_limits<double>::infinity();
             for (int k = 0; k < 3; ++k)
                 d = std::min({d, std::abs(x[k] - box.min()[k]), std::abs(box.max()[k] - x[k])});
-            worst = std::max(worst, d / r.particles.radius[v]);
-            if (d > r.particles.radius[v]) ++off;
+            worst = std::max(worst, d / r.particles.radius[p]);
+            if (d > r.particles.radius[p]) ++off;
         }
     }
     EXPECT_GT(boundary, 0u);

@@ -9,3 +9,23 @@ vpi_set_warnings(vdb_particle_iso)
 add_executable(vdb_mesh_report vdb_mesh_report.cpp)
 target_link_libraries(vdb_mesh_report PRIVATE vdb_particle_iso::core CLI11::CLI11)
 vpi_set_warnings(vdb_mesh_report)
+# vdb_iso_compare: ours against OpenVDB volumeToMesh and marching cubes + CGAL quadric decimation
+# at the same vertex count (issue 5). Optional: CGAL (libcgal-dev) is a dependency of this tool
+# only, never of the core library.
+find_package(CGAL QUIET)
+find_package(Eigen3 3.1.0 QUIET)   # libeigen3-dev: CGAL's Garland-Heckbert policies need it
+if(CGAL_FOUND AND Eigen3_FOUND)
+  include(CGAL_Eigen3_support)
+  add_library(vpi_compare STATIC compare/peers.cpp compare/decimate.cpp compare/comparison.cpp compare/table.cpp)
+  target_include_directories(vpi_compare PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(vpi_compare PUBLIC vdb_particle_iso::core nlohmann_json::nlohmann_json PRIVATE CGAL::CGAL CGAL::Eigen3_support)
+  vpi_set_warnings(vpi_compare)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")   # Eigen's own headers trip -Wmaybe-uninitialized
+    set_source_files_properties(compare/decimate.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+  endif()
+  add_executable(vdb_iso_compare vdb_iso_compare.cpp)
+  target_link_libraries(vdb_iso_compare PRIVATE vpi_compare CLI11::CLI11)
+  vpi_set_warnings(vdb_iso_compare)
+else()
+  message(STATUS "CGAL or Eigen not found (Debian packages libcgal-dev, libeigen3-dev): vdb_iso_compare and test_peers are not built")
+endif()

@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libbenchmark-dev                                              # tests, benchmarks
   libpng-dev                                                                 # --preview pictures
   libopenvdb-tools                                                           # vdb_print, vdb_tool (peers)
-  libcgal-demo                                                               # the real model (CGAL data: Stanford bunny)
+  libcgal-demo libcgal-dev libeigen3-dev                                     # the real model (CGAL data: Stanford bunny); CGAL for vdb_iso_compare
 )
 
 missing=()

@@ -121,7 +121,9 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
     j["triangulation"] = {{"holes_filled", ts.holesFilled},
                           {"holes_left_open", ts.holesLeftOpen},
                           {"intersections_removed", ts.intersectionsRemoved},
-                          {"unreferenced_vertices", ts.unreferencedVertices}};
+                          {"flips", ts.flips},
+                          {"removed_vertices", ts.removedVertices},
+                          {"particles_not_in_mesh", ts.unreferencedVertices}};
     nlohmann::json times = nlohmann::json::array();
     times.push_back({{"stage", "load"}, {"seconds", loadSeconds}});
     for (const auto& t : r.times) times.push_back({{"stage", t.stage}, {"seconds", t.seconds}});

@@ -106,6 +106,7 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
                                       settings.triangulation, budget, progress);
         result.particles = std::move(b.particles);
         result.mesh = std::move(b.mesh);
+        result.particleOfVertex = std::move(b.particleOfVertex);
         result.triangulationStats = b.triangulationStats;
         result.budget = std::move(b.budget);
         result.particleStats = system.stats();
@@ -119,6 +120,7 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
             StageClock clock(result.times, "triangulation", progress);
             result.mesh = triangulate(result.particles, *field, settings.triangulation,
                                       &result.triangulationStats);
+            result.particleOfVertex = dropUnreferencedVertices(result.mesh);
         }
         BudgetRound round;
         round.scale = settings.particles.scale;

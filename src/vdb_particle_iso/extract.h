@@ -52,7 +52,11 @@ struct ExtractResult
     std::shared_ptr<const Field> field;   ///< the field the particles live on (for reports)
     std::size_t seedCount = 0;
     Particles particles;
-    TriangleMesh mesh;          ///< empty when meshing was not run
+    /// Empty when meshing was not run. Only the particles that are vertices of some triangle:
+    /// vertex k is particle particleOfVertex[k] (the triangulator may leave a few out, see
+    /// TriangulationStats::unreferencedVertices); --points writes all particles.
+    TriangleMesh mesh;
+    std::vector<std::uint32_t> particleOfVertex;
     bool meshed = false;
     ParticleStats particleStats;
     TriangulationStats triangulationStats;

@@ -75,6 +75,7 @@ BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field
         out.particles = system.particles();
         out.triangulationStats = TriangulationStats{};
         out.mesh = triangulate(out.particles, field, triangulation, &out.triangulationStats);
+        out.particleOfVertex = dropUnreferencedVertices(out.mesh);
         BudgetRound r;
         r.scale = scale;
         r.vertices = out.mesh.vertices.size();

@@ -39,7 +39,7 @@ struct VertexBudget
 struct BudgetRound
 {
     double scale = 0.0;
-    std::size_t vertices = 0;    ///< the mesh's vertex count
+    std::size_t vertices = 0;    ///< the mesh's vertex count (vertices of some triangle)
     int iterations = 0;          ///< particle-system iterations of this round
     std::string stopReason;      ///< of this round's particle run
     double seconds = 0.0;        ///< particles + triangulation of this round
@@ -65,7 +65,9 @@ double nextScale(const std::vector<BudgetRound>& rounds, const VertexBudget& bud
 struct BudgetResult
 {
     Particles particles;
+    /// Without unreferenced vertices: vertex k is particle particleOfVertex[k].
     TriangleMesh mesh;
+    std::vector<std::uint32_t> particleOfVertex;
     TriangulationStats triangulationStats;   ///< of the last round
     BudgetStats budget;
 };
