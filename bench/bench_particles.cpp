@@ -1,7 +1,8 @@
 // Particle system speed (paper, sections 3-5): particle-steps per second (one particle advanced
 // by one accepted Cash-Karp step, with its web update, forces and curvature estimate) and the
-// time to equilibrium, on the torus sample and on a ~200-voxel level set of the real model (the
-// Stanford Bunny from libcgal-demo; a 200-voxel sphere when the model is not installed).
+// time to equilibrium, on the sphere and torus samples and on a ~200-voxel level set of the real
+// model (the Stanford Bunny from libcgal-demo; a 200-voxel sphere when the model is not
+// installed).
 //
 //   bench_particles --benchmark_counters_tabular=true
 #include "vdb_particle_iso/particle_system.h"
@@ -43,6 +44,7 @@ void runOn(benchmark::State& state, const Input& in)
     state.counters["particle_steps_per_s"] = double(steps) / seconds;
     state.counters["seconds_to_equilibrium"] = stats.secondsTotal;
     state.counters["iterations"] = stats.iterations;
+    state.counters["rejected_steps"] = double(stats.rejectedSteps);
     state.counters["seeds"] = double(stats.initialCount);
     state.counters["particles"] = double(stats.finalCount);
     state.counters["equilibrium"] = stats.stopReason == "equilibrium" ? 1 : 0;
@@ -51,6 +53,13 @@ void runOn(benchmark::State& state, const Input& in)
     state.counters["s_motion"] = stats.secondsMotion;
     state.counters["s_population"] = stats.secondsPopulation;
 }
+
+void BM_Sphere(benchmark::State& state)
+{
+    static const Input in = prepare(vpi::samples::sphere());   // = samples/sphere.vdb
+    runOn(state, in);
+}
+BENCHMARK(BM_Sphere)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 void BM_Torus(benchmark::State& state)
 {

@@ -8,7 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
+#include <vector>
 
 namespace {
 
@@ -125,6 +127,109 @@ TEST(Field, SphereGradientIsTheUnitRadialDirection)
     double F;
     EXPECT_TRUE(s.value(Vec3d(500, 0, 0), F));
     EXPECT_GT(F, 0.0);
+}
+
+/// The sampler's contract without its cache: trilinear interpolation read corner by corner
+/// through fresh accessors, as the sampler did before it cached cells and leaves.
+bool referenceSample(const vpi::Field& field, const Vec3d& xyz, double& F, Vec3d& grad)
+{
+    auto values = field.grid().getConstAccessor();
+    auto grads = field.gradientGrid().getConstAccessor();
+    const Vec3d p = field.transform().worldToIndex(xyz);
+    const openvdb::Coord i0(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2])));
+    const double t[3] = {p[0] - i0[0], p[1] - i0[1], p[2] - i0[2]};
+    double value = 0.0;
+    Vec3d g(0.0);
+    for (int corner = 0; corner < 8; ++corner) {
+        const int dx = corner & 1, dy = (corner >> 1) & 1, dz = (corner >> 2) & 1;
+        const double w = (dx ? t[0] : 1.0 - t[0]) * (dy ? t[1] : 1.0 - t[1]) * (dz ? t[2] : 1.0 - t[2]);
+        if (w == 0.0) continue;
+        const openvdb::Coord c = i0.offsetBy(dx, dy, dz);
+        float v;
+        if (!values.probeValue(c, v) && !field.levelSet()) return false;
+        value += w * v;
+        g += w * Vec3d(grads.getValue(c));
+    }
+    F = value - field.isovalue();
+    grad = g;
+    return true;
+}
+
+/// Positions that revisit cells and leaves the way particles do: a random walk with steps from
+/// a hundredth of a voxel to several voxels, so that consecutive queries fall in the same cell,
+/// a neighbouring cell, across an 8^3 leaf face, or far away.
+std::vector<Vec3d> walk(const Vec3d& start, double voxel, int n, unsigned seed, double reach = 30.0)
+{
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> nd;
+    std::uniform_int_distribution<int> scale(0, 3);
+    const double steps[4] = {0.01, 0.3, 1.5, 6.0};
+    std::vector<Vec3d> out;
+    Vec3d p = start;
+    for (int k = 0; k < n; ++k) {
+        out.push_back(p);
+        const double h = steps[scale(rng)] * voxel;
+        p += Vec3d(nd(rng), nd(rng), nd(rng)) * h;
+        if ((p - start).length() > reach * voxel) p = start;
+    }
+    // Exact sample positions and leaf faces (weightless corners, cells straddling leaves).
+    for (int k = -9; k <= 9; ++k) out.push_back(start + Vec3d(k, 0.5 * k, 7.0) * voxel);
+    return out;
+}
+
+void expectSameAsReference(const vpi::Field& field, const std::vector<Vec3d>& points)
+{
+    auto s = field.sampler();
+    int inside = 0;
+    for (const Vec3d& x : points) {
+        double F = 0.0, Fr = 0.0, Fv = 0.0;
+        Vec3d g(0.0), gr(0.0);
+        const bool ok = s.sample(x, F, g);
+        ASSERT_EQ(ok, referenceSample(field, x, Fr, gr)) << x;
+        // Mixing value-only queries in must not disturb the cached gradients.
+        ASSERT_EQ(s.value(x + Vec3d(0.25 * field.voxelLength()), Fv),
+                  s.inDomain(x + Vec3d(0.25 * field.voxelLength())));
+        if (!ok) continue;
+        ++inside;
+        // Bit for bit: the cache changes where the numbers come from, not the arithmetic.
+        EXPECT_EQ(F, Fr) << x;
+        EXPECT_EQ(g, gr) << x;
+        double F2;
+        ASSERT_TRUE(s.value(x, F2));
+        EXPECT_EQ(F2, Fr) << x;
+    }
+    EXPECT_GT(inside, int(points.size()) / 5);   // the comparison is not vacuous
+}
+
+TEST(Field, CachedSamplerEqualsUncachedEvaluation)
+{
+    // A level set (leaves of the narrow band, tiles and background beyond it) under a scale +
+    // translate map.
+    auto ls = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(6.f, openvdb::Vec3f(0.3f, -0.2f, 0.1f), 0.25f, 3.f);
+    ls->transform().postTranslate(Vec3d(0.05, -0.1, 0.2));
+    const vpi::Field lsField(vpi::makeVolume(ls, "sphere"), 0.0);
+    expectSameAsReference(lsField, walk(Vec3d(6.0, 0.0, 0.0), 0.25, 4000, 11));
+
+    // A fog volume spanning several leaves, with holes (inactive voxels) and an active tile,
+    // under each kind of map (generic affine included).
+    for (const auto& xform : transforms()) {
+        auto fog = openvdb::FloatGrid::create(0.f);
+        fog->setTransform(xform);
+        fog->setGridClass(openvdb::GRID_FOG_VOLUME);
+        auto acc = fog->getAccessor();
+        std::mt19937 rng(5);
+        std::uniform_real_distribution<float> u(0.f, 1.f);
+        for (int i = -10; i < 14; ++i)
+            for (int j = -10; j < 14; ++j)
+                for (int k = -10; k < 14; ++k)
+                    if (u(rng) > 0.03f) acc.setValueOn(openvdb::Coord(i, j, k), u(rng));
+        fog->tree().addTile(1, openvdb::Coord(16, 0, 0), 0.75f, true);   // 8^3 active tile
+        const vpi::Field fogField(vpi::makeVolume(fog, "fog"), 0.5);
+        expectSameAsReference(fogField, walk(xform->indexToWorld(Vec3d(7.5, 2.0, 3.0)),
+                                             xform->voxelSize()[0], 4000, 13, 12.0));
+        expectSameAsReference(fogField, walk(xform->indexToWorld(Vec3d(17.0, 3.0, 4.0)),
+                                             xform->voxelSize()[0], 1000, 17, 5.0));
+    }
 }
 
 TEST(Field, RefusesNonFiniteIsovalue)

@@ -102,4 +102,56 @@ TEST(Integrator, BoundaryComponentsAreZeroed)
     EXPECT_GT(req.position[1], 0.01);    // while the tangential push still slides it along
 }
 
+void expectSameStep(const vpi::StepResult& a, const vpi::StepResult& b)
+{
+    EXPECT_EQ(a.position, b.position);
+    EXPECT_EQ(a.F, b.F);
+    EXPECT_EQ(a.gradient, b.gradient);
+    EXPECT_EQ(a.stepUsed, b.stepUsed);
+    EXPECT_EQ(a.nextStep, b.nextStep);
+    EXPECT_EQ(a.speed, b.speed);
+    EXPECT_EQ(a.rejected, b.rejected);
+    EXPECT_EQ(a.accepted, b.accepted);
+    EXPECT_EQ(a.onBoundary, b.onBoundary);
+    EXPECT_EQ(a.valid, b.valid);
+}
+
+TEST(Integrator, KnownStartSampleGivesTheSameStep)
+{
+    // On a level set and on a fog volume's boundary, with rejected trials (a large first step
+    // and a tight tolerance): passing F and grad F at the start changes nothing.
+    vpi::initialize();
+    const vpi::Volume sphere = vpi::makeVolume(vpi::samples::sphere(10.0), "sphere");
+    const vpi::Volume fog = vpi::makeVolume(vpi::samples::hyperboloid(), "hyperboloid");
+    const vpi::Field fields[2] = {vpi::Field(sphere, 0.0), vpi::Field(fog, vpi::samples::kHyperboloidIso)};
+    const Vec3d starts[2] = {Vec3d(10.4, 1.0, -0.5),
+                             Vec3d(0.99, 0.0, std::sqrt(0.99 * 0.99 + vpi::samples::kHyperboloidIso))};
+    const Vec3d forces[2] = {Vec3d(0.0, 3.0, 1.0), Vec3d(1.0, 0.2, 0.0)};
+    for (int f = 0; f < 2; ++f) {
+        auto plain = fields[f].sampler();
+        auto known = fields[f].sampler();
+        vpi::StepRequest req;
+        req.position = starts[f];
+        req.force = forces[f];
+        req.phi = 1.0;
+        req.step = 1.0;
+        req.tolerance = f == 0 ? 1e-5 : 1e-9;   // world units: the fog volume spans [-1,1]^3
+        req.maxDisplacement = 0.5;
+        int rejected = 0;
+        for (int k = 0; k < 12; ++k) {
+            const vpi::StepResult a = vpi::cashKarpStep(plain, req);
+            vpi::StepRequest reqKnown = req;
+            reqKnown.startKnown = true;
+            ASSERT_TRUE(known.sample(req.position, reqKnown.startF, reqKnown.startGradient));
+            const vpi::StepResult b = vpi::cashKarpStep(known, reqKnown);
+            expectSameStep(a, b);
+            ASSERT_TRUE(a.valid);
+            rejected += a.rejected;
+            req.position = a.position;
+            req.step = a.nextStep;
+        }
+        EXPECT_GT(rejected, 0) << "field " << f << ": no trial was rejected, the test is too easy";
+    }
+}
+
 } // namespace

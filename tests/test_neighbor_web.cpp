@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <random>
 #include <vector>
 
 namespace {
@@ -101,6 +102,85 @@ TEST(NeighborWeb, UpdateFindsParticlesThatCameIntoRange)
     std::uint32_t list2[vpi::kMaxNeighbors];
     const int n2 = vpi::updateNeighbors(9, in, web2, bins, scratch, list2);
     EXPECT_EQ(n2, std::max(4, std::min(n, vpi::kKeepNeighbors)));
+}
+
+/// The web update by its definition (neighbor_web.h): every old neighbor on the same sheet and
+/// every neighbors' neighbor in range and on the same sheet, sorted by (distance, id) with
+/// duplicates merged; kept when in range, or when old and among the first kKeepNeighbors.
+std::vector<std::uint32_t> referenceUpdate(std::uint32_t i, const vpi::WebInput& in,
+                                           const vpi::NeighborWeb& old)
+{
+    struct C { double d2; std::uint32_t id; bool old; };
+    std::vector<C> c;
+    auto d2 = [&](std::uint32_t j) { return (in.positions[i] - in.positions[j]).lengthSqr(); };
+    auto same = [&](std::uint32_t j) { return in.normals[i].dot(in.normals[j]) > 0.0; };
+    for (int a = 0; a < old.count[i]; ++a) {
+        const std::uint32_t j = old.list(i)[a];
+        if (j != i && same(j)) c.push_back({d2(j), j, true});
+        for (int b = 0; b < old.count[j]; ++b) {
+            const std::uint32_t k = old.list(j)[b];
+            if (k != i && vpi::inWebRange(in, i, k, d2(k)) && same(k)) c.push_back({d2(k), k, false});
+        }
+    }
+    std::sort(c.begin(), c.end(), [](const C& a, const C& b) {
+        return a.d2 < b.d2 || (a.d2 == b.d2 && a.id < b.id);
+    });
+    std::vector<std::uint32_t> out;
+    for (std::size_t k = 0; k < c.size() && out.size() < std::size_t(vpi::kMaxNeighbors);) {
+        const std::uint32_t j = c[k].id;
+        const double dj = c[k].d2;
+        bool wasOld = false;
+        for (; k < c.size() && c[k].id == j; ++k) wasOld = wasOld || c[k].old;
+        if (vpi::inWebRange(in, i, j, dj) || (wasOld && out.size() < std::size_t(vpi::kKeepNeighbors)))
+            out.push_back(j);
+    }
+    return out;
+}
+
+TEST(NeighborWeb, UpdateEqualsItsDefinitionOnACrowdedWeb)
+{
+    // A crowded cloud with both normal orientations, varied radii, old lists that share most
+    // members (each id reaches the update many times) and are sometimes full.
+    std::mt19937 rng(21);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const int count = 400;
+    std::vector<Vec3d> pos, nrm;
+    std::vector<double> sigma;
+    for (int k = 0; k < count; ++k) {
+        pos.emplace_back(4.0 * u(rng), 4.0 * u(rng), 0.5 * u(rng));
+        nrm.emplace_back(0.3 * u(rng), 0.3 * u(rng), u(rng) < 0.8 ? 1.0 : -1.0);
+        sigma.push_back(0.2 + 0.3 * u(rng));
+    }
+    vpi::NeighborWeb old;
+    old.resize(count);
+    std::uniform_int_distribution<int> any(0, count - 1), len(vpi::kSearchBelow, vpi::kMaxNeighbors);
+    for (int k = 0; k < count; ++k) {
+        const int n = len(rng);
+        std::vector<std::uint32_t> l;
+        while (int(l.size()) < n) {
+            // Mostly near particles (a web), some far ones (stale members out of range).
+            std::uint32_t j = std::uint32_t(any(rng));
+            for (int t = 0; t < 20 && (pos[j] - pos[k]).length() > 0.8 && u(rng) < 0.9; ++t)
+                j = std::uint32_t(any(rng));
+            if (j != std::uint32_t(k) && std::find(l.begin(), l.end(), j) == l.end()) l.push_back(j);
+        }
+        std::copy(l.begin(), l.end(), old.list(k));
+        old.count[k] = std::uint8_t(n);
+    }
+    vpi::Bins bins;
+    bins.build(pos, 2.0);
+    const vpi::WebInput in{pos.data(), nrm.data(), sigma.data(), 0.5, 2.0, 0.0};
+    vpi::WebScratch scratch;
+    scratch.stamp = ~0u - 150;   // the seen table's stamp wraps around during the loop
+    int full = 0;
+    for (std::uint32_t i = 0; i < std::uint32_t(count); ++i) {
+        std::uint32_t list[vpi::kMaxNeighbors];
+        const int n = vpi::updateNeighbors(i, in, old, bins, scratch, list);
+        const std::vector<std::uint32_t> want = referenceUpdate(i, in, old);
+        ASSERT_EQ(std::vector<std::uint32_t>(list, list + n), want) << "particle " << i;
+        full += n == vpi::kMaxNeighbors;
+    }
+    EXPECT_GT(full, 0) << "no list was truncated: the test is too sparse";
 }
 
 } // namespace

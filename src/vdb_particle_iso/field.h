@@ -43,7 +43,12 @@ public:
     /// World-space bounding box of the domain's samples (for a level set: its active voxels).
     openvdb::BBoxd worldBounds() const;
 
-    /// Thread-local evaluator: holds its own accessors, so make one per thread or task.
+    /// Thread-local evaluator: holds its own accessors and a cache, so make one per thread or
+    /// task. It keeps the eight corner samples (values, active states and gradients) of the last
+    /// cell it read, and the last leaf nodes it read them from: a re-evaluation in the same cell
+    /// costs only the trilinear weights. The cache changes no result: a sample is the same
+    /// arithmetic on the same values, bit for bit, whatever was sampled before. The grids must
+    /// not be modified while a sampler exists (they cannot be through a const Field).
     class Sampler
     {
     public:
@@ -62,10 +67,42 @@ public:
     private:
         template<bool WithGradient>
         bool eval(const Vec3d& xyz, double* F, Vec3d* gradient);
+        /// Index-space position of @a xyz (the grid's map, inlined for the scale+translate maps).
+        Vec3d toIndex(const Vec3d& xyz) const;
+        /// Fill the corner cache for the cell with lower corner @a c (values and active states;
+        /// gradients too when @a withGradient).
+        void loadCell(const openvdb::Coord& c, bool withGradient);
+
+        /// What the sampler knows of one 8^3 block of the grids: the leaf's buffer and mask, or
+        /// the tile (or background) value and state that covers the whole block.
+        struct Block
+        {
+            openvdb::Coord origin{0};
+            bool valid = false, gradients = false;
+            const float* values = nullptr;                          // null: a tile
+            const openvdb::util::NodeMask<3>* mask = nullptr;
+            float tileValue = 0.f;
+            bool tileOn = false;
+            const openvdb::Vec3s* grads = nullptr;                  // null: a tile
+            openvdb::Vec3s tileGrad{0.f};
+        };
+        /// The block of @a origin (a multiple of 8), from a small direct-mapped cache.
+        const Block& block(const openvdb::Coord& origin, bool withGradient);
 
         const Field* mField;
         openvdb::FloatGrid::ConstAccessor mValues;
         openvdb::Vec3SGrid::ConstAccessor mGradients;
+        // Index map: 0 generic (virtual call), 1 p = xyz * invScale, 2 p = (xyz - t) * invScale.
+        int mMapKind = 0;
+        Vec3d mInvScale{1.0}, mTranslation{0.0};
+        // The last cell: lower corner, what is loaded (0 nothing, 1 values, 2 values+gradients).
+        openvdb::Coord mCell{0};
+        int mLoaded = 0;
+        unsigned mActive = 0;                 // bit k: corner k is an active voxel
+        float mV[8];
+        openvdb::Vec3s mG[8];
+        static constexpr int kBlocks = 16;    // the 2x2x2 blocks around a cell map to distinct slots
+        Block mBlocks[kBlocks];
     };
 
     Sampler sampler() const { return Sampler(*this); }

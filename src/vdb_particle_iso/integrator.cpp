@@ -40,9 +40,15 @@ struct Evaluator
         double F;
         Vec3d g;
         if (!sampler.sample(x, F, g)) return false;
+        velocity(x, F, g, h, v);
+        return true;
+    }
+
+    /// Velocity at x from F and grad F there.
+    void velocity(const Vec3d& x, double F, const Vec3d& g, double h, Vec3d& v)
+    {
         v = surfaceVelocity(req.force, F, g, req.phi);
         if (fog) clampToDomain(x, h, v);
-        return true;
     }
 
     /// Zero the index-space components of v that would leave the domain within h.
@@ -74,10 +80,18 @@ StepResult cashKarpStep(Field::Sampler& sampler, const StepRequest& req)
     Evaluator eval{sampler, req, !sampler.field().levelSet()};
     const Vec3d p = req.position;
     double h = std::min(req.step, req.stepLimit);
+    // F and grad F at the start: the same for every trial.
+    double F0 = req.startF;
+    Vec3d g0 = req.startGradient;
+    bool startSampled = req.startKnown;
     for (int attempt = 0; attempt < req.maxTries; ++attempt, ++out.rejected) {
         eval.zeroed = false;
         Vec3d k1, k2, k3, k4, k5, k6;
-        if (!eval(p, h, k1)) { out.valid = false; out.nextStep = h; return out; }
+        if (!startSampled) {
+            if (!sampler.sample(p, F0, g0)) { out.valid = false; out.nextStep = h; return out; }
+            startSampled = true;
+        }
+        eval.velocity(p, F0, g0, h, k1);
         if (!eval(p + h * (a21 * k1), h, k2) ||
             !eval(p + h * (a31 * k1 + a32 * k2), h, k3) ||
             !eval(p + h * (a41 * k1 + a42 * k2 + a43 * k3), h, k4) ||
@@ -119,7 +133,8 @@ StepResult cashKarpStep(Field::Sampler& sampler, const StepRequest& req)
     // No step accepted: stay, sample the current position, try smaller next time.
     double F = 0.0;
     Vec3d g(0.0);
-    if (!sampler.sample(p, F, g)) out.valid = false;
+    if (startSampled) { F = F0; g = g0; }
+    else if (!sampler.sample(p, F, g)) out.valid = false;
     out.F = F;
     out.gradient = g;
     out.nextStep = h;

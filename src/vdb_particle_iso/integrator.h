@@ -7,7 +7,8 @@
 // Runge-Kutta 4(5) pair (Numerical Recipes 16.2, the paper's reference [5]) with the particle's
 // own step size: rejected when the 4th/5th order difference exceeds the tolerance, when a stage
 // leaves the domain, or when it would move the particle more than maxDisplacement; the next
-// step size follows the usual 0.9 (tol/err)^(1/5) rule, at most stepLimit.
+// step size follows the usual 0.9 (tol/err)^(1/5) rule, at most stepLimit. The field is sampled
+// at the start position once per call (not once per trial): F and F_x there do not depend on h.
 //
 // Boundary (fog volumes, whose domain ends at the data's edge): before a stage position is
 // used, every index-space component of the velocity that would carry the particle out of the
@@ -34,6 +35,12 @@ struct StepRequest
     double tolerance = 1e-3;        ///< world units
     double maxDisplacement = 1.0;   ///< world units
     int maxTries = 12;
+    /// Optional: F and grad F at @a position exactly as a successful Field::Sampler::sample
+    /// returns them there (e.g. kept from the particle's previous step). When set, the step
+    /// does not sample the start position again; the result is the same either way.
+    bool startKnown = false;
+    double startF = 0.0;
+    openvdb::Vec3d startGradient{0.0};
 };
 
 struct StepResult

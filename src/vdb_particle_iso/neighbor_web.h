@@ -91,6 +91,11 @@ struct WebScratch
     struct Candidate { double d2; std::uint32_t id; bool old; };
     std::vector<Candidate> candidates;
     std::vector<std::uint32_t> binHits;
+    /// Particles already seen in this update (open addressing, entries valid for one stamp):
+    /// a neighbor shared by several old neighbors is tested and sorted once.
+    struct Seen { std::uint32_t stamp; std::uint32_t id; std::int32_t candidate; };
+    std::vector<Seen> seen;
+    std::uint32_t stamp = 0;
 };
 
 /// Read-only view of the particles the web needs.

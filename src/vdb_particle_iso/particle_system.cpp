@@ -255,6 +255,10 @@ void System::motion()
         req.stepLimit = stepLimit;
         req.tolerance = mS.tolerance * vox;
         req.maxDisplacement = mS.maxMove * s1;
+        // st.F / st.grad always hold the sample at st.pos: the step need not sample it again.
+        req.startKnown = true;
+        req.startF = st.F[i];
+        req.startGradient = st.grad[i];
         const StepResult res = cashKarpStep(sampler, req);
         if (!res.valid) { st.lost[i] = 1; return; }
         st.moved[i] = (res.position - st.pos[i]).length() / vox;
