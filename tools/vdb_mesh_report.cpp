@@ -1,8 +1,8 @@
 // vdb_mesh_report MESH VOLUME.vdb — judge any triangle mesh (ours or a peer's) against the
 // isosurface of a volume with the same code as `vdb_particle_iso --report` (quality_report.h).
 // The JSON report goes to stdout, or atomically to -o FILE; --preview FILE.png also renders the
-// mesh like `vdb_particle_iso --preview`, framed on the volume's box so that pictures of
-// several meshes of one volume share the camera. Errors are one line on stderr with a non-zero
+// mesh like `vdb_particle_iso --preview` (framed on the mesh: meshes of the same surface get
+// the same camera). Errors are one line on stderr with a non-zero
 // exit status (vpi::Error::exitCode(), 2 for bad options).
 #include "cli_common.h"
 
@@ -32,6 +32,7 @@ struct Options
     std::vector<double> view;   // azimuth, elevation; empty: automatic
     std::vector<int> size;      // width, height; empty: the preview default
     bool pink = false;
+    std::string up = "z";
     std::optional<double> iso;
     double samples = vpi::ReportSettings{}.samplesPerVoxelArea;
     bool noCoverage = false, noIntersections = false;
@@ -63,12 +64,7 @@ int run(const Options& opt)
             ps.height = opt.size[1];
         }
         if (opt.pink) ps.color = vpi::kMarchingCubesPink;
-        const openvdb::BBoxd box = field.worldBounds();
-        for (int c = 0; c < 8; ++c) {
-            ps.framePoints.emplace_back(c & 1 ? box.max()[0] : box.min()[0],
-                                        c & 2 ? box.max()[1] : box.min()[1],
-                                        c & 4 ? box.max()[2] : box.min()[2]);
-        }
+        if (opt.up == "y") ps.up = vpi::PreviewSettings::Up::Y;
         vpi::writePreviewPng(opt.preview, mesh, ps);
     }
     return 0;
@@ -92,12 +88,14 @@ int main(int argc, char** argv)
         ->check(CLI::PositiveNumber);
     app.add_flag("--no-coverage", opt.noCoverage, "Skip the coverage (no reference mesh is built)");
     app.add_flag("--no-intersections", opt.noIntersections, "Skip the search for intersecting triangles");
-    app.add_option("--preview", opt.preview, "Also render the mesh to a PNG, framed on the volume's box");
+    app.add_option("--preview", opt.preview, "Also render the mesh to a PNG");
     app.add_option("--view", opt.view, "Preview camera: azimuth and elevation in degrees (default 45 30)")
         ->expected(2);
     app.add_option("--size", opt.size, "Preview size in pixels: width and height")
         ->expected(2)
         ->check(CLI::Range(2, 16384));
+    app.add_option("--up", opt.up, "Preview up axis: z (default) or y (y-up data)")
+        ->check(CLI::IsMember({"z", "y"}));
     app.add_flag("--pink", opt.pink, "Preview in the paper's marching-cubes pink instead of red");
 
     if (const int status = vpi::cli::parse(app, argc, argv, kName); status >= 0) return status;
