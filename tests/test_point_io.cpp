@@ -2,6 +2,8 @@
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/point_io.h"
 
+#include "scratch_dir.h"
+
 #include <gtest/gtest.h>
 
 #include <openvdb/io/File.h>
@@ -19,7 +21,6 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
 
 using vpi::Error;
 using vpi::Particles;
@@ -91,11 +92,6 @@ std::size_t nearest(const Particles& p, const Vec3d& x)
         if (d < bestD) { bestD = d; best = i; }
     }
     return best;
-}
-
-std::string tempName(const std::string& stem)
-{
-    return "/tmp/vpi_test_point_io_" + std::to_string(::getpid()) + "_" + stem;
 }
 
 openvdb::points::PointDataGrid::Ptr readBack(const std::string& path)
@@ -209,24 +205,24 @@ TEST_F(PointIo, FileRoundTripThroughIoFile)
 {
     const Particles p = sphereParticles(500);
     const auto fieldXform = openvdb::math::Transform::createLinearTransform(0.05);
-    const std::string path = tempName("round.vdb");
+    const vpi_test::ScratchDir scratch{"point_io"};
+    const std::string path = scratch.path("round.vdb");
     vpi::writePoints(path, p, *fieldXform);
     const auto grid = readBack(path);
     ASSERT_TRUE(grid);
     EXPECT_EQ(openvdb::points::pointCount(grid->tree()), p.size());
     expectSameParticles(readPoints(*grid), p);
-    std::remove(path.c_str());
 }
 
 TEST_F(PointIo, EmptyParticleSetGivesAValidFileWithAnEmptyGrid)
 {
-    const std::string path = tempName("empty.vdb");
+    const vpi_test::ScratchDir scratch{"point_io"};
+    const std::string path = scratch.path("empty.vdb");
     vpi::writePoints(path, Particles(), *openvdb::math::Transform::createLinearTransform(0.1));
     const auto grid = readBack(path);
     ASSERT_TRUE(grid);
     EXPECT_EQ(openvdb::points::pointCount(grid->tree()), 0u);
     EXPECT_TRUE(grid->empty());
-    std::remove(path.c_str());
 }
 
 TEST_F(PointIo, BadInputAndUnwritablePathAreReported)
@@ -253,7 +249,8 @@ TEST_F(PointIo, BadInputAndUnwritablePathAreReported)
 TEST_F(PointIo, VdbPrintReadsTheFile)
 {
     if (std::system("command -v vdb_print > /dev/null 2>&1") != 0) GTEST_SKIP() << "vdb_print not installed";
-    const std::string path = tempName("print.vdb"), out = tempName("print.txt");
+    const vpi_test::ScratchDir scratch{"point_io"};
+    const std::string path = scratch.path("print.vdb"), out = scratch.path("print.txt");
     vpi::writePoints(path, sphereParticles(200), *openvdb::math::Transform::createLinearTransform(0.05));
     const int rc = std::system(("vdb_print -l " + path + " > " + out + " 2>&1").c_str());
     std::ifstream is(out);
@@ -261,6 +258,4 @@ TEST_F(PointIo, VdbPrintReadsTheFile)
     EXPECT_EQ(rc, 0) << text;
     EXPECT_NE(text.find("particles"), std::string::npos) << text;
     EXPECT_NE(text.find("ptdataidx"), std::string::npos) << text;
-    std::remove(path.c_str());
-    std::remove(out.c_str());
 }

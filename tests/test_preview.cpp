@@ -2,6 +2,8 @@
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/preview.h"
 
+#include "scratch_dir.h"
+
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -14,7 +16,6 @@
 #include <iterator>
 #include <map>
 #include <string>
-#include <unistd.h>
 
 namespace {
 
@@ -108,14 +109,6 @@ int countInDisk(const Image& img, int width, double cx, double cy, double r, Pre
         }
     }
     return n;
-}
-
-std::string tempDir()
-{
-    const auto dir = std::filesystem::temp_directory_path()
-        / ("vpi_test_preview_" + std::to_string(static_cast<long>(::getpid())));
-    std::filesystem::create_directories(dir);
-    return dir.string();
 }
 
 std::vector<char> fileBytes(const std::string& path)
@@ -347,7 +340,8 @@ TEST(Preview, PngRoundTripAndByteIdentical)
 {
     const TriangleMesh m = icosphere(3, Vec3(0, 0, 0), 1.0);
     const PreviewSettings s = small(PreviewSettings::Style::Both, 240, 100);
-    const std::string dir = tempDir();
+    const vpi_test::ScratchDir scratch{"preview"};
+    const std::string dir = scratch.dir.string();
     const std::string p1 = dir + "/a.png", p2 = dir + "/b.png";
     vpi::writePreviewPng(p1, m, s);
     vpi::writePreviewPng(p2, m, s);
@@ -388,7 +382,8 @@ TEST(Preview, PngRoundTripAndByteIdentical)
 TEST(Preview, BadPathThrowsOutputErrorAndLeavesNoFile)
 {
     const TriangleMesh m = icosphere(1, Vec3(0, 0, 0), 1.0);
-    const std::string dir = tempDir();
+    const vpi_test::ScratchDir scratch{"preview"};
+    const std::string dir = scratch.dir.string();
     const std::string bad = dir + "/no_such_dir/out.png";
     try {
         vpi::writePreviewPng(bad, m, small(PreviewSettings::Style::Smooth));
