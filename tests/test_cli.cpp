@@ -188,6 +188,9 @@ TEST_F(CliTest, NonsenseOptionValues)
     expectRefused(sphere + " --target-verts -5 --points " + pts, {"--target-verts"}, {pts});
     expectRefused(sphere + " --points " + path("p.txt"), {"--points", "p.txt"});
     expectRefused(sphere, {"nothing to write"});
+    // So coarse that the particles make no triangle: refused, not an empty mesh.
+    const std::string obj = path("coarse.obj");
+    expectRefused(sphere + " --scale 30 -o " + obj, {"--scale 30", "too few", "surface"}, {obj});
 }
 
 TEST_F(CliTest, PointsRunKeepsStdoutCleanAndWritesStats)

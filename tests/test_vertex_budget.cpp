@@ -154,6 +154,32 @@ TEST(VertexBudget, TorusReachesCoarserAndFinerBudgetsFromTheSameParticles)
     }
 }
 
+TEST(VertexBudget, UnreachableBudgetReturnsTheClosestMeshNotAnEmptyOne)
+{
+    // Three vertices cannot close a sphere (a closed mesh has at least four): the scale search
+    // goes into scales where the few particles left make no triangle; the result must be the
+    // closest round that has a mesh.
+    vpi::initialize();
+    const vpi::Volume vol = vpi::makeVolume(vpi::samples::sphere(8.0), "sphere");
+    vpi::ExtractSettings s;
+    s.targetVertices = 3;
+    const vpi::ExtractResult r = vpi::extractIsosurface(vol, s);
+    printRounds(r);
+    EXPECT_FALSE(r.budget.reached);
+    ASSERT_GE(r.budget.rounds.size(), 2u);
+    const auto& chosen = r.budget.rounds[std::size_t(r.budget.chosenRound)];
+    EXPECT_EQ(chosen.vertices, r.mesh.vertices.size());
+    ASSERT_FALSE(r.mesh.triangles.empty());
+    for (const auto& b : r.budget.rounds) {
+        if (b.vertices == 0) continue;
+        EXPECT_LE(std::abs(double(chosen.vertices) - 3.0), std::abs(double(b.vertices) - 3.0));
+    }
+    const vpi::TopologyReport t = vpi::analyzeTopology(r.mesh);
+    EXPECT_TRUE(t.closedManifold());
+    ASSERT_EQ(t.components.size(), 1u);
+    EXPECT_EQ(t.components[0].genus, 0);
+}
+
 TEST(VertexBudget, SameRoundsAndMeshAtOneAndTwoThreads)
 {
     const vpi::ExtractResult a = extractTorus(300, 1);

@@ -114,7 +114,8 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
         j["budget"] = {{"target_vertices", opt.targetVerts},
                        {"reached", r.budget.reached},
                        {"adjustments", r.budget.adjustments()},
-                       {"final_scale", r.budget.rounds.back().scale},
+                       {"chosen_round", r.budget.chosenRound},
+                       {"final_scale", r.budget.rounds[std::size_t(r.budget.chosenRound)].scale},
                        {"rounds", rounds}};
     }
     const vpi::TriangulationStats& ts = r.triangulationStats;

@@ -129,6 +129,17 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         round.stopReason = result.particleStats.stopReason;
         result.budget.rounds.push_back(round);
     }
+    if (result.mesh.triangles.empty()) {
+        // Nothing to write is a failure, not a result: the level of detail asked for is coarser
+        // than the surface (a few particles do not make a triangle).
+        std::ostringstream os;
+        if (settings.targetVertices) os << "--target-verts " << *settings.targetVertices;
+        else os << "--scale " << settings.particles.scale;
+        os << ": the particle system kept " << result.particles.size()
+           << " particles, too few to mesh the isosurface of grid '" << volume.gridName
+           << "'; ask for more detail (a smaller --scale or a larger --target-verts)";
+        throw Error(Error::Kind::Settings, os.str());
+    }
     result.meshed = true;
     return result;
 }

@@ -3,7 +3,8 @@
 // extractIsosurface() runs the stages of Crossno & Angel's pseudo-code on a loaded volume and
 // returns the particles and the mesh with the time each stage took. It throws vpi::Error:
 // Kind::Settings for nonsense settings, Kind::Input when the volume has no isosurface at the
-// chosen isovalue (the message gives the data's value range), Kind::Cancelled when the
+// chosen isovalue (the message gives the data's value range), Kind::Settings also when the
+// level of detail is so coarse that the particles make no triangle, Kind::Cancelled when the
 // progress callback asks to stop.
 #pragma once
 

@@ -64,28 +64,44 @@ BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field
                           const Progress& progress)
 {
     validate(budget);
-    BudgetResult out;
+    BudgetResult out, current;
     out.budget.target = budget.target;
+    auto miss = [&](std::size_t v) { return std::abs(double(v) - double(budget.target)); };
     double scale = startScale;
     for (int round = 0;; ++round) {
         const auto t0 = std::chrono::steady_clock::now();
         if (round > 0) system.setScale(scale);
         const int before = system.stats().iterations;
         system.run(progress);
-        out.particles = system.particles();
-        out.triangulationStats = TriangulationStats{};
-        out.mesh = triangulate(out.particles, field, triangulation, &out.triangulationStats);
-        out.particleOfVertex = dropUnreferencedVertices(out.mesh);
+        current.particles = system.particles();
+        current.triangulationStats = TriangulationStats{};
+        current.mesh = triangulate(current.particles, field, triangulation, &current.triangulationStats);
+        current.particleOfVertex = dropUnreferencedVertices(current.mesh);
         BudgetRound r;
         r.scale = scale;
-        r.vertices = out.mesh.vertices.size();
+        r.vertices = current.mesh.vertices.size();
         r.iterations = system.stats().iterations - before;
         r.stopReason = system.stats().stopReason;
         r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         out.budget.rounds.push_back(r);
-        out.budget.reached = withinBudget(r.vertices, budget);
+        // Keep the round closest to the target (the first one on ties); a mesh without
+        // triangles (a scale so coarse that too few particles were left) only when all are.
+        const bool empty = current.mesh.triangles.empty(), bestEmpty = out.mesh.triangles.empty();
+        if (round == 0 || (!empty && bestEmpty) ||
+            (empty == bestEmpty && miss(r.vertices) < miss(out.mesh.vertices.size()))) {
+            out.particles = std::move(current.particles);
+            out.mesh = std::move(current.mesh);
+            out.particleOfVertex = std::move(current.particleOfVertex);
+            out.triangulationStats = current.triangulationStats;
+            out.budget.chosenRound = round;
+        }
+        out.budget.reached = withinBudget(out.mesh.vertices.size(), budget);
         if (out.budget.reached || round >= budget.maxAdjustments) break;
-        scale = nextScale(out.budget.rounds, budget);
+        const double next = nextScale(out.budget.rounds, budget);
+        // The count is a step function of the scale: once the search has narrowed to a step of
+        // the staircase that misses the budget, more rounds change nothing.
+        if (std::abs(next / scale - 1.0) < 1e-3) break;
+        scale = next;
     }
     return out;
 }

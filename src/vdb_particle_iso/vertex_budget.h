@@ -49,7 +49,8 @@ struct BudgetStats
 {
     std::size_t target = 0;
     std::vector<BudgetRound> rounds;   ///< rounds.size() - 1 adjustments were made
-    bool reached = false;              ///< the last round is within the tolerance
+    int chosenRound = 0;               ///< the round whose mesh is returned: the closest
+    bool reached = false;              ///< the chosen round is within the tolerance
     int adjustments() const { return rounds.empty() ? 0 : int(rounds.size()) - 1; }
 };
 
@@ -73,8 +74,9 @@ struct BudgetResult
 };
 
 /// Run @a system (fresh or already run) and triangulate, adjusting the scale until the mesh's
-/// vertex count is within the budget or the adjustments are used up (then the last round's mesh
-/// is returned, with budget.reached false). @a startScale is the system's current scale.
+/// vertex count is within the budget, the adjustments are used up, or the next scale would
+/// differ by less than 0.1%. Returns the mesh of the round closest to the target (budget.reached
+/// false when even that one misses). @a startScale is the system's current scale.
 /// @throw vpi::Error (Cancelled) from @a progress.
 BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field& field,
                           const TriangulationSettings& triangulation, const VertexBudget& budget,
