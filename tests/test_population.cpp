@@ -25,6 +25,9 @@ TEST(Population, DesiredRadiusEulerStepWithMinimum)
     EXPECT_DOUBLE_EQ(vpi::relaxDesiredRadius(1.0, 2.0, 0.5, 0.25), 1.25);
     EXPECT_DOUBLE_EQ(vpi::relaxDesiredRadius(1.0, 0.0, 0.9, 0.25), 1.0);   // update skipped
     EXPECT_DOUBLE_EQ(vpi::relaxDesiredRadius(1.0, 0.0, 0.5, 0.25), 0.75);
+    // Below the minimum (a seed radius smaller than it) a growing step is taken, not skipped.
+    EXPECT_DOUBLE_EQ(vpi::relaxDesiredRadius(0.5, 2.5, 1.0, 0.25), 1.0);
+    EXPECT_DOUBLE_EQ(vpi::relaxDesiredRadius(0.5, 0.0, 1.0, 0.25), 0.5);   // shrinking: skipped
 }
 
 TEST(Population, FateRules)

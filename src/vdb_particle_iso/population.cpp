@@ -19,7 +19,10 @@ double adaptRadius(double sigma, double energy, double dEdSigma, const ParticleS
 double relaxDesiredRadius(double sigmaHat, double target, double minimum, double dt)
 {
     const double next = sigmaHat + dt * -(sigmaHat - target);   // Euler, paper section 4
-    return next < minimum ? sigmaHat : next;
+    // "If the update would make the desired repulsion radius too small, the update is not done":
+    // a step that shrinks it below the minimum. A step that grows it is always done, so a
+    // sigma-hat that starts below the minimum (initialRadius < minDesiredRadius) is not frozen.
+    return next < minimum && next < sigmaHat ? sigmaHat : next;
 }
 
 namespace {

@@ -34,8 +34,8 @@ namespace vpi {
 double adaptRadius(double sigma, double energy, double dEdSigma, const ParticleSettings& s,
                    double sigmaMax);
 
-/// Paper, section 4: sigma-hat += dt * -(sigma-hat - target), skipped when the new value would
-/// fall below @a minimum. All in the same units.
+/// Paper, section 4: sigma-hat += dt * -(sigma-hat - target), skipped when the step shrinks it
+/// to below @a minimum (a growing step is always taken). All in the same units.
 double relaxDesiredRadius(double sigmaHat, double target, double minimum, double dt);
 
 enum class Fate : std::uint8_t { Live, Split, Die };
