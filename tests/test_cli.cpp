@@ -210,10 +210,10 @@ TEST_F(CliTest, PointsRunKeepsStdoutCleanAndWritesStats)
 TEST_F(CliTest, TargetVertsEndsWithinFivePercentAndSaysHowManyAdjustments)
 {
     const std::string mesh = path("b.obj"), stats = path("b.json");
-    const RunResult r = run(sphere + " -o " + mesh + " --target-verts 60 --stats " + stats + " -q");
+    const RunResult r = run(sphere + " -o " + mesh + " --target-verts 150 --stats " + stats + " -q");
     ASSERT_EQ(r.status, 0) << r.err;
     const std::size_t v = vpi::readMesh(mesh).vertices.size();
-    EXPECT_LE(std::abs(double(v) - 60.0), 3.0) << v << " vertices";
+    EXPECT_LE(std::abs(double(v) - 150.0), 0.05 * 150.0) << v << " vertices";
     const std::string json = slurp(stats);
     for (const char* key : {"\"budget\"", "\"adjustments\"", "\"reached\": true", "\"rounds\""}) {
         EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;

@@ -98,8 +98,12 @@ TEST(Integrator, BoundaryComponentsAreZeroed)
     }
     EXPECT_TRUE(boundary);
     EXPECT_LE(req.position[0], 1.0 + 1e-9);
-    EXPECT_GT(req.position[0], 0.985);   // the outward component was zeroed, not reversed
-    EXPECT_GT(req.position[1], 0.01);    // while the tangential push still slides it along
+    EXPECT_GT(req.position[1], 0.01);    // the tangential push still slides it along the face
+    // ... and the blocked component did not stop the normal correction: it stays on the surface.
+    double F = 0.0;
+    Vec3d g(0.0);
+    ASSERT_TRUE(sampler.sample(req.position, F, g));
+    EXPECT_LT(std::abs(F) / g.length(), 1e-3);
 }
 
 void expectSameStep(const vpi::StepResult& a, const vpi::StepResult& b)

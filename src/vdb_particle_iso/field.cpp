@@ -65,6 +65,14 @@ Field::Field(const Volume& volume, double isovalue)
     }
     const openvdb::Vec3d vs = mGrid->voxelSize();
     mVoxelLength = std::cbrt(vs[0] * vs[1] * vs[2]);
+    {
+        namespace m = openvdb::math;
+        const openvdb::Name type = mGrid->transform().mapType();
+        mAxisAligned = type == m::ScaleMap::mapType() || type == m::ScaleTranslateMap::mapType() ||
+                       type == m::UniformScaleMap::mapType() ||
+                       type == m::UniformScaleTranslateMap::mapType() ||
+                       type == m::TranslationMap::mapType();
+    }
     mGradient = sampleGradients(*mGrid, mLevelSet);
 }
 

@@ -35,6 +35,8 @@ public:
     double outsideSign() const { return mLevelSet ? 1.0 : -1.0; }
     /// Cube root of the voxel volume, in world units: the length that "one voxel" means.
     double voxelLength() const { return mVoxelLength; }
+    /// True when index axes are world axes (the map is a scale and/or a translation).
+    bool axisAligned() const { return mAxisAligned; }
 
     const openvdb::FloatGrid& grid() const { return *mGrid; }
     const openvdb::Vec3SGrid& gradientGrid() const { return *mGradient; }
@@ -113,6 +115,7 @@ private:
     double mIso;
     bool mLevelSet;
     double mVoxelLength;
+    bool mAxisAligned = false;
 };
 
 } // namespace vpi

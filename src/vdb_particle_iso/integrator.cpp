@@ -48,13 +48,50 @@ struct Evaluator
     void velocity(const Vec3d& x, double F, const Vec3d& g, double h, Vec3d& v)
     {
         v = surfaceVelocity(req.force, F, g, req.phi);
-        if (fog) clampToDomain(x, h, v);
+        if (!fog) return;
+        // At a face of the domain the particle must move in the face plane. Block the axis
+        // whose component leaves the domain (the one leaving by most first) and project P and
+        // grad F into the remaining axes before the velocity equation, so the motion still
+        // drives F to 0 (F_x' . v = -phi F). Zeroing the component after the projection left
+        // the particles at a face off the surface by ~|P| / phi. When the gradient lies in the
+        // blocked axes only, the components are just zeroed (clampToDomain).
+        // This needs index axes = world axes; other maps (rotations, shears) keep the plain
+        // zeroing of clampToDomain.
+        if (!sampler.field().axisAligned()) {
+            clampToDomain(x, h, v);
+            return;
+        }
+        const auto& xf = sampler.field().transform();
+        bool blocked[3] = {false, false, false};
+        for (int round = 0; round < 3; ++round) {
+            if (sampler.inDomain(x + v * h)) return;
+            const Vec3d xi = xf.worldToIndex(x);
+            const Vec3d di = xf.worldToIndex(x + v * h) - xi;
+            int worst = -1;
+            for (int a = 0; a < 3; ++a) {
+                if (blocked[a] || di[a] == 0.0) continue;
+                Vec3d probe = xi;
+                probe[a] += di[a];
+                if (!sampler.inDomain(xf.indexToWorld(probe)) &&
+                    (worst < 0 || std::abs(di[a]) > std::abs(di[worst]))) worst = a;
+            }
+            if (worst < 0) break;
+            blocked[worst] = true;
+            zeroed = true;
+            Vec3d P = req.force, gm = g;
+            for (int a = 0; a < 3; ++a) if (blocked[a]) { P[a] = 0.0; gm[a] = 0.0; }
+            if (!(gm.lengthSqr() > 1e-12 * g.lengthSqr())) break;
+            v = surfaceVelocity(P, F, gm, req.phi);
+        }
+        clampToDomain(x, h, v);
     }
 
-    /// Zero the index-space components of v that would leave the domain within h.
-    void clampToDomain(const Vec3d& x, double h, Vec3d& v)
+    /// Zero the index-space components of v that would leave the domain within h; returns 1
+    /// for the axes left free, 0 for the blocked ones.
+    Vec3d clampToDomain(const Vec3d& x, double h, Vec3d& v)
     {
-        if (sampler.inDomain(x + v * h)) return;
+        Vec3d free(1.0);
+        if (sampler.inDomain(x + v * h)) return free;
         const auto& xf = sampler.field().transform();
         const Vec3d xi = xf.worldToIndex(x);
         Vec3d di = xf.worldToIndex(x + v * h) - xi;
@@ -64,10 +101,12 @@ struct Evaluator
             probe[a] += di[a];
             if (!sampler.inDomain(xf.indexToWorld(probe))) {
                 di[a] = 0.0;
+                free[a] = 0.0;
                 zeroed = true;
             }
         }
         v = (xf.indexToWorld(xi + di) - x) * (1.0 / h);
+        return free;
     }
 };
 

@@ -11,9 +11,14 @@
 // at the start position once per call (not once per trial): F and F_x there do not depend on h.
 //
 // Boundary (fog volumes, whose domain ends at the data's edge): before a stage position is
-// used, every index-space component of the velocity that would carry the particle out of the
-// domain within the trial step is zeroed (paper, section 5), and the particle is flagged as on
-// the boundary. Level sets have no boundary (the whole space is in the domain).
+// used, every index-space axis along which the velocity would carry the particle out of the
+// domain within the trial step is blocked (paper, section 5): that component of P and of F_x is
+// removed and the velocity equation is evaluated again in the remaining axes, so the particle
+// slides along the face and still converges to F = 0 there (blocking after the projection left
+// it off the surface by ~|P| / phi); when F_x lies in the blocked axes only, the components are
+// just zeroed (and so they are for maps that are not axis-aligned: rotations, shears). The
+// particle is flagged as on the boundary. Level sets have no boundary (the
+// whole space is in the domain).
 // Units: world positions; the time unit is the velocity equation's.
 #pragma once
 

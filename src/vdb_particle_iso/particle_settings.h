@@ -64,6 +64,18 @@ struct ParticleSettings
     /// sigma-hat dies with probability 1 - sigma / (delta sigma-hat), drawn from a hash of its
     /// id and the iteration (deterministic).
     double delta = 0.7;
+    /// Passes of smoothing of the curvature-radius target of sigma-hat over the web (each pass:
+    /// harmonic mean of the particle's and its web neighbours' radii). The 8-probe estimate
+    /// changes by ~2% (median) per 0.1 voxel of motion and web neighbours' raw targets differ by
+    /// 10% (median) to 29% (p90): more than the [delta, 1] band between death and fission, so
+    /// neighbours kept splitting and dying (100-voxel bunny: 30k births, 57k deaths in 600
+    /// iterations for 7.8k particles). The harmonic mean keeps small radii (fine detail). 0: off.
+    int targetSmoothing = 4;
+    /// Births and deaths stop once births + deaths stayed at most populationTolerance * count
+    /// for this many consecutive iterations; the positions and radii then relax without the
+    /// churn that otherwise keeps the particles creeping. 0: never stop (W&H). Every run()
+    /// starts with births and deaths allowed again.
+    int populationSettle = 50;
 
     // --- motion (paper, section 5) ----------------------------------------------------------
     /// Feedback phi(t) of the velocity equation: phiStart, plus phiIncrement every iteration.
@@ -73,9 +85,18 @@ struct ParticleSettings
     double tolerance = 1e-3;
     /// First step size of every particle (time units of the velocity equation).
     double initialStep = 0.1;
-    /// Largest step size. The step is also kept below stability / phi (the explicit RK limit of
-    /// the stiff phi * F term; this is what damps the jitter as phi grows, paper section 5).
-    double maxStep = 1.0;
+    /// Largest step size. The repulsion P is frozen during a step, so for the tangential motion
+    /// the Cash-Karp step is one explicit Euler step of the coupled gradient flow of all the
+    /// particles, and its 4th/5th order error estimate does not see that stiffness. The flow's
+    /// fastest mode (neighbours moving against each other) has rate ~4.3 in the hexagonal packing
+    /// at E-hat = 0.8 alpha (dimensionless: P scales with sigma), so Euler needs h < 0.46; the
+    /// measured limit is 0.35-0.4 (torus at fixed phi: 0.35 settles in 41 iterations, 0.4 never).
+    /// With 1.0 the particles swung back and forth (displacement of consecutive iterations
+    /// anti-parallel, correlation -0.99) at the maxMove clip, and only settled once
+    /// stability / phi fell below ~0.46, i.e. phi > 5.4. 0.3 leaves a margin.
+    double maxStep = 0.3;
+    /// The step is also kept below stability / phi (the explicit RK limit of the stiff phi * F
+    /// term of the normal correction, paper section 5).
     double stability = 2.5;
     /// Largest displacement in one step, as a fraction of the particle's repulsion radius: the
     /// neighbours are frozen during a step, so a particle must not jump past them.

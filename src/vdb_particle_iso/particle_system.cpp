@@ -118,6 +118,9 @@ private:
     std::size_t mLastChanges = 0;
     std::vector<Vec3d> mBuildPos;   // positions when the bins were built
     double mDrift = 0.0;            // largest |pos - buildPos|
+    std::vector<double> mTarget;    // smoothed curvature radius (voxels), 0 where none yet
+    int mPopulationQuiet = 0;       // consecutive iterations with little churn
+    bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
 };
 
 template<typename Body>
@@ -237,6 +240,32 @@ void System::motion()
     const double vox = mVoxel;
     const double stepLimit = std::min(mS.maxStep, mS.stability / std::max(mPhi, 1e-12));
     const double outside = mField.outsideSign();
+    // Target of sigma-hat: the curvature radius, smoothed over the web (harmonic mean of the
+    // particle's and its neighbours' radii, settings.targetSmoothing passes). Each pass reads
+    // the previous pass only: deterministic at any thread count.
+    if (mS.targetSmoothing > 0) {
+        mTarget = st.curvature;
+        std::vector<double> inv(st.size()), next(st.size());
+        for (std::size_t i = 0; i < st.size(); ++i) inv[i] = mTarget[i] > 0.0 ? 1.0 / mTarget[i] : 0.0;
+        for (int pass = 0; pass < mS.targetSmoothing; ++pass) {
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, st.size()),
+                [&](const tbb::blocked_range<std::size_t>& range) {
+                    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                        if (!(inv[i] > 0.0)) { next[i] = inv[i]; continue; }
+                        double sum = inv[i];
+                        int c = 1;
+                        const std::uint32_t* list = st.web.list(i);
+                        for (int k = 0; k < st.web.count[i]; ++k) {
+                            const double v = inv[list[k]];
+                            if (v > 0.0) { sum += v; ++c; }
+                        }
+                        next[i] = sum / c;
+                    }
+                });
+            inv.swap(next);
+        }
+        for (std::size_t i = 0; i < st.size(); ++i) if (inv[i] > 0.0) mTarget[i] = 1.0 / inv[i];
+    }
     // Every particle reads and writes only its own state here: forces were all computed before.
     forEachLeaf([&](std::uint32_t i, Field::Sampler& sampler, WebScratch&) {
         // Adjust the repulsion radius (W&H eq. 10, in voxel units).
@@ -284,7 +313,9 @@ void System::motion()
             st.curvature[i] = mS.scale * ce.c;
         }
         const double h0 = st.sigmaHat[i];
-        const double h1 = relaxDesiredRadius(h0, st.curvature[i] * vox, mS.minDesiredRadius * vox,
+        const double target =
+            mS.targetSmoothing > 0 && mTarget[i] > 0.0 ? mTarget[i] : st.curvature[i];
+        const double h1 = relaxDesiredRadius(h0, target * vox, mS.minDesiredRadius * vox,
                                              mS.radiusStep);
         st.sigmaHat[i] = h1;
         st.dSigmaHat[i] = std::abs(h1 - h0) / h0;
@@ -421,13 +452,16 @@ void System::run(const Progress& progress)
 {
     State& st = mState;
     int quiet = 0;
+    mPopulationQuiet = 0;
+    mPopulationSettled = false;   // every run starts with births and deaths allowed
     mStats.stopReason = "iteration cap";
     for (int it = 0; it < mS.maxIterations; ++it) {
         if (progress && !progress("particles", double(it) / double(std::max(1, mS.maxIterations))))
             throw Error(Error::Kind::Cancelled, "particles: cancelled");
         mLastChanges = 0;
         // Split or kill particles; not in the very first iteration, which has no forces yet.
-        if (mIteration > 0) population(mIteration);
+        // Once the population has settled (settings.populationSettle) it stays as it is.
+        if (mIteration > 0 && !mPopulationSettled) population(mIteration);
         ++mIteration;
         if (st.size() == 0) { mStats.stopReason = "all particles died"; break; }
         updateBins(false);                                     // adjust bin size
@@ -448,6 +482,11 @@ void System::run(const Progress& progress)
                            maxMove < mS.positionTolerance && maxSigma < mS.radiusTolerance &&
                            maxSigmaHat < mS.radiusTolerance;
         quiet = still ? quiet + 1 : 0;
+        if (mS.populationSettle > 0 && !mPopulationSettled) {
+            const bool calm = double(mLastChanges) <= mS.populationTolerance * count;
+            mPopulationQuiet = calm ? mPopulationQuiet + 1 : 0;
+            mPopulationSettled = mPopulationQuiet >= mS.populationSettle;
+        }
         mPhi += mS.phiIncrement;                               // phi(t) incremented every step
         if (quiet >= mS.quietIterations) { mStats.stopReason = "equilibrium"; break; }
     }
