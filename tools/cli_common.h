@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <initializer_list>
 #include <string>
 
 namespace vpi {
@@ -51,6 +52,28 @@ inline bool hasExtension(const std::string& path, const std::string& extension)
 {
     return path.size() > extension.size() &&
            path.compare(path.size() - extension.size(), extension.size(), extension) == 0;
+}
+
+/// An output option whose file must have a given extension (empty file: option not given).
+struct TypedOutput
+{
+    const char* option;
+    const std::string& file;
+    const char* extension;
+};
+
+/// Checks every typed output; prints "NAME: error: OPTION 'FILE': must be a EXT file" for the
+/// first one that does not match. @return 2 (the usage exit status) on a mismatch, else -1.
+inline int checkExtensions(const char* name, std::initializer_list<TypedOutput> outputs)
+{
+    for (const TypedOutput& t : outputs) {
+        if (!t.file.empty() && !hasExtension(t.file, t.extension)) {
+            std::fprintf(stderr, "%s: error: %s '%s': must be a %s file\n", name, t.option,
+                         t.file.c_str(), t.extension);
+            return 2;
+        }
+    }
+    return -1;
 }
 
 } // namespace cli

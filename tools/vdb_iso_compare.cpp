@@ -190,14 +190,10 @@ int main(int argc, char** argv)
                                           OPENVDB_LIBRARY_VERSION_STRING + ")");
 
     if (const int status = vpi::cli::parse(app, argc, argv, kName); status >= 0) return status;
-    struct Typed { const char* option; const std::string& file; const char* extension; };
-    for (const Typed& t : {Typed{"--table", opt.table, ".md"}, Typed{"--json", opt.json, ".json"}}) {
-        if (!t.file.empty() && !vpi::cli::hasExtension(t.file, t.extension)) {
-            std::fprintf(stderr, "%s: error: %s '%s': must be a %s file\n", kName, t.option,
-                         t.file.c_str(), t.extension);
-            return 2;
-        }
-    }
+    if (const int status = vpi::cli::checkExtensions(
+            kName, {{"--table", opt.table, ".md"}, {"--json", opt.json, ".json"}});
+        status >= 0)
+        return status;
 
     return vpi::cli::guarded(kName, [&] { return run(opt); });
 }

@@ -99,10 +99,9 @@ int main(int argc, char** argv)
     app.add_flag("--pink", opt.pink, "Preview in the paper's marching-cubes pink instead of red");
 
     if (const int status = vpi::cli::parse(app, argc, argv, kName); status >= 0) return status;
-    if (!opt.preview.empty() && !vpi::cli::hasExtension(opt.preview, ".png")) {
-        std::fprintf(stderr, "%s: error: --preview '%s': must be a .png file\n", kName, opt.preview.c_str());
-        return 2;
-    }
+    if (const int status = vpi::cli::checkExtensions(kName, {{"--preview", opt.preview, ".png"}});
+        status >= 0)
+        return status;
 
     return vpi::cli::guarded(kName, [&] { return run(opt); });
 }

@@ -253,14 +253,10 @@ int main(int argc, char** argv)
         std::fprintf(stderr, "%s: error: nothing to write: give -o, --points, --report or --preview\n", kName);
         return 2;
     }
-    struct Typed { const char* option; const std::string& file; const char* extension; };
-    for (const Typed& t : {Typed{"--points", opt.points, ".vdb"}, Typed{"--preview", opt.preview, ".png"}}) {
-        if (!t.file.empty() && !vpi::cli::hasExtension(t.file, t.extension)) {
-            std::fprintf(stderr, "%s: error: %s '%s': must be a %s file\n", kName, t.option,
-                         t.file.c_str(), t.extension);
-            return 2;
-        }
-    }
+    if (const int status = vpi::cli::checkExtensions(
+            kName, {{"--points", opt.points, ".vdb"}, {"--preview", opt.preview, ".png"}});
+        status >= 0)
+        return status;
 
     return vpi::cli::guarded(kName, [&] { return run(opt); });
 }

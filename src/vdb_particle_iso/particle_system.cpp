@@ -119,6 +119,7 @@ private:
     std::vector<Vec3d> mBuildPos;   // positions when the bins were built
     double mDrift = 0.0;            // largest |pos - buildPos|
     std::vector<double> mTarget;    // smoothed curvature radius (voxels), 0 where none yet
+    std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
     bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
 };
@@ -245,7 +246,10 @@ void System::motion()
     // the previous pass only: deterministic at any thread count.
     if (mS.targetSmoothing > 0) {
         mTarget = st.curvature;
-        std::vector<double> inv(st.size()), next(st.size());
+        std::vector<double>& inv = mSmoothA;   // reused buffers: this runs every iteration
+        std::vector<double>& next = mSmoothB;
+        inv.resize(st.size());
+        next.resize(st.size());
         for (std::size_t i = 0; i < st.size(); ++i) inv[i] = mTarget[i] > 0.0 ? 1.0 / mTarget[i] : 0.0;
         for (int pass = 0; pass < mS.targetSmoothing; ++pass) {
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, st.size()),

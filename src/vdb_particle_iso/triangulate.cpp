@@ -132,6 +132,63 @@ double minAngle(const Vec3d& a, const Vec3d& b, const Vec3d& c)
     return best;
 }
 
+/// Winding normal of triangle @a t (not normalised): (b - a) x (c - a).
+Vec3d faceNormal(const Particles& P, const Tri& t)
+{
+    const Vec3d& a = P.positions[t[0]];
+    return (P.positions[t[1]] - a).cross(P.positions[t[2]] - a);
+}
+
+/// True when @a t is wound counter-clockwise about its vertices' (outward) normals.
+bool facesOutward(const Particles& P, const Tri& t)
+{
+    return faceNormal(P, t).dot(P.normals[t[0]] + P.normals[t[1]] + P.normals[t[2]]) > 0.0;
+}
+
+/// Max-min-angle triangulation of the polygon @a poly (m vertices, in order) by dynamic
+/// programming over its sub-chains: score(i, j) is the best smallest angle of poly[i..j] closed
+/// by the edge (i, j), split at the k that maximises min(score(i, k), score(k, j),
+/// triangleScore(i, k, j)); triangleScore returns -1 for a triangle that may not be used.
+/// Ties go to the smallest k. @return the best smallest angle and its triangles in @a out
+/// (sorted), or -1 (and @a out empty) when no triangulation passes.
+template<typename TriangleScore>
+double maxMinAngleFill(const std::vector<std::uint32_t>& poly, const TriangleScore& triangleScore,
+                       std::vector<Tri>& out)
+{
+    const std::size_t m = poly.size();
+    out.clear();
+    std::vector<double> score(m * m, -1.0);
+    std::vector<std::uint32_t> split(m * m, 0);
+    auto at = [m](std::size_t i, std::size_t j) { return i * m + j; };
+    for (std::size_t i = 0; i + 1 < m; ++i) score[at(i, i + 1)] = kPi;   // an edge: no cost
+    for (std::size_t len = 2; len < m; ++len)
+        for (std::size_t i = 0; i + len < m; ++i) {
+            const std::size_t j = i + len;
+            for (std::size_t k = i + 1; k < j; ++k) {
+                const double s1 = score[at(i, k)], s2 = score[at(k, j)];
+                if (s1 < 0.0 || s2 < 0.0) continue;
+                const double q = std::min(std::min(s1, s2), triangleScore(i, k, j));
+                if (q > score[at(i, j)]) {
+                    score[at(i, j)] = q;
+                    split[at(i, j)] = std::uint32_t(k);
+                }
+            }
+        }
+    if (score[at(0, m - 1)] < 0.0) return -1.0;
+    std::vector<std::pair<std::size_t, std::size_t>> stack{{0, m - 1}};
+    while (!stack.empty()) {
+        const auto [i, j] = stack.back();
+        stack.pop_back();
+        if (j - i < 2) continue;
+        const std::size_t k = split[at(i, j)];
+        out.push_back({poly[i], poly[k], poly[j]});
+        stack.push_back({i, k});
+        stack.push_back({k, j});
+    }
+    std::sort(out.begin(), out.end());
+    return score[at(0, m - 1)];
+}
+
 /// The web made symmetric (j in web[i] iff i in web[j]), each list nearest first, ties by id:
 /// the paper's lists are kept per particle and need not agree.
 Web symmetricWeb(const Particles& P, std::size_t grain)
@@ -631,21 +688,13 @@ private:
         return wa >= tol && wb >= tol && wc >= tol;
     }
 
-    /// True when @a t is wound counter-clockwise about its vertices' (outward) normals.
-    bool facesOutward(const Tri& t) const
-    {
-        const Vec3d& a = mP.positions[t[0]];
-        const Vec3d nrm = (mP.positions[t[1]] - a).cross(mP.positions[t[2]] - a);
-        return nrm.dot(mP.normals[t[0]] + mP.normals[t[1]] + mP.normals[t[2]]) > 0.0;
-    }
-
     /// Adds every triangle of @a tris in order, or none: stops at the first that breaks the
     /// mesh's rules (or, with @a checkFacing, faces inward) and takes back what it added.
     bool addAll(const std::vector<Tri>& tris, bool checkFacing)
     {
         std::size_t added = 0;
         for (const Tri& t : tris) {
-            if ((checkFacing && !facesOutward(t)) || !mMesh.canAdd(t)) {
+            if ((checkFacing && !facesOutward(mP, t)) || !mMesh.canAdd(t)) {
                 mMesh.removeLast(added);
                 return false;
             }
@@ -910,45 +959,14 @@ private:
             failed(poly, chord);
             return;
         }
-        const double NEG = -1.0;
-        // score[i][j]: best smallest angle triangulating poly[i..j] (j - i >= 2), NEG if none.
-        std::vector<double> score(m * m, NEG);
-        std::vector<std::uint32_t> split(m * m, 0);
-        auto at = [m](std::size_t i, std::size_t j) { return i * m + j; };
-        for (std::size_t i = 0; i + 1 < m; ++i) score[at(i, i + 1)] = kPi;   // an edge: no cost
-        for (std::size_t len = 2; len < m; ++len)
-            for (std::size_t i = 0; i + len < m; ++i) {
-                const std::size_t j = i + len;
-                double best = NEG;
-                std::uint32_t bestK = 0;
-                for (std::size_t k = i + 1; k < j; ++k) {
-                    const double s1 = score[at(i, k)], s2 = score[at(k, j)];
-                    if (s1 < 0.0 || s2 < 0.0) continue;
-                    const double q = std::min(std::min(s1, s2), triangleScore(poly, i, k, j, chord));
-                    if (q > best) {
-                        best = q;
-                        bestK = std::uint32_t(k);
-                    }
-                }
-                score[at(i, j)] = best;
-                split[at(i, j)] = bestK;
-            }
-        if (score[at(0, m - 1)] < 0.0) {
+        std::vector<Tri> tris;
+        const auto scoreOf = [&](std::size_t i, std::size_t k, std::size_t j) {
+            return triangleScore(poly, i, k, j, chord);
+        };
+        if (maxMinAngleFill(poly, scoreOf, tris) < 0.0) {
             failed(poly, chord);
             return;
         }
-        std::vector<Tri> tris;
-        std::vector<std::pair<std::size_t, std::size_t>> stack{{0, m - 1}};
-        while (!stack.empty()) {
-            const auto [i, j] = stack.back();
-            stack.pop_back();
-            if (j - i < 2) continue;
-            const std::size_t k = split[at(i, j)];
-            tris.push_back({poly[i], poly[k], poly[j]});
-            stack.push_back({i, k});
-            stack.push_back({k, j});
-        }
-        std::sort(tris.begin(), tris.end());
         if (!addAll(tris, /*checkFacing=*/false)) {   // the split scores checked the facing
             failed(poly, chord);
             return;
@@ -1006,7 +1024,7 @@ private:
         const Vec3d& a = mP.positions[t[0]];
         const Vec3d& b = mP.positions[t[1]];
         const Vec3d& c = mP.positions[t[2]];
-        if (!facesOutward(t) || !mMesh.canAdd(t)) return -1.0;
+        if (!facesOutward(mP, t) || !mMesh.canAdd(t)) return -1.0;
         return minAngle(a, b, c);
     }
 
@@ -1095,17 +1113,6 @@ private:
     double quality(const Tri& t) const
     {
         return minAngle(mP.positions[t[0]], mP.positions[t[1]], mP.positions[t[2]]);
-    }
-
-    Vec3d faceNormal(const Tri& t) const
-    {
-        const Vec3d& a = mP.positions[t[0]];
-        return (mP.positions[t[1]] - a).cross(mP.positions[t[2]] - a);
-    }
-
-    bool facesOutward(const Tri& t) const
-    {
-        return faceNormal(t).dot(mP.normals[t[0]] + mP.normals[t[1]] + mP.normals[t[2]]) > 0.0;
     }
 
     /// Live triangles under @a below, worst first (ties by vertex ids): the work list of a
@@ -1248,7 +1255,7 @@ private:
         std::size_t added = 0;
         for (const Tri& t : tris) {
             MeshBuilder::Sectors sw;
-            if (!facesOutward(t) || duplicate(t) || !mMesh.canAdd(t, &sw) || crossesMesh(t)) {
+            if (!facesOutward(mP, t) || duplicate(t) || !mMesh.canAdd(t, &sw) || crossesMesh(t)) {
                 mMesh.removeLast(added);
                 return false;
             }
@@ -1305,7 +1312,8 @@ private:
         const std::uint32_t d = u[(ia + 1) % 3];
         const Tri n1{a, d, c}, n2{d, b, c};
         // Not folded against each other more than the old pair (nor beyond 90 degrees).
-        Vec3d o1 = faceNormal(t), o2 = faceNormal(u), f1 = faceNormal(n1), f2 = faceNormal(n2);
+        Vec3d o1 = faceNormal(mP, t), o2 = faceNormal(mP, u), f1 = faceNormal(mP, n1),
+              f2 = faceNormal(mP, n2);
         const double lo1 = o1.length(), lo2 = o2.length(), lf1 = f1.length(), lf2 = f2.length();
         if (!(lf1 > 0.0 && lf2 > 0.0 && lo1 > 0.0 && lo2 > 0.0)) return false;
         const double oldDot = o1.dot(o2) / (lo1 * lo2), newDot = f1.dot(f2) / (lf1 * lf2);
@@ -1353,43 +1361,18 @@ private:
         const std::size_t m = poly.size();
         out.clear();
         if (m < 3 || m > mSettings.maxHoleVertices) return -1.0;
-        std::vector<double> score(m * m, -1.0);
-        std::vector<std::uint32_t> split(m * m, 0);
-        auto at = [m](std::size_t i, std::size_t j) { return i * m + j; };
-        for (std::size_t i = 0; i + 1 < m; ++i) score[at(i, i + 1)] = kPi;
-        for (std::size_t len = 2; len < m; ++len)
-            for (std::size_t i = 0; i + len < m; ++i) {
-                const std::size_t j = i + len;
-                for (std::size_t k = i + 1; k < j; ++k) {
-                    const double s1 = score[at(i, k)], s2 = score[at(k, j)];
-                    if (s1 < 0.0 || s2 < 0.0) continue;
-                    const Tri t{poly[i], poly[k], poly[j]};
-                    auto side = [m](std::size_t x, std::size_t y) { return y == x + 1 || (x == 0 && y == m - 1); };
-                    if ((!side(i, k) && mMesh.edgeExists(t[0], t[1])) ||
-                        (!side(k, j) && mMesh.edgeExists(t[1], t[2])) ||
-                        (!side(i, j) && mMesh.edgeExists(t[0], t[2])))
-                        continue;
-                    if (!facesOutward(t) || !mMesh.canAdd(t)) continue;
-                    const double q = std::min(std::min(s1, s2), quality(t));
-                    if (q > score[at(i, j)]) {
-                        score[at(i, j)] = q;
-                        split[at(i, j)] = std::uint32_t(k);
-                    }
-                }
-            }
-        if (score[at(0, m - 1)] < 0.0) return -1.0;
-        std::vector<std::pair<std::size_t, std::size_t>> stack{{0, m - 1}};
-        while (!stack.empty()) {
-            const auto [i, j] = stack.back();
-            stack.pop_back();
-            if (j - i < 2) continue;
-            const std::size_t k = split[at(i, j)];
-            out.push_back({poly[i], poly[k], poly[j]});
-            stack.push_back({i, k});
-            stack.push_back({k, j});
-        }
-        std::sort(out.begin(), out.end());
-        return score[at(0, m - 1)];
+        // Diagonals must be new edges; the polygon's sides (closing side included) exist.
+        auto side = [m](std::size_t x, std::size_t y) { return y == x + 1 || (x == 0 && y == m - 1); };
+        const auto scoreOf = [&](std::size_t i, std::size_t k, std::size_t j) {
+            const Tri t{poly[i], poly[k], poly[j]};
+            if ((!side(i, k) && mMesh.edgeExists(t[0], t[1])) ||
+                (!side(k, j) && mMesh.edgeExists(t[1], t[2])) ||
+                (!side(i, j) && mMesh.edgeExists(t[0], t[2])))
+                return -1.0;
+            if (!facesOutward(mP, t) || !mMesh.canAdd(t)) return -1.0;
+            return quality(t);
+        };
+        return maxMinAngleFill(poly, scoreOf, out);
     }
 
     /// The smallest angle of the best re-triangulation of interior vertex v's link (with v
