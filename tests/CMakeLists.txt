@@ -15,6 +15,7 @@ set(VPI_TESTS
   test_particle_system
   test_vertex_budget
   test_triangulate
+  test_surface_fit
   test_extract
   test_mesh_io
   test_point_io

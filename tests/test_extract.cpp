@@ -11,8 +11,9 @@
 //   - the isosurface's topology (components, genus, boundary loops);
 //   - triangle quality: at least 98% of the triangles have a smallest angle >= 30 degrees and
 //     none is under 20 degrees;
-//   - vertices are the particles' positions and vertex normals are the field's outward gradient
-//     direction at the particle.
+//   - vertex k is particle particleOfVertex[k] moved along its normal by the surface fit (by at
+//     most SurfaceFitSettings::maxOffset of its shortest edge), and vertex normals are the
+//     field's outward gradient direction at the particle.
 // Sizes are small so that each test takes a few seconds in a Release build.
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/mesh_analysis.h"
@@ -26,6 +27,7 @@
 #include <chrono>
 #include <cstring>
 #include <iostream>
+#include <limits>
 #include <map>
 
 using namespace vpi;
@@ -58,9 +60,17 @@ void checkContract(const std::string& name, const ExtractResult& r, const Expect
     ASSERT_TRUE(r.field);
     const Field& field = *r.field;
 
-    // Vertices are the particles (those in some triangle, in particle order); normals are the
-    // outward gradient direction at the particle.
+    // Vertices are the particles (those in some triangle, in particle order) moved along their
+    // normals by the surface fit; normals are the outward gradient direction at the particle.
     ASSERT_EQ(M.vertices.size(), r.particleOfVertex.size());
+    std::vector<double> shortestEdge(M.vertices.size(), std::numeric_limits<double>::infinity());
+    for (const auto& t : M.triangles)
+        for (int i = 0; i < 3; ++i) {
+            const double l = (M.vertices[t[i]] - M.vertices[t[(i + 1) % 3]]).length();
+            shortestEdge[t[i]] = std::min(shortestEdge[t[i]], l);
+            shortestEdge[t[(i + 1) % 3]] = std::min(shortestEdge[t[(i + 1) % 3]], l);
+        }
+    const double maxOffset = SurfaceFitSettings{}.maxOffset;
     ASSERT_EQ(M.normals.size(), M.vertices.size());
     ASSERT_EQ(P.size() - M.vertices.size(), r.triangulationStats.unreferencedVertices);
     Field::Sampler sampler = field.sampler();
@@ -71,8 +81,12 @@ void checkContract(const std::string& name, const ExtractResult& r, const Expect
         if (k > 0) {
             ASSERT_GT(i, r.particleOfVertex[k - 1]);
         }
-        ASSERT_EQ(M.vertices[k], P.positions[i]);
         ASSERT_EQ(M.normals[k], P.normals[i]);
+        const Vec3d offset = M.vertices[k] - P.positions[i];
+        const double along = offset.dot(P.normals[i]);
+        ASSERT_LT((offset - P.normals[i] * along).length(), 1e-9 * field.voxelLength());
+        // The fit limits the move by the shortest edge before the move, within (1 +- 2 * 0.2).
+        ASSERT_LE(std::abs(along), maxOffset * shortestEdge[k] / (1.0 - 2.0 * maxOffset) + 1e-12);
         double F = 0.0;
         Vec3d g;
         if (!sampler.sample(P.positions[i], F, g) || !(g.length() > 0.0)) {

@@ -47,6 +47,7 @@ struct Options
     std::string report;
     std::vector<double> view;   // azimuth, elevation in degrees; empty: automatic
     int threads = 0;
+    bool noFit = false;
     bool quiet = false;
     bool verbose = false;
 };
@@ -125,6 +126,12 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
                           {"flips", ts.flips},
                           {"removed_vertices", ts.removedVertices},
                           {"particles_not_in_mesh", ts.unreferencedVertices}};
+    const vpi::SurfaceFitStats& fs = r.surfaceFitStats;
+    j["surface_fit"] = {{"iterations", opt.noFit ? 0 : vpi::SurfaceFitSettings{}.iterations},
+                        {"moved_vertices", fs.movedVertices},
+                        {"max_offset_voxels", fs.maxOffsetVoxels},
+                        {"rms_offset_voxels", fs.rmsOffsetVoxels},
+                        {"clamped_moves", fs.clampedMoves}};
     nlohmann::json times = nlohmann::json::array();
     times.push_back({{"stage", "load"}, {"seconds", loadSeconds}});
     for (const auto& t : r.times) times.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
@@ -161,6 +168,7 @@ int run(const Options& opt)
     vpi::ExtractSettings settings;
     settings.isovalue = opt.iso;
     settings.particles.scale = opt.scale;
+    if (opt.noFit) settings.surfaceFit.iterations = 0;
     if (opt.targetVerts > 0) settings.targetVertices = opt.targetVerts;
     ProgressPrinter printer(!opt.quiet);
     const vpi::ExtractResult result = vpi::extractIsosurface(
@@ -241,6 +249,8 @@ int main(int argc, char** argv)
     app.add_option("--preview", opt.preview, "Render the mesh to a PNG: (a) outlined, (b) smooth shaded");
     app.add_option("--view", opt.view, "Preview camera: azimuth and elevation in degrees (default 45 30)")
         ->expected(2);
+    app.add_flag("--no-fit", opt.noFit,
+                 "Keep the vertices at the particles, on the isosurface (default: fit the mesh to it)");
     app.add_option("--threads", opt.threads, "Number of threads (default: all cores)")
         ->check(CLI::PositiveNumber);
     auto* quiet = app.add_flag("-q,--quiet", opt.quiet, "Print nothing but errors");

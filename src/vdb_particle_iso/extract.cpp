@@ -54,6 +54,7 @@ void validate(const ExtractSettings& s)
         throw Error(Error::Kind::Settings, "--iso: must be a finite number");
     }
     s.particles.validate();
+    validate(s.surfaceFit);
     if (s.targetVertices) {
         VertexBudget b;
         b.target = *s.targetVertices;
@@ -139,6 +140,10 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
            << " particles, too few to mesh the isosurface of grid '" << volume.gridName
            << "'; ask for more detail (a smaller --scale or a larger --target-verts)";
         throw Error(Error::Kind::Settings, os.str());
+    }
+    {
+        StageClock clock(result.times, "surface fit", progress);
+        result.surfaceFitStats = fitToSurface(result.mesh, *field, settings.surfaceFit);
     }
     result.meshed = true;
     return result;

@@ -1,7 +1,10 @@
-// extract.h — the whole method in one call: field, seeds, particle system, triangulation.
+// extract.h — the whole method in one call: field, seeds, particle system, triangulation,
+// surface fit.
 //
 // extractIsosurface() runs the stages of Crossno & Angel's pseudo-code on a loaded volume and
-// returns the particles and the mesh with the time each stage took. It throws vpi::Error:
+// returns the particles and the mesh with the time each stage took. The mesh's vertices are the
+// particles moved along their normals by the surface fit (surface_fit.h: the triangles straddle
+// the isosurface instead of cutting under it; surfaceFit.iterations = 0 keeps them on it). It throws vpi::Error:
 // Kind::Settings for nonsense settings, Kind::Input when the volume has no isosurface at the
 // chosen isovalue (the message gives the data's value range), Kind::Settings also when the
 // level of detail is so coarse that the particles make no triangle, Kind::Cancelled when the
@@ -14,6 +17,7 @@
 #include "vdb_particle_iso/particle_system.h"
 #include "vdb_particle_iso/particles.h"
 #include "vdb_particle_iso/progress.h"
+#include "vdb_particle_iso/surface_fit.h"
 #include "vdb_particle_iso/triangulate.h"
 #include "vdb_particle_iso/vertex_budget.h"
 #include "vdb_particle_iso/volume.h"
@@ -33,6 +37,8 @@ struct ExtractSettings
     /// section 4): larger gives fewer, larger particles.
     ParticleSettings particles;
     TriangulationSettings triangulation;
+    /// Moves the vertices off the particles to fit the mesh to the isosurface (least squares).
+    SurfaceFitSettings surfaceFit;
     /// Vertex budget: when set, the scale is adjusted (starting from particles.scale) until the
     /// mesh has this many vertices within targetTolerance (vertex_budget.h).
     std::optional<std::size_t> targetVertices;
@@ -55,12 +61,14 @@ struct ExtractResult
     Particles particles;
     /// Empty when meshing was not run. Only the particles that are vertices of some triangle:
     /// vertex k is particle particleOfVertex[k] (the triangulator may leave a few out, see
-    /// TriangulationStats::unreferencedVertices); --points writes all particles.
+    /// TriangulationStats::unreferencedVertices); --points writes all particles. Vertex k lies on
+    /// the line through that particle along its normal (at it when surfaceFit is off).
     TriangleMesh mesh;
     std::vector<std::uint32_t> particleOfVertex;
     bool meshed = false;
     ParticleStats particleStats;
     TriangulationStats triangulationStats;
+    SurfaceFitStats surfaceFitStats;
     /// The rounds of the vertex budget (one round, at particles.scale, without a budget).
     BudgetStats budget;
     std::vector<StageTime> times;

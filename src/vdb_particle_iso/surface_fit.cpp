@@ -1,0 +1,184 @@
+// surface_fit.cpp — least-squares fit of the mesh's vertices to the isosurface; see surface_fit.h.
+#include "vdb_particle_iso/surface_fit.h"
+
+#include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/field.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace vpi {
+namespace {
+
+using Vec3d = openvdb::Vec3d;
+
+// Dunavant's degree-5 rule on a triangle: barycentric points and weights (summing to 1).
+constexpr int kPoints = 7;
+constexpr double kA1 = 0.0597158717, kB1 = 0.4701420641, kW1 = 0.1323941527;
+constexpr double kA2 = 0.7974269853, kB2 = 0.1012865073, kW2 = 0.1259391805;
+constexpr std::array<std::array<double, 3>, kPoints> kBary = {{{1.0 / 3, 1.0 / 3, 1.0 / 3},
+                                                               {kA1, kB1, kB1},
+                                                               {kB1, kA1, kB1},
+                                                               {kB1, kB1, kA1},
+                                                               {kA2, kB2, kB2},
+                                                               {kB2, kA2, kB2},
+                                                               {kB2, kB2, kA2}}};
+constexpr std::array<double, kPoints> kWeight = {0.225, kW1, kW1, kW1, kW2, kW2, kW2};
+
+/// Triangles of each vertex, in index order (compressed rows).
+struct VertexTriangles
+{
+    std::vector<std::size_t> start;      // #V + 1
+    std::vector<std::uint32_t> triangle; // 3 #F
+};
+
+VertexTriangles vertexTriangles(const TriangleMesh& mesh)
+{
+    VertexTriangles vt;
+    vt.start.assign(mesh.vertices.size() + 1, 0);
+    for (const auto& t : mesh.triangles)
+        for (std::uint32_t v : t) ++vt.start[v + 1];
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) vt.start[v + 1] += vt.start[v];
+    vt.triangle.resize(vt.start.back());
+    std::vector<std::size_t> fill(vt.start.begin(), vt.start.end() - 1);
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+        for (std::uint32_t v : mesh.triangles[f]) vt.triangle[fill[v]++] = std::uint32_t(f);
+    return vt;
+}
+
+/// Per triangle and corner k: integral of b_k d dA and of b_k dA over the triangle (samples
+/// outside the domain are left out of both).
+struct CornerMoments
+{
+    std::array<double, 3> bd{0.0, 0.0, 0.0};
+    std::array<double, 3> b{0.0, 0.0, 0.0};
+};
+
+} // namespace
+
+void validate(const SurfaceFitSettings& s)
+{
+    auto bad = [](const std::string& m) { throw Error(Error::Kind::Settings, "surface fit: " + m); };
+    if (s.iterations < 0 || s.iterations > 100)
+        bad("iterations must be in [0, 100], got " + std::to_string(s.iterations));
+    if (!(s.maxOffset > 0.0 && s.maxOffset <= 0.5))
+        bad("maxOffset must be in (0, 0.5], got " + std::to_string(s.maxOffset));
+}
+
+SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
+                             const SurfaceFitSettings& settings)
+{
+    validate(settings);
+    SurfaceFitStats stats;
+    const std::size_t nV = mesh.vertices.size(), nF = mesh.triangles.size();
+    if (mesh.normals.size() != nV)
+        throw Error(Error::Kind::Input, "surface fit: the mesh has " + std::to_string(mesh.normals.size())
+                                            + " normals for " + std::to_string(nV) + " vertices");
+    for (const auto& t : mesh.triangles)
+        for (std::uint32_t v : t)
+            if (v >= nV) throw Error(Error::Kind::Input, "surface fit: a triangle names vertex "
+                                                             + std::to_string(v) + " of "
+                                                             + std::to_string(nV));
+    if (settings.iterations == 0 || nF == 0) return stats;
+
+    const VertexTriangles vt = vertexTriangles(mesh);
+    const std::vector<Vec3d> origin = mesh.vertices;
+
+    // The largest move of each vertex: a fraction of its shortest edge.
+    std::vector<double> limit(nV, 0.0);
+    for (std::size_t v = 0; v < nV; ++v) {
+        double shortest = std::numeric_limits<double>::infinity();
+        for (std::size_t k = vt.start[v]; k < vt.start[v + 1]; ++k)
+            for (std::uint32_t w : mesh.triangles[vt.triangle[k]])
+                if (w != v) shortest = std::min(shortest, (mesh.vertices[w] - mesh.vertices[v]).length());
+        if (std::isfinite(shortest)) limit[v] = settings.maxOffset * shortest;
+    }
+
+    std::vector<double> offset(nV, 0.0);
+    std::vector<char> clamped(nV, 0);
+    std::vector<CornerMoments> moments(nF);
+    const double sign = field.outsideSign();
+    for (int it = 0; it < settings.iterations; ++it) {
+        // Moments of the signed distance (positive outside) over every triangle.
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nF, 256),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+            Field::Sampler sampler = field.sampler();
+            for (std::size_t f = r.begin(); f != r.end(); ++f) {
+                const auto& t = mesh.triangles[f];
+                const Vec3d &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]],
+                            &c = mesh.vertices[t[2]];
+                const double area = 0.5 * (b - a).cross(c - a).length();
+                CornerMoments m;
+                for (int q = 0; q < kPoints; ++q) {
+                    const auto& w = kBary[q];
+                    double F = 0.0;
+                    Vec3d g;
+                    if (!sampler.sample(a * w[0] + b * w[1] + c * w[2], F, g)) continue;
+                    const double gl = g.length();
+                    if (!(gl > 0.0)) continue;
+                    const double d = sign * F / gl;
+                    for (int k = 0; k < 3; ++k) {
+                        m.bd[k] += area * kWeight[q] * w[k] * d;
+                        m.b[k] += area * kWeight[q] * w[k];
+                    }
+                }
+                moments[f] = m;
+            }
+        });
+        // Richardson step with the lumped mass, then the guards.
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nV, 1024),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+            Field::Sampler sampler = field.sampler();
+            for (std::size_t v = r.begin(); v != r.end(); ++v) {
+                double bd = 0.0, b = 0.0;
+                for (std::size_t k = vt.start[v]; k < vt.start[v + 1]; ++k) {
+                    const std::uint32_t f = vt.triangle[k];
+                    const auto& t = mesh.triangles[f];
+                    const int corner = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
+                    bd += moments[f].bd[corner];
+                    b += moments[f].b[corner];
+                }
+                if (!(b > 0.0)) continue;
+                double wanted = offset[v] - bd / b;
+                if (std::abs(wanted) > limit[v]) {
+                    wanted = std::copysign(limit[v], wanted);
+                    clamped[v] = 1;
+                }
+                // Stay in the domain (a fog volume's faces): halve the move until inside.
+                double t = wanted;
+                for (int tries = 0; tries < 8 && t != offset[v]; ++tries) {
+                    if (sampler.inDomain(origin[v] + mesh.normals[v] * t)) break;
+                    t = 0.5 * (t + offset[v]);
+                    clamped[v] = 1;
+                }
+                if (!sampler.inDomain(origin[v] + mesh.normals[v] * t)) t = offset[v];
+                offset[v] = t;
+            }
+        });
+        for (std::size_t v = 0; v < nV; ++v) mesh.vertices[v] = origin[v] + mesh.normals[v] * offset[v];
+    }
+
+    double sum2 = 0.0;
+    std::size_t referenced = 0;
+    for (std::size_t v = 0; v < nV; ++v) {
+        if (vt.start[v + 1] == vt.start[v]) continue;
+        ++referenced;
+        sum2 += offset[v] * offset[v];
+        stats.maxOffsetVoxels = std::max(stats.maxOffsetVoxels, std::abs(offset[v]));
+        if (offset[v] != 0.0) ++stats.movedVertices;
+        if (clamped[v]) ++stats.clampedMoves;
+    }
+    const double voxel = field.voxelLength();
+    stats.maxOffsetVoxels /= voxel;
+    stats.rmsOffsetVoxels = referenced ? std::sqrt(sum2 / double(referenced)) / voxel : 0.0;
+    return stats;
+}
+
+} // namespace vpi
