@@ -61,6 +61,7 @@ struct Options
     std::vector<std::size_t> targets;
     int maxTries = vpi::compare::AdaptivitySearchSettings{}.maxTries;
     int threads = 0;
+    bool noFit = false;
     bool quiet = false, verbose = false;
 };
 
@@ -96,6 +97,7 @@ int run(const Options& opt)
 
     vpi::compare::CompareSettings settings;
     settings.ours.isovalue = opt.iso;
+    if (opt.noFit) settings.ours.surfaceFit.iterations = 0;
     settings.search.maxTries = opt.maxTries;
     // Refuse an impossible budget option before loading anything.
     for (const auto& b : budgets) vpi::compare::withBudget(settings.ours, b);
@@ -182,6 +184,7 @@ int main(int argc, char** argv)
     app.add_option("--max-tries", opt.maxTries, "Most volumeToMesh calls of the adaptivity search")
         ->capture_default_str()
         ->check(CLI::Range(2, 1000));
+    app.add_flag("--no-fit", opt.noFit, "Our vertices stay at the particles, on the isosurface (no surface fit)");
     app.add_option("--threads", opt.threads, "Number of threads (default: all cores)")
         ->check(CLI::PositiveNumber);
     auto* quiet = app.add_flag("-q,--quiet", opt.quiet, "Print nothing but errors");
