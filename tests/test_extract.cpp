@@ -194,43 +194,66 @@ void checkBoundaryOnFaces(const ExtractResult& r, const openvdb::BBoxd& box)
                        << worst << " radii";
 }
 
+/// The pipeline's particles triangulated again with primary pass @a m (the repairs are shared):
+/// the contract must hold for either method, whichever is the default.
+ExtractResult retriangulate(const ExtractResult& r, TriangulationMethod m)
+{
+    ExtractResult out = r;
+    TriangulationSettings s;
+    s.method = m;
+    out.triangulationStats = TriangulationStats{};
+    out.mesh = triangulate(r.particles, *r.field, s, &out.triangulationStats);
+    out.particleOfVertex = dropUnreferencedVertices(out.mesh);
+    return out;
+}
+
+/// The contract on the pipeline's result and on its particles with each primary pass.
+void checkBothMethods(const std::string& name, const ExtractResult& r, const Expected& e)
+{
+    checkContract(name, r, e);
+    checkContract(name + "+front", retriangulate(r, TriangulationMethod::Front), e);
+    checkContract(name + "+consensus", retriangulate(r, TriangulationMethod::Consensus), e);
+}
+
 } // namespace
 
 TEST(ExtractContract, Torus)
 {
     const ExtractResult r = extract(samples::torus(12.0, 5.0), "torus");
-    checkContract("torus", r, {{1}, {0}});
+    checkBothMethods("torus", r, {{1}, {0}});
 }
 
 TEST(ExtractContract, HydrogenThreeComponentsRingOfGenus1)
 {
     const ExtractResult r = extract(samples::hydrogen(), "hydrogen", samples::kHydrogenIso);
-    checkContract("hydrogen", r, {{1, 0, 0}, {0, 0, 0}});
+    checkBothMethods("hydrogen", r, {{1, 0, 0}, {0, 0, 0}});
 }
 
 TEST(ExtractContract, HyperboloidTwoOpenSheetsBorderOnTheFaces)
 {
     const ExtractResult r = extract(samples::hyperboloid(), "hyperboloid", samples::kHyperboloidIso);
-    checkContract("hyperboloid", r, {{0, 0}, {1, 1}});
+    checkBothMethods("hyperboloid", r, {{0, 0}, {1, 1}});
     checkBoundaryOnFaces(r, r.field->worldBounds());
+    for (TriangulationMethod m : {TriangulationMethod::Front, TriangulationMethod::Consensus})
+        checkBoundaryOnFaces(retriangulate(r, m), r.field->worldBounds());
 }
 
 TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
 {
     const ExtractResult r = extract(samples::twoSpheres(8.0, 0.6), "two_spheres");
-    checkContract("twoSpheres", r, {{0, 0}, {0, 0}});
+    checkBothMethods("twoSpheres", r, {{0, 0}, {0, 0}});
 }
 
 TEST(ExtractContract, Genus2)
 {
     const ExtractResult r = extract(samples::genus2(), "genus2");
-    checkContract("genus2", r, {{2}, {0}});
+    checkBothMethods("genus2", r, {{2}, {0}});
 }
 
 TEST(ExtractContract, ThinNeck)
 {
     const ExtractResult r = extract(samples::thinNeck(2.5), "thin_neck");
-    checkContract("thinNeck", r, {{0}, {0}});
+    checkBothMethods("thinNeck", r, {{0}, {0}});
 }
 
 TEST(ExtractContract, MeshByteIdenticalForOneAndTwoThreads)

@@ -3,7 +3,7 @@
 //   vdb_particle_iso INPUT -o OUTPUT [--grid NAME] [--iso S] [--scale K] [--target-verts N]
 //                    [--points FILE.vdb]
 //                    [--stats FILE.json] [--report FILE.json] [--preview FILE.png [--view AZ EL]]
-//                    [--threads N]
+//                    [--threads N] [--triangulation front|consensus]
 //                    [-q|-v] [--help] [--version]
 //
 // stdout stays clean; messages and progress go to stderr. Every failure is one line on
@@ -47,6 +47,7 @@ struct Options
     std::string report;
     std::vector<double> view;   // azimuth, elevation in degrees; empty: automatic
     int threads = 0;
+    std::string triangulation;   // empty: the library's default
     bool noFit = false;
     bool quiet = false;
     bool verbose = false;
@@ -120,7 +121,17 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
                        {"rounds", rounds}};
     }
     const vpi::TriangulationStats& ts = r.triangulationStats;
-    j["triangulation"] = {{"holes_filled", ts.holesFilled},
+    j["triangulation"] = {{"method", ts.frontBlocks > 0 ? "front" : "consensus"},
+                          {"primary_triangles", ts.frontBlocks > 0
+                                                    ? ts.frontTriangles + ts.frontSeamTriangles
+                                                    : ts.unanimous + ts.majority},
+                          {"front_seam_triangles", ts.frontSeamTriangles},
+                          {"front_seeds", ts.frontSeeds},
+                          {"repair_triangles", ts.holeTriangles},
+                          {"seconds_primary", ts.secondsStars + ts.secondsMerge},
+                          {"seconds_repair", ts.secondsRepair},
+                          {"seconds_quality", ts.secondsQuality},
+                          {"holes_filled", ts.holesFilled},
                           {"holes_left_open", ts.holesLeftOpen},
                           {"intersections_removed", ts.intersectionsRemoved},
                           {"flips", ts.flips},
@@ -170,6 +181,9 @@ int run(const Options& opt)
     settings.particles.scale = opt.scale;
     if (opt.noFit) settings.surfaceFit.iterations = 0;
     if (opt.targetVerts > 0) settings.targetVertices = opt.targetVerts;
+    if (opt.triangulation == "front") settings.triangulation.method = vpi::TriangulationMethod::Front;
+    if (opt.triangulation == "consensus")
+        settings.triangulation.method = vpi::TriangulationMethod::Consensus;
     ProgressPrinter printer(!opt.quiet);
     const vpi::ExtractResult result = vpi::extractIsosurface(
         vol, settings, [&](const char* stage, double f) { return printer(stage, f); });
@@ -249,6 +263,9 @@ int main(int argc, char** argv)
     app.add_option("--preview", opt.preview, "Render the mesh to a PNG: (a) outlined, (b) smooth shaded");
     app.add_option("--view", opt.view, "Preview camera: azimuth and elevation in degrees (default 45 30)")
         ->expected(2);
+    app.add_option("--triangulation", opt.triangulation,
+                   "Primary triangulation pass: front (the paper's edge list) or consensus (stars)")
+        ->check(CLI::IsMember({"front", "consensus"}));
     app.add_flag("--no-fit", opt.noFit,
                  "Keep the vertices at the particles, on the isosurface (default: fit the mesh to it)");
     app.add_option("--threads", opt.threads, "Number of threads (default: all cores)")

@@ -35,9 +35,11 @@
 // topology, as long as the web connects each sheet and separates different sheets.
 // The output is identical (byte for byte) for any number of threads.
 //
-// Method (details in triangulate.cpp): the paper's per-pivot ring and star are built for every
-// particle at once in TBB tasks; a triangle is accepted when the stars of its vertices agree;
-// a deterministic local repair closes what disagreement leaves open.
+// Method (details in triangulate.cpp), TriangulationSettings::method: either the paper's front
+// (an edge list advanced pivot by pivot, per block of particles in TBB tasks, the seams stitched
+// in a fixed order) or the paper's per-pivot ring and star built for every particle at once, a
+// triangle accepted when the stars of its vertices agree; then, for both, a deterministic local
+// repair closes what is left open and mends the triangle quality.
 //
 // Throws vpi::Error (Input) when the arrays of @a particles disagree in length, a normal is not
 // finite or zero, or the web names a particle id out of range; vpi::Error (Settings) for a
@@ -53,8 +55,27 @@ namespace vpi {
 
 class Field;
 
+/// The primary pass (before the repair steps, which are common to both).
+enum class TriangulationMethod
+{
+    /// The paper's front: an edge list advanced pivot by pivot from a seed particle, per block
+    /// of particles in TBB tasks, the seams between blocks stitched in a fixed order.
+    Front,
+    /// Every particle's star at once; a triangle is accepted when its vertices' stars agree.
+    Consensus,
+};
+
 struct TriangulationSettings
 {
+    /// Which primary pass proposes the triangles (see TriangulationMethod).
+    TriangulationMethod method = TriangulationMethod::Consensus;
+    /// Front method: edge of the cubic blocks of particles that advance their fronts in one
+    /// task, in units of the median repulsion radius (16: a VDB leaf of 8^3 bins of 2 sigma).
+    /// Must be > 0.
+    double frontBlockSize = 16.0;
+    /// false: the primary pass alone, without the hole and quality repairs (steps 3-4): for
+    /// tests and comparisons only, the guarantees below do not hold then.
+    bool repair = true;
     /// A triangle of a particle's star is kept only when its circumradius (in the particle's
     /// tangent plane) is at most this factor times the particle's repulsion radius. The web
     /// reaches 2 sigma, so below 1.0 the star's circles are guaranteed to be seen whole; the
@@ -89,7 +110,12 @@ struct TriangulationSettings
 struct TriangulationStats
 {
     std::size_t particles = 0;
-    std::size_t starTriangles = 0;       ///< triangles proposed by all stars (with repeats)
+    std::size_t starTriangles = 0;       ///< triangles proposed by all stars (with repeats);
+                                         ///< front method: by all blocks' fronts
+    std::size_t frontBlocks = 0;         ///< front method: blocks (tasks)
+    std::size_t frontSeeds = 0;          ///< front method: edge lists begun
+    std::size_t frontTriangles = 0;      ///< front method: accepted, inside one block
+    std::size_t frontSeamTriangles = 0;  ///< front method: accepted, across blocks (stitch)
     std::size_t candidates = 0;          ///< distinct oriented candidate triangles
     std::size_t unanimous = 0;           ///< accepted, in the stars of all three vertices
     std::size_t majority = 0;            ///< accepted, in the stars of two vertices
@@ -104,7 +130,7 @@ struct TriangulationStats
     std::size_t removedVertices = 0;     ///< particles the quality repair took out of the mesh
     std::size_t unreferencedVertices = 0;///< particles in no triangle (removedVertices included)
     std::size_t triangles = 0;
-    double secondsStars = 0.0;           ///< parallel star construction
+    double secondsStars = 0.0;           ///< parallel star construction (front: fronts and stitch)
     double secondsMerge = 0.0;           ///< consensus and acceptance
     double secondsRepair = 0.0;          ///< hole repair
     double secondsQuality = 0.0;         ///< quality repair (flips, vertex removal)
