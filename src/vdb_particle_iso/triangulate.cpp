@@ -1792,7 +1792,13 @@ private:
             for (std::size_t i = 0; i + 1 < ring.size(); ++i) {
                 const Tri t{p, ring[i], ring[i + 1]};
                 MeshBuilder::Sectors sw;
-                if (!facesOutward(mLP, t) || circumradius(t) > maxR || !mMesh->canAdd(t, &sw)) {
+                // The size limit keeps stars from bridging gaps. At the volume's boundary,
+                // (p, a, b) alone between two onBoundary particles closes the pocket of a
+                // particle one row inward (no gap: the border), unless it is a sliver.
+                const bool closing = ring.size() == 2 && mBorder[a] && mBorder[b] &&
+                                     quality(p, a, b) >= kPi / 6.0;
+                if (!facesOutward(mLP, t) || (!closing && circumradius(t) > maxR) ||
+                    !mMesh->canAdd(t, &sw)) {
                     failedAt = i;
                     break;
                 }
