@@ -1539,8 +1539,9 @@ struct Candidate
 /// convex) or the alternative without it, (p, u, w) and (u, v, w), has the worse smallest
 /// angle (our aspect ratio). The ring is triangulated as a star around p; each triangle must
 /// pass the rules of step 2 (MeshBuilder::canAdd), face outward and have a circumradius of at
-/// most maxCircumradiusFactor * sigma_p, else the ring vertex it failed on is dropped (and, for
-/// (p, a, b) alone, the pivot fails). The star's outer edges replace a->p->b; a ring particle
+/// most maxCircumradiusFactor * sigma_p (not asked of (p, a, b) alone with a, b onBoundary and
+/// no angle under 30 degrees: the pocket of a particle one row in from the volume's faces),
+/// else the ring vertex it failed on is dropped (and, for (p, a, b) alone, the pivot fails). The star's outer edges replace a->p->b; a ring particle
 /// that was already on a front gets a second node, and the two nodes exchange successors, so
 /// that each keeps the free sector on its side (this splits or joins loops where fronts meet);
 /// spikes u->v->u (both sides of an edge triangulated) are cancelled. Particles are "used" once
