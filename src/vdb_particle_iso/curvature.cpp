@@ -41,9 +41,8 @@ CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const Vec3d& p, con
     double minDot = 1.0;
     for (const Vec3d& d : dirs) {
         for (double sign : {1.0, -1.0}) {
-            double F;
             Vec3d g;
-            if (!sampler.sample(p + d * (sign * h), F, g)) continue;
+            if (!sampler.gradient(p + d * (sign * h), g)) continue;
             const double len = g.length();
             if (!(len > 0.0)) continue;
             const double dot = n.dot(g) / len;

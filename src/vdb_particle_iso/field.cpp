@@ -8,6 +8,10 @@
 #include <cmath>
 #include <sstream>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace vpi {
 
 namespace {
@@ -162,11 +166,12 @@ const Field::Sampler::Block& Field::Sampler::block(const openvdb::Coord& origin,
     return b;
 }
 
-void Field::Sampler::loadCell(const openvdb::Coord& c, bool withGradient)
+void Field::Sampler::loadCell(const openvdb::Coord& c, unsigned need)
 {
-    const bool sameCell = mLoaded > 0 && c == mCell;
-    const bool needValues = !sameCell;
-    const bool needGradients = withGradient && (!sameCell || mLoaded < 2);
+    const bool sameCell = mLoaded != 0 && c == mCell;
+    if (!sameCell) mLoaded = 0;
+    const bool needValues = (need & kValues) && !(mLoaded & kValues);
+    const bool needGradients = (need & kGradients) && !(mLoaded & kGradients);
     // The cache hit, inline; block() fills a slot on a miss.
     auto blockOf = [this, needGradients](const openvdb::Coord& origin) -> const Block& {
         const Block& b = mBlocks[(unsigned(origin[0] >> 3) + 3u * unsigned(origin[1] >> 3) +
@@ -183,18 +188,24 @@ void Field::Sampler::loadCell(const openvdb::Coord& c, bool withGradient)
                 unsigned active = 0;
                 for (int k = 0; k < 8; ++k) {
                     const openvdb::Index o = base + kCornerOffset[k];
-                    mV[k] = b.values[o];
+                    mC[k][0] = b.values[o];
                     active |= unsigned(b.mask->isOn(o)) << k;
                 }
                 mActive = active;
             } else {
-                for (float& x : mV) x = b.tileValue;
+                for (auto& x : mC) x[0] = b.tileValue;
                 mActive = b.tileOn ? 0xffu : 0u;
             }
         }
         if (needGradients) {
-            if (b.grads) for (int k = 0; k < 8; ++k) mG[k] = b.grads[base + kCornerOffset[k]];
-            else for (openvdb::Vec3s& x : mG) x = b.tileGrad;
+            if (b.grads) {
+                for (int k = 0; k < 8; ++k) {
+                    const openvdb::Vec3s& g = b.grads[base + kCornerOffset[k]];
+                    mC[k][1] = g[0]; mC[k][2] = g[1]; mC[k][3] = g[2];
+                }
+            } else {
+                for (auto& x : mC) { x[1] = b.tileGrad[0]; x[2] = b.tileGrad[1]; x[3] = b.tileGrad[2]; }
+            }
         }
     } else {
         // The cell straddles block faces: corner by corner, each from its own block.
@@ -205,28 +216,53 @@ void Field::Sampler::loadCell(const openvdb::Coord& c, bool withGradient)
             const openvdb::Index o = FloatLeaf::coordToOffset(ck);
             if (needValues) {
                 if (b.values) {
-                    mV[k] = b.values[o];
+                    mC[k][0] = b.values[o];
                     active |= unsigned(b.mask->isOn(o)) << k;
                 } else {
-                    mV[k] = b.tileValue;
+                    mC[k][0] = b.tileValue;
                     active |= unsigned(b.tileOn) << k;
                 }
             }
-            if (needGradients) mG[k] = b.grads ? b.grads[o] : b.tileGrad;
+            if (needGradients) {
+                const openvdb::Vec3s& g = b.grads ? b.grads[o] : b.tileGrad;
+                mC[k][1] = g[0]; mC[k][2] = g[1]; mC[k][3] = g[2];
+            }
         }
         if (needValues) mActive = active;
     }
     mCell = c;
-    mLoaded = withGradient ? 2 : (sameCell ? mLoaded : 1);
+    mLoaded |= need;
 }
 
-template<bool WithGradient>
+namespace {
+
+/// acc[0..3] += w * row[0..3] in double precision: the same products and sums, lane by lane,
+/// as four scalar accumulations (SSE2 has no fused multiply-add, so no rounding changes).
+inline void accumulate(double w, const float* row, double* acc)
+{
+#if defined(__SSE2__)
+    const __m128 r = _mm_load_ps(row);
+    const __m128d wk = _mm_set1_pd(w);
+    _mm_storeu_pd(acc, _mm_add_pd(_mm_loadu_pd(acc), _mm_mul_pd(wk, _mm_cvtps_pd(r))));
+    _mm_storeu_pd(acc + 2, _mm_add_pd(_mm_loadu_pd(acc + 2),
+                                      _mm_mul_pd(wk, _mm_cvtps_pd(_mm_movehl_ps(r, r)))));
+#else
+    for (int c = 0; c < 4; ++c) acc[c] += w * double(row[c]);
+#endif
+}
+
+} // namespace
+
+template<bool WithValue, bool WithGradient>
 bool Field::Sampler::eval(const Vec3d& xyz, double* F, Vec3d* gradient)
 {
     const Vec3d p = toIndex(xyz);
     const openvdb::Coord i0(floorToInt(p[0]), floorToInt(p[1]), floorToInt(p[2]));
     const double t[3] = {p[0] - i0[0], p[1] - i0[1], p[2] - i0[2]};
-    if (mLoaded < (WithGradient ? 2 : 1) || i0 != mCell) loadCell(i0, WithGradient);
+    // Values (and active states) are needed for F, and for the domain test of a fog volume.
+    const unsigned need = (WithValue || !mField->mLevelSet ? kValues : 0u) |
+                          (WithGradient ? kGradients : 0u);
+    if ((mLoaded & need) != need || i0 != mCell) loadCell(i0, need);
 
     // Corner k = dx + 2 dy + 4 dz has weight (wx[dx] * wy[dy]) * wz[dz].
     const double wx[2] = {1.0 - t[0], t[0]}, wy[2] = {1.0 - t[1], t[1]}, wz[2] = {1.0 - t[2], t[2]};
@@ -237,47 +273,48 @@ bool Field::Sampler::eval(const Vec3d& xyz, double* F, Vec3d* gradient)
         w[k] = wxy[k & 3] * wz[k >> 2];
         anyZero |= w[k] == 0.0;
     }
-    double value = 0.0;
-    double gx = 0.0, gy = 0.0, gz = 0.0;
+    // acc = (value, gx, gy, gz); each is the sum over k of w[k] * corner, in the order of k.
+    double acc[4] = {0.0, 0.0, 0.0, 0.0};
     if (!anyZero) {
         // The usual case, without branches: every corner has weight and is read.
         if (!mField->mLevelSet && mActive != 0xffu) return false;
-        for (int k = 0; k < 8; ++k) {
-            value += w[k] * double(mV[k]);
-            if (WithGradient) {
-                gx += w[k] * double(mG[k][0]);
-                gy += w[k] * double(mG[k][1]);
-                gz += w[k] * double(mG[k][2]);
-            }
+        if (WithGradient) {
+            for (int k = 0; k < 8; ++k) accumulate(w[k], mC[k], acc);
+        } else {
+            for (int k = 0; k < 8; ++k) acc[0] += w[k] * double(mC[k][0]);
         }
     } else {
         const bool checkDomain = !mField->mLevelSet;
         for (int k = 0; k < 8; ++k) {
             if (w[k] == 0.0) continue;   // a corner with no weight is not read (exact faces of the domain)
             if (checkDomain && !((mActive >> k) & 1u)) return false;
-            value += w[k] * double(mV[k]);
-            if (WithGradient) {
-                gx += w[k] * double(mG[k][0]);
-                gy += w[k] * double(mG[k][1]);
-                gz += w[k] * double(mG[k][2]);
-            }
+            if (WithGradient) accumulate(w[k], mC[k], acc);
+            else acc[0] += w[k] * double(mC[k][0]);
         }
     }
-    if (F) *F = value - mField->mIso;
-    if (WithGradient) *gradient = Vec3d(gx, gy, gz);
+    if (WithValue && F) *F = acc[0] - mField->mIso;
+    if (WithGradient) *gradient = Vec3d(acc[1], acc[2], acc[3]);
     return true;
 }
 
 bool Field::Sampler::sample(const Vec3d& xyz, double& F, Vec3d& gradient)
 {
-    return eval<true>(xyz, &F, &gradient);
+    return eval<true, true>(xyz, &F, &gradient);
 }
 
-bool Field::Sampler::value(const Vec3d& xyz, double& F) { return eval<false>(xyz, &F, nullptr); }
+bool Field::Sampler::value(const Vec3d& xyz, double& F)
+{
+    return eval<true, false>(xyz, &F, nullptr);
+}
+
+bool Field::Sampler::gradient(const Vec3d& xyz, Vec3d& gradient)
+{
+    return eval<false, true>(xyz, nullptr, &gradient);
+}
 
 bool Field::Sampler::inDomain(const Vec3d& xyz)
 {
-    return !mField->mLevelSet ? eval<false>(xyz, nullptr, nullptr) : true;
+    return !mField->mLevelSet ? eval<true, false>(xyz, nullptr, nullptr) : true;
 }
 
 } // namespace vpi

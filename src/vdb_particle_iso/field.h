@@ -61,19 +61,23 @@ public:
         bool sample(const Vec3d& xyz, double& F, Vec3d& gradient);
         /// F alone.
         bool value(const Vec3d& xyz, double& F);
+        /// The world-space gradient alone: the same bits as sample() returns (the curvature
+        /// probes need only the normal), at less cost.
+        bool gradient(const Vec3d& xyz, Vec3d& gradient);
         /// True when F can be evaluated at @a xyz.
         bool inDomain(const Vec3d& xyz);
 
         const Field& field() const { return *mField; }
 
     private:
-        template<bool WithGradient>
+        template<bool WithValue, bool WithGradient>
         bool eval(const Vec3d& xyz, double* F, Vec3d* gradient);
         /// Index-space position of @a xyz (the grid's map, inlined for the scale+translate maps).
         Vec3d toIndex(const Vec3d& xyz) const;
-        /// Fill the corner cache for the cell with lower corner @a c (values and active states;
-        /// gradients too when @a withGradient).
-        void loadCell(const openvdb::Coord& c, bool withGradient);
+        /// Fill the corner cache for the cell with lower corner @a c with what @a need asks for
+        /// (kValues: values and active states, kGradients: gradients).
+        void loadCell(const openvdb::Coord& c, unsigned need);
+        static constexpr unsigned kValues = 1u, kGradients = 2u;
 
         /// What the sampler knows of one 8^3 block of the grids: the leaf's buffer and mask, or
         /// the tile (or background) value and state that covers the whole block.
@@ -97,12 +101,13 @@ public:
         // Index map: 0 generic (virtual call), 1 p = xyz * invScale, 2 p = (xyz - t) * invScale.
         int mMapKind = 0;
         Vec3d mInvScale{1.0}, mTranslation{0.0};
-        // The last cell: lower corner, what is loaded (0 nothing, 1 values, 2 values+gradients).
+        // The last cell: lower corner, what is loaded (kValues | kGradients bits).
         openvdb::Coord mCell{0};
-        int mLoaded = 0;
+        unsigned mLoaded = 0;
         unsigned mActive = 0;                 // bit k: corner k is an active voxel
-        float mV[8];
-        openvdb::Vec3s mG[8];
+        // Corner k: value, then the gradient's x, y, z (one 16-byte row: the interpolation
+        // sums the four with the same weight, two at a time).
+        alignas(16) float mC[8][4];
         static constexpr int kBlocks = 16;    // the 2x2x2 blocks around a cell map to distinct slots
         Block mBlocks[kBlocks];
     };

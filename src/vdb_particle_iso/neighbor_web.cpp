@@ -158,12 +158,6 @@ bool Bins::stale(const std::vector<Vec3d>& positions) const
     return false;
 }
 
-bool inWebRange(const WebInput& in, std::uint32_t i, std::uint32_t j, double d2)
-{
-    const double range = in.range * std::max(in.sigma[i], in.sigma[j]);
-    return d2 < range * range;
-}
-
 namespace {
 
 inline bool sameSheet(const WebInput& in, std::uint32_t i, std::uint32_t j)
@@ -221,31 +215,14 @@ int searchNeighbors(std::uint32_t i, const WebInput& in, const Bins& bins, WebSc
     return select(i, in, s, out);
 }
 
-namespace {
-
-// Holds every id of one update: at most kMaxNeighbors old neighbors, each with as many.
-constexpr std::size_t kSeenSize = 4096;
-static_assert(kSeenSize >= 2 * kMaxNeighbors * (kMaxNeighbors + 1), "seen table load <= 1/2");
-
-/// The slot of @a id in the seen table (its own, or the empty one where it belongs).
-inline WebScratch::Seen& seenSlot(WebScratch& s, std::uint32_t id)
-{
-    std::size_t h = (std::uint64_t(id) * 0x9E3779B97F4A7C15ull) >> 52;   // 12 bits
-    for (;; h = (h + 1) & (kSeenSize - 1)) {
-        WebScratch::Seen& e = s.seen[h];
-        if (e.stamp != s.stamp || e.id == id) return e;
-    }
-}
-
-} // namespace
-
 int updateNeighbors(std::uint32_t i, const WebInput& in, const NeighborWeb& old, const Bins& bins,
                     WebScratch& s, std::uint32_t* out)
 {
     s.candidates.clear();
-    if (s.seen.size() != kSeenSize) s.seen.assign(kSeenSize, WebScratch::Seen{0, 0, -1});
+    // The seen table has one entry per particle (ids are < old.size()).
+    if (s.seen.size() < old.size()) s.seen.resize(old.size(), WebScratch::Seen{0, -1});
     if (++s.stamp == 0) {   // wrapped: forget every entry
-        s.seen.assign(kSeenSize, WebScratch::Seen{0, 0, -1});
+        s.seen.assign(s.seen.size(), WebScratch::Seen{0, -1});
         s.stamp = 1;
     }
     // Each id is tested once and enters the candidates at most once (the duplicates the sort
@@ -255,28 +232,28 @@ int updateNeighbors(std::uint32_t i, const WebInput& in, const NeighborWeb& old,
     const int n = old.count[i];
     for (int a = 0; a < n; ++a) {
         const std::uint32_t j = mine[a];
-        WebScratch::Seen& e = seenSlot(s, j);
+        WebScratch::Seen& e = s.seen[j];
         if (e.stamp == s.stamp && e.candidate >= 0) {
             s.candidates[std::size_t(e.candidate)].old = true;
         } else if (j != i && sameSheet(in, i, j)) {
-            e = {s.stamp, j, std::int32_t(s.candidates.size())};
+            e = {s.stamp, std::int32_t(s.candidates.size())};
             s.candidates.push_back({(in.positions[i] - in.positions[j]).lengthSqr(), j, true});
         } else {
-            e = {s.stamp, j, -1};
+            e = {s.stamp, -1};
         }
         // Particles that came into range: the neighbors' neighbors.
         const std::uint32_t* theirs = old.list(j);
         for (int b = 0, m = old.count[j]; b < m; ++b) {
             const std::uint32_t k = theirs[b];
             if (k == i) continue;
-            WebScratch::Seen& f = seenSlot(s, k);
+            WebScratch::Seen& f = s.seen[k];
             if (f.stamp == s.stamp) continue;   // already a candidate, or already refused
             const double d2 = (in.positions[i] - in.positions[k]).lengthSqr();
             if (inWebRange(in, i, k, d2) && sameSheet(in, i, k)) {
-                f = {s.stamp, k, std::int32_t(s.candidates.size())};
+                f = {s.stamp, std::int32_t(s.candidates.size())};
                 s.candidates.push_back({d2, k, false});
             } else {
-                f = {s.stamp, k, -1};
+                f = {s.stamp, -1};
             }
         }
     }

@@ -42,6 +42,8 @@ struct NeighborWeb
     std::vector<std::uint8_t> count;
 
     void resize(std::size_t n) { ids.assign(n * kMaxNeighbors, 0); count.assign(n, 0); }
+    /// Resize keeping (or not initializing) the entries: for lists about to be overwritten.
+    void resizeUninitialized(std::size_t n) { ids.resize(n * kMaxNeighbors); count.resize(n); }
     std::size_t size() const { return count.size(); }
     const std::uint32_t* list(std::size_t i) const { return ids.data() + i * kMaxNeighbors; }
     std::uint32_t* list(std::size_t i) { return ids.data() + i * kMaxNeighbors; }
@@ -91,9 +93,9 @@ struct WebScratch
     struct Candidate { double d2; std::uint32_t id; bool old; };
     std::vector<Candidate> candidates;
     std::vector<std::uint32_t> binHits;
-    /// Particles already seen in this update (open addressing, entries valid for one stamp):
-    /// a neighbor shared by several old neighbors is tested and sorted once.
-    struct Seen { std::uint32_t stamp; std::uint32_t id; std::int32_t candidate; };
+    /// Particles already seen in this update, indexed by particle (entries valid for one
+    /// stamp): a neighbor shared by several old neighbors is tested and sorted once.
+    struct Seen { std::uint32_t stamp; std::int32_t candidate; };
     std::vector<Seen> seen;
     std::uint32_t stamp = 0;
 };
@@ -119,6 +121,10 @@ int updateNeighbors(std::uint32_t i, const WebInput& in, const NeighborWeb& old,
                     WebScratch& scratch, std::uint32_t* out);
 
 /// True when j may be i's neighbor: same sheet and in range.
-bool inWebRange(const WebInput& in, std::uint32_t i, std::uint32_t j, double d2);
+inline bool inWebRange(const WebInput& in, std::uint32_t i, std::uint32_t j, double d2)
+{
+    const double range = in.range * (in.sigma[i] < in.sigma[j] ? in.sigma[j] : in.sigma[i]);
+    return d2 < range * range;
+}
 
 } // namespace vpi

@@ -8,6 +8,7 @@
 #include "vdb_particle_iso/repulsion.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -122,6 +123,7 @@ private:
     std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
     bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
+    mutable tbb::enumerable_thread_specific<WebScratch> mScratch;   // per-thread web scratch
 };
 
 template<typename Body>
@@ -130,7 +132,7 @@ void System::forEachLeaf(const Body& body) const
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mBins.leafCount()),
         [&](const tbb::blocked_range<std::size_t>& range) {
             Field::Sampler sampler(mField);
-            WebScratch scratch;
+            WebScratch& scratch = mScratch.local();   // kept between tasks: no result depends on it
             for (std::size_t leaf = range.begin(); leaf != range.end(); ++leaf) {
                 std::size_t n = 0;
                 const std::uint32_t* ids = mBins.leafIds(leaf, n);
@@ -411,9 +413,10 @@ void System::population(std::uint64_t iteration)
     births = parentOf.size();
 
     // Web: drop the dead, renumber; a child starts with its parent's list plus the parent,
-    // and the parent gets the child.
-    next.web.resize(m);
-    next.nextWeb.resize(m);
+    // and the parent gets the child. The lists are written before they are read: the buffers
+    // of the old state are reused without clearing them.
+    next.web = std::move(st.nextWeb);
+    next.web.resizeUninitialized(m);
     for (std::size_t i = 0; i < n; ++i) {
         if (remap[i] == ~0u) continue;
         const std::uint32_t* src = st.web.list(i);
@@ -439,6 +442,8 @@ void System::population(std::uint64_t iteration)
         plist[pc++] = child;
         next.web.count[parent] = std::uint8_t(pc);
     }
+    next.nextWeb = std::move(st.web);
+    next.nextWeb.resizeUninitialized(m);
     mState = std::move(next);
     std::vector<Vec3d> buildPos(m);
     for (std::size_t i = 0; i < n; ++i)
