@@ -6,11 +6,13 @@
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/samples.h"
+#include "vdb_particle_iso/seeding.h"
 
 #include <tbb/global_control.h>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <iostream>
@@ -123,7 +125,8 @@ void printRounds(const vpi::ExtractResult& r)
 {
     for (const vpi::BudgetRound& b : r.budget.rounds)
         std::cout << "  scale " << b.scale << ": " << b.vertices << " vertices, " << b.iterations
-                  << " iterations (" << b.stopReason << ")\n";
+                  << " iterations (" << b.stopReason << "), population change "
+                  << b.populationChange << "\n";
 }
 
 TEST(VertexBudget, TorusReachesCoarserAndFinerBudgetsFromTheSameParticles)
@@ -178,6 +181,90 @@ TEST(VertexBudget, UnreachableBudgetReturnsTheClosestMeshNotAnEmptyOne)
     EXPECT_TRUE(t.closedManifold());
     ASSERT_EQ(t.components.size(), 1u);
     EXPECT_EQ(t.components[0].genus, 0);
+}
+
+TEST(VertexBudget, AdjustPopulationMakesExactlyTheAskedChange)
+{
+    // Deterministic fine-tuning births and deaths (ParticleSystem::adjustPopulation), and a run
+    // at a fixed population that keeps the count.
+    vpi::initialize();
+    const vpi::Volume vol = vpi::makeVolume(vpi::samples::torus(14.0, 6.0), "torus");
+    const vpi::Field field(vol, 0.0);
+    const vpi::Seeds seeds = vpi::seedParticles(field);
+    vpi::ParticleSystem system(field, seeds);
+    system.run();
+    const std::size_t n = system.size();
+    ASSERT_GT(n, 300u);
+    const std::uint64_t births = system.stats().births, deaths = system.stats().deaths;
+    EXPECT_EQ(system.adjustPopulation(25), 25);
+    EXPECT_EQ(system.size(), n + 25);
+    EXPECT_EQ(system.stats().births, births + 25);
+    vpi::RunLimits fixed;
+    fixed.fixedPopulation = true;
+    fixed.maxIterations = 40;
+    system.run({}, fixed);
+    EXPECT_EQ(system.size(), n + 25);
+    EXPECT_EQ(system.adjustPopulation(-40), -40);
+    EXPECT_EQ(system.size(), n - 15);
+    EXPECT_EQ(system.stats().deaths, deaths + 40);
+    system.run({}, fixed);
+    EXPECT_EQ(system.size(), n - 15);
+    EXPECT_EQ(system.adjustPopulation(0), 0);
+}
+
+struct MissedBudget
+{
+    const char* name;
+    std::size_t target;
+    std::vector<int> genus;   ///< per component, in the analyzer's order (sorted here)
+    bool closed;
+};
+
+/// The three budgets that the scale search alone missed (the count is a staircase of the scale;
+/// README, comparison table): now reached by fine-tuning the population, with the contract kept.
+TEST(VertexBudget, FineTuningReachesTheBudgetsTheStaircaseMissed)
+{
+    vpi::initialize();
+    const MissedBudget cases[] = {
+        {"hyperboloid", 125, {0, 0}, false},
+        {"hydrogen", 425, {0, 0, 1}, true},
+        {"torus", 450, {1}, true},
+    };
+    for (const MissedBudget& c : cases) {
+        const std::string name = c.name;
+        vpi::ExtractSettings s;
+        openvdb::FloatGrid::Ptr grid;
+        if (name == "hyperboloid") {
+            grid = vpi::samples::hyperboloid();
+            s.isovalue = vpi::samples::kHyperboloidIso;
+        } else if (name == "hydrogen") {
+            grid = vpi::samples::hydrogen();
+            s.isovalue = vpi::samples::kHydrogenIso;
+        } else {
+            grid = vpi::samples::torus();
+        }
+        s.targetVertices = c.target;
+        const vpi::ExtractResult r = vpi::extractIsosurface(vpi::makeVolume(grid, name), s);
+        printRounds(r);
+        EXPECT_TRUE(r.budget.reached) << name;
+        const double v = double(r.mesh.vertices.size());
+        EXPECT_LE(std::abs(v - double(c.target)), 0.05 * double(c.target)) << name << ": " << v;
+        const vpi::TopologyReport t = vpi::analyzeTopology(r.mesh);
+        std::vector<int> genus;
+        for (const auto& comp : t.components) {
+            EXPECT_EQ(comp.closed, c.closed) << name;
+            EXPECT_TRUE(comp.manifold) << name;
+            if (!c.closed) {
+                EXPECT_EQ(comp.boundaryLoops, 1u) << name;
+            }
+            genus.push_back(comp.genus);
+        }
+        std::sort(genus.begin(), genus.end());
+        EXPECT_EQ(genus, c.genus) << name;
+        const vpi::TriangleQuality q = vpi::triangleQuality(r.mesh);
+        EXPECT_GE(q.minAngleDeg, 20.0) << name;
+        EXPECT_LE(q.fractionUnder30, 0.02) << name;
+    }
 }
 
 TEST(VertexBudget, SameRoundsAndMeshAtOneAndTwoThreads)

@@ -110,7 +110,8 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
     nlohmann::json rounds = nlohmann::json::array();
     for (const vpi::BudgetRound& b : r.budget.rounds) {
         rounds.push_back({{"scale", b.scale}, {"vertices", b.vertices}, {"iterations", b.iterations},
-                          {"stop_reason", b.stopReason}});
+                          {"stop_reason", b.stopReason}, {"population_change", b.populationChange},
+                          {"seconds", b.seconds}});
     }
     if (opt.targetVerts > 0) {
         j["budget"] = {{"target_vertices", opt.targetVerts},

@@ -93,14 +93,16 @@ public:
     }
 
     void init(const Seeds& seeds);
-    void run(const Progress& progress);
+    void run(const Progress& progress, const RunLimits& limits);
     void setScale(double scale);
+    long adjustPopulation(long change);
     std::size_t size() const { return mState.size(); }
     Particles output();
 
 private:
     template<typename Body> void forEachLeaf(const Body& body) const;
     void population(std::uint64_t iteration);
+    std::size_t applyFates(std::uint64_t iteration);   // st.fate applied; births + deaths
     void updateBins(bool force);
     void webAndForces(bool forcesToo);
     void motion();
@@ -359,12 +361,20 @@ void System::population(std::uint64_t iteration)
                                             draw.data()))
             st.fate[i] = std::uint8_t(Fate::Live);
     });
+    applyFates(iteration);
+    mStats.secondsPopulation += since(t0);
+}
+
+std::size_t System::applyFates(std::uint64_t iteration)
+{
+    State& st = mState;
+    const std::size_t n = st.size();
     std::size_t deaths = 0, births = 0;
     for (std::size_t i = 0; i < n; ++i) {
         deaths += st.fate[i] == std::uint8_t(Fate::Die);
         births += st.fate[i] == std::uint8_t(Fate::Split);
     }
-    if (deaths == 0 && births == 0) { mStats.secondsPopulation += since(t0); return; }
+    if (deaths == 0 && births == 0) return 0;
 
     // Apply serially in slot (= id) order: survivors keep their order, children are appended in
     // their parents' order with new ids.
@@ -454,18 +464,74 @@ void System::population(std::uint64_t iteration)
     mStats.births += births;
     mStats.deaths += deaths;
     mLastChanges = births + deaths;
-    mStats.secondsPopulation += since(t0);
+    return births + deaths;
 }
 
-void System::run(const Progress& progress)
+long System::adjustPopulation(long change)
+{
+    // Deterministic births (change > 0) at the particles whose repulsion radius is largest
+    // relative to their desired radius (the sparsest, the next to split) or deaths (change < 0)
+    // at the smallest ratio (the most crowded, the next to die): the natural population's own
+    // choice (population.h), without its thresholds. Per pass no two web neighbours change;
+    // passes repeat on the updated web until the change is made or no candidate is left. Order:
+    // the ratio, ties by id: the same at any thread count.
+    const auto t0 = Clock::now();
+    State& st = mState;
+    const bool grow = change > 0;
+    long left = std::labs(change);
+    long done = 0;
+    for (int pass = 0; pass < 16 && left > 0 && st.size() > 0; ++pass) {
+        const std::size_t n = st.size();
+        std::vector<std::uint32_t> order;
+        order.reserve(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            if (st.lost[i] || st.web.count[i] == 0) continue;   // a lone particle stays as it is
+            order.push_back(std::uint32_t(i));
+        }
+        auto ratio = [&](std::uint32_t i) { return st.sigma[i] / st.sigmaHat[i]; };
+        std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+            const double ra = ratio(a), rb = ratio(b);
+            if (ra != rb) return grow ? ra > rb : ra < rb;
+            return st.id[a] < st.id[b];
+        });
+        std::vector<std::uint8_t> blocked(n, 0);
+        std::fill(st.fate.begin(), st.fate.end(), std::uint8_t(Fate::Live));
+        long picked = 0;
+        for (const std::uint32_t i : order) {
+            if (picked >= left) break;
+            if (blocked[i]) continue;
+            st.fate[i] = std::uint8_t(grow ? Fate::Split : Fate::Die);
+            blocked[i] = 1;
+            const std::uint32_t* list = st.web.list(i);
+            for (int k = 0; k < st.web.count[i]; ++k) blocked[list[k]] = 1;
+            ++picked;
+        }
+        if (picked == 0) break;
+        // Hash draws (fission directions) of a forced pass: an iteration number that the
+        // loop of run() never uses.
+        const std::uint64_t drawIteration = (std::uint64_t(1) << 40) + 16 * mIteration + std::uint64_t(pass);
+        const std::size_t before = st.size();
+        applyFates(drawIteration);
+        const long made = grow ? long(st.size()) - long(before) : long(before) - long(st.size());
+        if (made <= 0) break;
+        left -= made;
+        done += made;
+    }
+    mStats.secondsPopulation += since(t0);
+    return grow ? done : -done;
+}
+
+void System::run(const Progress& progress, const RunLimits& limits)
 {
     State& st = mState;
     int quiet = 0;
     mPopulationQuiet = 0;
-    mPopulationSettled = false;   // every run starts with births and deaths allowed
+    // Every run starts with births and deaths allowed, unless the population is fixed.
+    mPopulationSettled = limits.fixedPopulation;
     mStats.stopReason = "iteration cap";
-    for (int it = 0; it < mS.maxIterations; ++it) {
-        if (progress && !progress("particles", double(it) / double(std::max(1, mS.maxIterations))))
+    const int maxIterations = limits.maxIterations > 0 ? limits.maxIterations : mS.maxIterations;
+    for (int it = 0; it < maxIterations; ++it) {
+        if (progress && !progress("particles", double(it) / double(std::max(1, maxIterations))))
             throw Error(Error::Kind::Cancelled, "particles: cancelled");
         mLastChanges = 0;
         // Split or kill particles; not in the very first iteration, which has no forces yet.
@@ -487,9 +553,11 @@ void System::run(const Progress& progress)
         for (std::size_t i = 0; i < st.size(); ++i) sumMove += st.moved[i] * st.moved[i];
         const double maxMove = std::sqrt(sumMove / count), maxSigma = percentile90(st.dSigma),
                      maxSigmaHat = percentile90(st.dSigmaHat);
+        // With a fixed population sigma-hat steers nothing (it only decides births and deaths):
+        // its changes do not count.
         const bool still = double(mLastChanges) <= mS.populationTolerance * count &&
                            maxMove < mS.positionTolerance && maxSigma < mS.radiusTolerance &&
-                           maxSigmaHat < mS.radiusTolerance;
+                           (limits.fixedPopulation || maxSigmaHat < mS.radiusTolerance);
         quiet = still ? quiet + 1 : 0;
         if (mS.populationSettle > 0 && !mPopulationSettled) {
             const bool calm = double(mLastChanges) <= mS.populationTolerance * count;
@@ -580,10 +648,10 @@ ParticleSystem::ParticleSystem(const Field& field, const Seeds& seeds,
 
 ParticleSystem::~ParticleSystem() = default;
 
-void ParticleSystem::run(const Progress& progress)
+void ParticleSystem::run(const Progress& progress, const RunLimits& limits)
 {
     if (mImpl->system.size() == 0) return;
-    mImpl->timed([&] { mImpl->system.run(progress); });
+    mImpl->timed([&] { mImpl->system.run(progress, limits); });
 }
 
 void ParticleSystem::setScale(double scale)
@@ -591,6 +659,15 @@ void ParticleSystem::setScale(double scale)
     if (!(scale > 0.0) || !std::isfinite(scale))
         throw Error(Error::Kind::Settings, "--scale: must be a positive number");
     mImpl->system.setScale(scale);
+}
+
+long ParticleSystem::adjustPopulation(long change)
+{
+    long made = 0;
+    if (change == 0 || mImpl->system.size() == 0) return 0;
+    mImpl->timed([&] { made = mImpl->system.adjustPopulation(change); });
+    mImpl->stats.finalCount = mImpl->system.size();
+    return made;
 }
 
 std::size_t ParticleSystem::size() const { return mImpl->system.size(); }

@@ -59,6 +59,13 @@ struct ParticleStats
     double secondsTotal = 0.0;
 };
 
+/// Limits of one ParticleSystem::run() (the vertex budget's rounds, vertex_budget.h).
+struct RunLimits
+{
+    int maxIterations = 0;          ///< 0: ParticleSettings::maxIterations
+    bool fixedPopulation = false;   ///< no births or deaths: only positions and radii relax
+};
+
 /// The particle system as an object that can run more than once: after a run, setScale() changes
 /// the level of detail and the next run() redistributes the existing particles to the new density
 /// (paper, section 8), instead of starting again from the seeds. Holds a reference to @a field,
@@ -73,13 +80,21 @@ public:
     ParticleSystem(const ParticleSystem&) = delete;
     ParticleSystem& operator=(const ParticleSystem&) = delete;
 
-    /// Iterate until equilibrium or ParticleSettings::maxIterations more iterations.
+    /// Iterate until equilibrium or ParticleSettings::maxIterations (limits.maxIterations) more
+    /// iterations.
     /// @throw vpi::Error (Cancelled) when @a progress returns false (polled once per iteration).
-    void run(const Progress& progress = {});
+    void run(const Progress& progress = {}, const RunLimits& limits = RunLimits{});
     /// New global scale factor for the next run(): the curvatures (scale * c) are rescaled, the
     /// desired radii relax toward them, births and deaths follow; phi(t) restarts at phiStart.
     /// @throw vpi::Error (Settings) when @a scale is not a positive finite number.
     void setScale(double scale);
+
+    /// Deterministic population change for fine-tuning a budget (paper, section 8): @a change > 0
+    /// splits that many particles, those with the largest sigma / sigma-hat (the sparsest), < 0
+    /// kills those with the smallest (the most crowded); no two web neighbours in one pass,
+    /// passes repeat until done or no candidate is left. The next run() settles the positions.
+    /// Counted in the stats' births and deaths. Returns the change made.
+    long adjustPopulation(long change);
 
     std::size_t size() const;
     const ParticleStats& stats() const;

@@ -59,6 +59,34 @@ double nextScale(const std::vector<BudgetRound>& rounds, const VertexBudget& b)
     return last.scale * std::pow(ratio, 1.0 / k);
 }
 
+namespace {
+
+/// Fine-tuning: the population moved by @a change in steps of at most fineTuneStep of the count
+/// (deterministic births at the sparsest or deaths at the most crowded particles,
+/// ParticleSystem::adjustPopulation), each followed by a few iterations at the fixed population
+/// so that the next step ranks the particles by their relaxed radii. Returns the change made.
+long fineTune(ParticleSystem& system, long change, const VertexBudget& b, const Progress& progress)
+{
+    long made = 0;
+    while (made != change) {
+        const long left = change - made;
+        const long most = std::max(1L, long(b.fineTuneStep * double(system.size())));
+        const long step = left > 0 ? std::min(left, most) : std::max(left, -most);
+        const long got = system.adjustPopulation(step);
+        if (got == 0) break;
+        made += got;
+        if (made != change) {
+            RunLimits relax;
+            relax.maxIterations = b.fineTuneRelax;
+            relax.fixedPopulation = true;
+            system.run(progress, relax);
+        }
+    }
+    return made;
+}
+
+} // namespace
+
 BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field& field,
                           const TriangulationSettings& triangulation, const VertexBudget& budget,
                           const Progress& progress)
@@ -68,11 +96,17 @@ BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field
     out.budget.target = budget.target;
     auto miss = [&](std::size_t v) { return std::abs(double(v) - double(budget.target)); };
     double scale = startScale;
+    long change = 0;   // forced population change of the next round (fine-tuning)
     for (int round = 0;; ++round) {
         const auto t0 = std::chrono::steady_clock::now();
-        if (round > 0) system.setScale(scale);
+        long made = 0;
+        if (round > 0 && change == 0) system.setScale(scale);
         const int before = system.stats().iterations;
-        system.run(progress);
+        if (change != 0) made = fineTune(system, change, budget, progress);
+        RunLimits limits;
+        if (round > 0) limits.maxIterations = budget.roundIterations;
+        limits.fixedPopulation = change != 0;   // fine-tuning: the count is set, positions relax
+        system.run(progress, limits);
         current.particles = system.particles();
         current.triangulationStats = TriangulationStats{};
         current.mesh = triangulate(current.particles, field, triangulation, &current.triangulationStats);
@@ -82,6 +116,7 @@ BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field
         r.vertices = current.mesh.vertices.size();
         r.iterations = system.stats().iterations - before;
         r.stopReason = system.stats().stopReason;
+        r.populationChange = made;
         r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         out.budget.rounds.push_back(r);
         // Keep the round closest to the target (the first one on ties); a mesh without
@@ -97,7 +132,17 @@ BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field
         }
         out.budget.reached = withinBudget(out.mesh.vertices.size(), budget);
         if (out.budget.reached || round >= budget.maxAdjustments) break;
-        const double next = nextScale(out.budget.rounds, budget);
+        change = 0;
+        if (!empty && miss(r.vertices) <= budget.fineTuneRange * double(budget.target)) {
+            // Close: set the count directly instead of searching the staircase of the scale.
+            change = long(budget.target) - long(r.vertices);
+            continue;
+        }
+        // The scale search reads the rounds whose count the natural population made.
+        std::vector<BudgetRound> natural;
+        for (const BudgetRound& b : out.budget.rounds)
+            if (b.populationChange == 0) natural.push_back(b);
+        const double next = nextScale(natural, budget);
         // The count is a step function of the scale: once the search has narrowed to a step of
         // the staircase that misses the budget, more rounds change nothing.
         if (std::abs(next / scale - 1.0) < 1e-3) break;

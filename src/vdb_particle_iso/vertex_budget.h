@@ -3,15 +3,26 @@
 //
 // The scale factor sets the density (particle_settings.h): the vertex count falls roughly as
 // scale^-k with k about 2. meshToBudget() runs the particle system, triangulates, and while the
-// mesh's vertex count is more than the tolerance away from the target, changes the scale and lets
-// the EXISTING particles redistribute (ParticleSystem::setScale + run: births and deaths, no
-// restart from the seeds), up to maxAdjustments times. The next scale comes from nextScale(): until
-// a round with too many and one with too few vertices bracket the target, a power law through the
-// last two rounds (k = 2 after the first, each change at most a factor of 4 in count); then
-// log-log interpolation inside the bracket, which shrinks every round.
-//
-// The count at equilibrium depends a little on the path (a particle splits when sigma exceeds
-// sigma-hat but dies only below 0.7 sigma-hat), which the fit absorbs by re-estimating k.
+// mesh's vertex count is more than the tolerance away from the target:
+//   - far from it (more than fineTuneRange), changes the scale and lets the EXISTING particles
+//     redistribute (ParticleSystem::setScale + run: births and deaths, no restart from the
+//     seeds), for at most roundIterations iterations. The next scale comes from nextScale():
+//     until a round with too many and one with too few vertices bracket the target, a power law
+//     through the last two rounds (k = 2 after the first, each change at most a factor of 4 in
+//     count); then log-log interpolation inside the bracket, which shrinks every round;
+//   - close to it, fine-tunes: the population is moved by (target - vertices) with deterministic
+//     births at the sparsest particles or deaths at the most crowded ones (largest / smallest
+//     sigma / sigma-hat, ParticleSystem::adjustPopulation), in steps of at most fineTuneStep of
+//     the count with fineTuneRelax iterations between them, and the positions and radii then
+//     relax at that fixed population (RunLimits::fixedPopulation) to equilibrium. The scale is
+//     kept.
+// Why not the scale alone: the count at a given scale is a staircase with wide steps (a particle
+// splits when sigma exceeds sigma-hat but dies only below delta = 0.7 sigma-hat, so a whole
+// range of populations is stable at one scale; torus: 427 vertices for every scale from 1.552
+// to 1.988, 545 from 1.422 to 1.551), and at coarse scales the rounds do not settle at all
+// (hydrogen, hyperboloid: births and deaths of 1-2% of the count per iteration for 600
+// iterations), so the count is noisy; the search then stepped over the budget or went to scales
+// where the mesh fell apart (hyperboloid at 125: 13 open pieces). Fine-tuning sets the count.
 // Deterministic: the same input gives the same rounds at any thread count.
 #pragma once
 
@@ -33,6 +44,15 @@ struct VertexBudget
     std::size_t target = 0;      ///< wanted vertex count (> 0)
     double tolerance = 0.05;     ///< accepted relative distance |V - target| / target
     int maxAdjustments = 12;     ///< scale changes after the first round
+    /// Fine-tuning (planFineTune): once a round is within this relative distance of the target,
+    /// the next round sets the population directly instead of only changing the scale.
+    double fineTuneRange = 0.2;
+    /// Largest population change of one fine-tuning step (share of the count), and the
+    /// iterations at the fixed population between two steps.
+    double fineTuneStep = 0.05;
+    int fineTuneRelax = 10;
+    /// Iteration cap of every round after the first (the free run keeps maxIterations).
+    int roundIterations = 150;
 };
 
 /// One run of the particle system and the triangulation at one scale.
@@ -42,6 +62,7 @@ struct BudgetRound
     std::size_t vertices = 0;    ///< the mesh's vertex count (vertices of some triangle)
     int iterations = 0;          ///< particle-system iterations of this round
     std::string stopReason;      ///< of this round's particle run
+    long populationChange = 0;   ///< forced births (> 0) or deaths (< 0) before the run
     double seconds = 0.0;        ///< particles + triangulation of this round
 };
 
