@@ -509,7 +509,8 @@ long System::adjustPopulation(long change)
         if (picked == 0) break;
         // Hash draws (fission directions) of a forced pass: an iteration number that the
         // loop of run() never uses.
-        const std::uint64_t drawIteration = (std::uint64_t(1) << 40) + 16 * mIteration + std::uint64_t(pass);
+        const std::uint64_t drawIteration =
+            (std::uint64_t(1) << 40) + 16 * mIteration + std::uint64_t(pass);
         const std::size_t before = st.size();
         applyFates(drawIteration);
         const long made = grow ? long(st.size()) - long(before) : long(before) - long(st.size());
