@@ -247,6 +247,7 @@ TEST(VertexBudget, FineTuningReachesTheBudgetsTheStaircaseMissed)
         const vpi::ExtractResult r = vpi::extractIsosurface(vpi::makeVolume(grid, name), s);
         printRounds(r);
         EXPECT_TRUE(r.budget.reached) << name;
+        EXPECT_TRUE(r.budget.rounds[std::size_t(r.budget.chosenRound)].topologyKept) << name;
         const double v = double(r.mesh.vertices.size());
         EXPECT_LE(std::abs(v - double(c.target)), 0.05 * double(c.target)) << name << ": " << v;
         const vpi::TopologyReport t = vpi::analyzeTopology(r.mesh);

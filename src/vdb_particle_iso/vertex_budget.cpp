@@ -1,10 +1,12 @@
 #include "vdb_particle_iso/vertex_budget.h"
 
 #include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/mesh_analysis.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <tuple>
 
 namespace vpi {
 
@@ -85,6 +87,16 @@ long fineTune(ParticleSystem& system, long change, const VertexBudget& b, const 
     return made;
 }
 
+/// Per component (closed, genus, boundary loops), sorted: what a coarser round must keep.
+std::vector<std::tuple<bool, int, std::size_t>> topologySignature(const TriangleMesh& mesh)
+{
+    std::vector<std::tuple<bool, int, std::size_t>> sig;
+    for (const auto& c : analyzeTopology(mesh).components)
+        sig.emplace_back(c.closed, c.genus, c.boundaryLoops);
+    std::sort(sig.begin(), sig.end());
+    return sig;
+}
+
 } // namespace
 
 BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field& field,
@@ -97,6 +109,8 @@ BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field
     auto miss = [&](std::size_t v) { return std::abs(double(v) - double(budget.target)); };
     double scale = startScale;
     long change = 0;   // forced population change of the next round (fine-tuning)
+    std::vector<std::tuple<bool, int, std::size_t>> reference;   // the first round's topology
+    bool bestKept = true;
     for (int round = 0;; ++round) {
         const auto t0 = std::chrono::steady_clock::now();
         long made = 0;
@@ -117,13 +131,20 @@ BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field
         r.iterations = system.stats().iterations - before;
         r.stopReason = system.stats().stopReason;
         r.populationChange = made;
+        const auto signature = topologySignature(current.mesh);
+        if (round == 0) reference = signature;
+        r.topologyKept = signature == reference;
         r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         out.budget.rounds.push_back(r);
         // Keep the round closest to the target (the first one on ties); a mesh without
-        // triangles (a scale so coarse that too few particles were left) only when all are.
+        // triangles (a scale so coarse that too few particles were left) only when all are, one
+        // that lost the first round's topology only when all did.
         const bool empty = current.mesh.triangles.empty(), bestEmpty = out.mesh.triangles.empty();
-        if (round == 0 || (!empty && bestEmpty) ||
-            (empty == bestEmpty && miss(r.vertices) < miss(out.mesh.vertices.size()))) {
+        const bool better = empty != bestEmpty ? !empty
+                          : r.topologyKept != bestKept ? r.topologyKept
+                          : miss(r.vertices) < miss(out.mesh.vertices.size());
+        if (round == 0 || better) {
+            bestKept = r.topologyKept;
             out.particles = std::move(current.particles);
             out.mesh = std::move(current.mesh);
             out.particleOfVertex = std::move(current.particleOfVertex);
@@ -131,7 +152,17 @@ BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field
             out.budget.chosenRound = round;
         }
         out.budget.reached = withinBudget(out.mesh.vertices.size(), budget);
-        if (out.budget.reached || round >= budget.maxAdjustments) break;
+        if (round >= budget.maxAdjustments) break;
+        // Within the tolerance: done, unless a fine-tuning round (one more at most) can bring
+        // a count in the outer half of the tolerance closer, a margin against the vertices
+        // the triangulator leaves out.
+        if (out.budget.reached) {
+            int fineTunes = 0;
+            for (const BudgetRound& b : out.budget.rounds) fineTunes += b.populationChange != 0;
+            const bool outerHalf = miss(out.mesh.vertices.size()) >
+                                   0.5 * budget.tolerance * double(budget.target);
+            if (!outerHalf || fineTunes >= 2 || out.budget.chosenRound != round) break;
+        }
         change = 0;
         if (!empty && miss(r.vertices) <= budget.fineTuneRange * double(budget.target)) {
             // Close: set the count directly instead of searching the staircase of the scale.

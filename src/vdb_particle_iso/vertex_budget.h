@@ -23,6 +23,10 @@
 // (hydrogen, hyperboloid: births and deaths of 1-2% of the count per iteration for 600
 // iterations), so the count is noisy; the search then stepped over the budget or went to scales
 // where the mesh fell apart (hyperboloid at 125: 13 open pieces). Fine-tuning sets the count.
+// The first round (the finest, at the caller's scale) gives the reference topology: a coarser
+// round whose mesh has other components, genus or borders (a surface too thin for the particle
+// size: hydrogen's ring at ~425 vertices can close up) is not returned while some round kept it,
+// and BudgetRound::topologyKept says which rounds did.
 // Deterministic: the same input gives the same rounds at any thread count.
 #pragma once
 
@@ -63,6 +67,9 @@ struct BudgetRound
     int iterations = 0;          ///< particle-system iterations of this round
     std::string stopReason;      ///< of this round's particle run
     long populationChange = 0;   ///< forced births (> 0) or deaths (< 0) before the run
+    /// The mesh has the first round's topology (per component: closed, genus, boundary loops).
+    /// A round that lost it is returned only when no round kept it.
+    bool topologyKept = true;
     double seconds = 0.0;        ///< particles + triangulation of this round
 };
 
