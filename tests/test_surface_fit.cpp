@@ -162,6 +162,57 @@ TEST(SurfaceFit, SphereChordsMoveOutwardAndTheErrorHalves)
               0.5 * judgeMesh(before, field, rs).surfaceAccuracy.rms);
 }
 
+TEST(SurfaceFit, NoTriangleLosesItsQuality)
+{
+    // An irregular, coarse mesh (edges ~7 voxels on a radius of 20, vertices jittered by up to a
+    // quarter edge): offsets differ from vertex to vertex, which can close angles; none may fall
+    // below min(its value before, keepAngleDeg), and no triangle may turn over.
+    const Field field = sphereField();
+    TriangleMesh m = unitIcosphere(2);
+    std::uint32_t h = 12345;
+    auto rnd = [&h] { h = h * 1664525u + 1013904223u; return double(h >> 8) / double(1u << 24) - 0.5; };
+    for (Vec3d& v : m.vertices) v = (v + Vec3d(rnd(), rnd(), rnd()) * 0.14).unitSafe();
+    Field::Sampler s = field.sampler();
+    m.normals.resize(m.vertices.size());
+    for (std::size_t v = 0; v < m.vertices.size(); ++v) {
+        Vec3d x = m.vertices[v] * 20.0, g;
+        double F = 0.0;
+        for (int it = 0; it < 20; ++it) {
+            ASSERT_TRUE(s.sample(x, F, g));
+            x -= g * (F / g.lengthSqr());
+        }
+        m.vertices[v] = x;
+        m.normals[v] = g.unitSafe();
+    }
+    const TriangleMesh before = m;
+    const SurfaceFitSettings fs;
+    const SurfaceFitStats st = fitToSurface(m, field, fs);
+    auto minAngle = [](const TriangleMesh& mesh, const std::array<std::uint32_t, 3>& t) {
+        double best = 180.0;
+        for (int i = 0; i < 3; ++i) {
+            const Vec3d u = mesh.vertices[t[(i + 1) % 3]] - mesh.vertices[t[i]],
+                        v = mesh.vertices[t[(i + 2) % 3]] - mesh.vertices[t[i]];
+            best = std::min(best, std::atan2(u.cross(v).length(), u.dot(v)) * 180.0 / M_PI);
+        }
+        return best;
+    };
+    std::size_t held = 0;
+    for (const auto& t : m.triangles) {
+        const double a0 = minAngle(before, t), a1 = minAngle(m, t);
+        EXPECT_GE(a1, std::min(a0, fs.keepAngleDeg) - 1e-9);
+        if (a1 <= a0) ++held;
+        const Vec3d n0 = (before.vertices[t[1]] - before.vertices[t[0]]).cross(before.vertices[t[2]] - before.vertices[t[0]]);
+        const Vec3d n1 = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+        EXPECT_GT(n0.dot(n1), 0.0);
+    }
+    std::cout << "jittered sphere: " << st.movedVertices << " of " << m.vertices.size()
+              << " vertices moved, " << st.revertedMoves << " moves taken back, " << held
+              << " triangles at or below their angle\n";
+    EXPECT_GT(st.revertedMoves, 0u);   // the guard had work to do
+    EXPECT_GT(st.movedVertices, m.vertices.size() / 2);
+    EXPECT_LT(signedError(m, field).rms, 0.75 * signedError(before, field).rms);
+}
+
 TEST(SurfaceFit, ZeroIterationsLeaveTheMeshAlone)
 {
     const Field field = sphereField();
@@ -260,6 +311,9 @@ TEST(SurfaceFit, RefusesBadSettingsAndInputs)
     expectSettings(s, "maxOffset");
     s.maxOffset = 0.6;
     expectSettings(s, "maxOffset");
+    s = {};
+    s.keepAngleDeg = 60.0;
+    expectSettings(s, "keepAngleDeg");
 
     TriangleMesh noNormals = m;
     noNormals.normals.clear();

@@ -144,7 +144,8 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
                         {"moved_vertices", fs.movedVertices},
                         {"max_offset_voxels", fs.maxOffsetVoxels},
                         {"rms_offset_voxels", fs.rmsOffsetVoxels},
-                        {"clamped_moves", fs.clampedMoves}};
+                        {"clamped_moves", fs.clampedMoves},
+                        {"reverted_moves", fs.revertedMoves}};
     nlohmann::json times = nlohmann::json::array();
     times.push_back({{"stage", "load"}, {"seconds", loadSeconds}});
     for (const auto& t : r.times) times.push_back({{"stage", t.stage}, {"seconds", t.seconds}});

@@ -61,6 +61,26 @@ struct CornerMoments
     std::array<double, 3> b{0.0, 0.0, 0.0};
 };
 
+/// Smallest angle of triangle (a, b, c), radians; 0 for a degenerate one.
+double smallestAngle(const Vec3d& a, const Vec3d& b, const Vec3d& c)
+{
+    const Vec3d e[3] = {b - a, c - b, a - c};
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < 3; ++i) {
+        const Vec3d& u = e[i];
+        const Vec3d v = -e[(i + 2) % 3];   // both leave vertex i
+        const double l = u.length() * v.length();
+        if (!(l > 0.0)) return 0.0;
+        best = std::min(best, std::atan2(u.cross(v).length(), u.dot(v)));
+    }
+    return best;
+}
+
+Vec3d triangleNormal(const TriangleMesh& m, const std::array<std::uint32_t, 3>& t)
+{
+    return (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+}
+
 } // namespace
 
 void validate(const SurfaceFitSettings& s)
@@ -70,6 +90,8 @@ void validate(const SurfaceFitSettings& s)
         bad("iterations must be in [0, 100], got " + std::to_string(s.iterations));
     if (!(s.maxOffset > 0.0 && s.maxOffset <= 0.5))
         bad("maxOffset must be in (0, 0.5], got " + std::to_string(s.maxOffset));
+    if (!(s.keepAngleDeg >= 0.0 && s.keepAngleDeg < 60.0))
+        bad("keepAngleDeg must be in [0, 60), got " + std::to_string(s.keepAngleDeg));
 }
 
 SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
@@ -101,8 +123,22 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
         if (std::isfinite(shortest)) limit[v] = settings.maxOffset * shortest;
     }
 
-    std::vector<double> offset(nV, 0.0);
-    std::vector<char> clamped(nV, 0);
+    // The angle each triangle must keep, and its normal before the fit.
+    const double keep = settings.keepAngleDeg * M_PI / 180.0;
+    std::vector<double> floorAngle(nF);
+    std::vector<Vec3d> normal0(nF);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nF, 1024),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t f = r.begin(); f != r.end(); ++f) {
+            const auto& t = mesh.triangles[f];
+            floorAngle[f] = std::min(keep, smallestAngle(mesh.vertices[t[0]], mesh.vertices[t[1]],
+                                                         mesh.vertices[t[2]]));
+            normal0[f] = triangleNormal(mesh, t);
+        }
+    });
+
+    std::vector<double> offset(nV, 0.0), next(nV, 0.0);
+    std::vector<char> clamped(nV, 0), reverted(nV, 0), back(nV, 0);
     std::vector<CornerMoments> moments(nF);
     const double sign = field.outsideSign();
     for (int it = 0; it < settings.iterations; ++it) {
@@ -159,10 +195,36 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
                     clamped[v] = 1;
                 }
                 if (!sampler.inDomain(origin[v] + mesh.normals[v] * t)) t = offset[v];
-                offset[v] = t;
+                next[v] = t;
             }
         });
-        for (std::size_t v = 0; v < nV; ++v) mesh.vertices[v] = origin[v] + mesh.normals[v] * offset[v];
+        // Keep the triangles' angles and orientation: take moves back until no triangle is worse
+        // than its floor (the previous offsets are such a state, so this ends).
+        for (int round = 0;; ++round) {
+            for (std::size_t v = 0; v < nV; ++v) mesh.vertices[v] = origin[v] + mesh.normals[v] * next[v];
+            std::fill(back.begin(), back.end(), 0);
+            bool any = false;
+            for (std::size_t f = 0; f < nF; ++f) {
+                const auto& t = mesh.triangles[f];
+                if (next[t[0]] == offset[t[0]] && next[t[1]] == offset[t[1]] && next[t[2]] == offset[t[2]])
+                    continue;   // unchanged since the last accepted state
+                const bool worse =
+                    smallestAngle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]])
+                        < floorAngle[f] - 1e-12 ||
+                    !(triangleNormal(mesh, t).dot(normal0[f]) > 0.0);
+                if (!worse) continue;
+                for (std::uint32_t v : t) back[v] = 1;
+                any = true;
+            }
+            if (!any) break;
+            for (std::size_t v = 0; v < nV; ++v)
+                if (back[v] || round >= 20) {
+                    if (next[v] != offset[v]) reverted[v] = 1;
+                    next[v] = offset[v];
+                }
+        }
+        offset.swap(next);
+        next = offset;
     }
 
     double sum2 = 0.0;
@@ -174,6 +236,7 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
         stats.maxOffsetVoxels = std::max(stats.maxOffsetVoxels, std::abs(offset[v]));
         if (offset[v] != 0.0) ++stats.movedVertices;
         if (clamped[v]) ++stats.clampedMoves;
+        if (reverted[v]) ++stats.revertedMoves;
     }
     const double voxel = field.voxelLength();
     stats.maxOffsetVoxels /= voxel;

@@ -16,7 +16,11 @@
 //
 // Guards: a vertex moves by at most maxOffset times its shortest edge, and never out of the
 // field's domain (a fog volume's faces: the move is halved until the vertex is inside, else
-// dropped). Vertices of no triangle do not move.
+// dropped). The triangulation's quality is kept: after every iteration, a triangle whose smallest
+// angle fell below min(its smallest angle before the fit, keepAngleDeg), or whose normal turned
+// by 90 degrees or more, sends its three vertices back to their previous offsets (repeated
+// until no triangle is worse; the previous offsets satisfy the rule). Vertices of no triangle
+// do not move.
 //
 // Deterministic: each triangle's samples are computed in parallel into their own slots and each
 // vertex sums its triangles in index order, so the result is the same at any thread count.
@@ -40,6 +44,9 @@ struct SurfaceFitSettings
     int iterations = 2;
     /// Largest move of a vertex as a fraction of its shortest edge. Must be in (0, 0.5].
     double maxOffset = 0.2;
+    /// No triangle's smallest angle (degrees) falls below min(its value before the fit, this).
+    /// Must be in [0, 60).
+    double keepAngleDeg = 30.0;
 };
 
 struct SurfaceFitStats
@@ -48,6 +55,7 @@ struct SurfaceFitStats
     double maxOffsetVoxels = 0.0;      ///< largest |t_i|, in voxels
     double rmsOffsetVoxels = 0.0;      ///< RMS of t_i over the referenced vertices, in voxels
     std::size_t clampedMoves = 0;      ///< moves limited by maxOffset or by the domain
+    std::size_t revertedMoves = 0;     ///< vertex moves taken back to keep the triangles' angles
 };
 
 /// @throw vpi::Error (Settings) naming the member (or --no-fit) for an out-of-range setting.
