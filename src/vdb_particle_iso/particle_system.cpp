@@ -377,84 +377,88 @@ std::size_t System::applyFates(std::uint64_t iteration)
     if (deaths == 0 && births == 0) return 0;
 
     // Apply serially in slot (= id) order: survivors keep their order, children are appended in
-    // their parents' order with new ids.
+    // their parents' order with new ids. In place: a survivor only moves down (m <= i), so the
+    // slots it overwrites were already read.
     Field::Sampler sampler(mField);
-    State next;
-    next.resize(n - deaths + births);
     std::vector<std::uint32_t> remap(n, ~0u);
     std::size_t m = 0;
     for (std::size_t i = 0; i < n; ++i) {
         if (st.fate[i] == std::uint8_t(Fate::Die)) continue;
         remap[i] = std::uint32_t(m);
-        next.copyFrom(st, i, m++);
+        if (m != i) st.copyFrom(st, i, m);
+        ++m;
     }
+    const std::size_t survivors = m;
+    // Old slot -> fate is still needed for the splits: st.fate was compacted with the rest, and
+    // fate[remap[i]] is particle i's own fate.
+    if (births > 0) st.resize(std::max(n, survivors + births));
     std::vector<std::uint32_t> parentOf;
     std::vector<std::pair<std::uint32_t, std::uint32_t>> children;   // (old parent, new child)
-    for (std::size_t i = 0; i < n; ++i) {
-        if (st.fate[i] != std::uint8_t(Fate::Split)) continue;
+    for (std::size_t i = 0; i < n && births > 0; ++i) {
+        const std::uint32_t parent = remap[i];
+        if (parent == ~0u || st.fate[parent] != std::uint8_t(Fate::Split)) continue;
         // Fission (W&H): two particles of radius sigma / sqrt(2); the child is placed a little
         // away from the parent along a tangent direction drawn from the hash.
-        const std::uint32_t parent = remap[i];
-        const double sigmaChild = st.sigma[i] * M_SQRT1_2;
-        const Vec3d dir = fissionDirection(st.id[i], iteration, st.normal[i]);
+        const double sigmaChild = st.sigma[parent] * M_SQRT1_2;
+        const Vec3d dir = fissionDirection(st.id[parent], iteration, st.normal[parent]);
         Vec3d where;
         double F = 0.0;
         Vec3d g(0.0);
         bool placed = false;
         for (double sign : {1.0, -1.0}) {
-            where = st.pos[i] + dir * (sign * 0.5 * sigmaChild);
+            where = st.pos[parent] + dir * (sign * 0.5 * sigmaChild);
             if (sampler.sample(where, F, g) && g.lengthSqr() > 0.0) { placed = true; break; }
         }
-        next.sigma[parent] = sigmaChild;
-        if (!placed) continue;   // no room in the domain: the parent only shrinks
-        next.copyFrom(st, i, m);
-        next.pos[m] = where;
-        next.F[m] = F;
-        next.grad[m] = g;
-        next.normal[m] = outwardNormal(g, mField.outsideSign());
-        next.sigma[m] = sigmaChild;
-        next.nearEq[m] = 0;
-        next.id[m] = mNextId++;
+        if (!placed) { st.sigma[parent] = sigmaChild; continue; }   // no room: the parent only shrinks
+        st.copyFrom(st, parent, m);   // the parent as it was (its sigma is set below)
+        st.sigma[parent] = sigmaChild;
+        st.pos[m] = where;
+        st.F[m] = F;
+        st.grad[m] = g;
+        st.normal[m] = outwardNormal(g, mField.outsideSign());
+        st.sigma[m] = sigmaChild;
+        st.nearEq[m] = 0;
+        st.id[m] = mNextId++;
         parentOf.push_back(std::uint32_t(i));
         children.emplace_back(std::uint32_t(i), std::uint32_t(m));
         ++m;
     }
-    next.resize(m);
+    st.resize(m);
     births = parentOf.size();
 
     // Web: drop the dead, renumber; a child starts with its parent's list plus the parent,
     // and the parent gets the child. The lists are written before they are read: the buffers
-    // of the old state are reused without clearing them.
-    next.web = std::move(st.nextWeb);
-    next.web.resizeUninitialized(m);
+    // of the spare web are reused without clearing them.
+    NeighborWeb web = std::move(st.nextWeb);
+    web.resizeUninitialized(m);
     for (std::size_t i = 0; i < n; ++i) {
         if (remap[i] == ~0u) continue;
         const std::uint32_t* src = st.web.list(i);
-        std::uint32_t* dst = next.web.list(remap[i]);
+        std::uint32_t* dst = web.list(remap[i]);
         int c = 0;
         for (int k = 0; k < st.web.count[i]; ++k)
             if (remap[src[k]] != ~0u) dst[c++] = remap[src[k]];
-        next.web.count[remap[i]] = std::uint8_t(c);
+        web.count[remap[i]] = std::uint8_t(c);
     }
     const std::size_t firstChild = m - births;
     for (std::size_t c = 0; c < births; ++c) {
         const std::uint32_t child = std::uint32_t(firstChild + c);
         const std::uint32_t parent = remap[parentOf[c]];
-        std::uint32_t* dst = next.web.list(child);
-        int count = next.web.count[parent];
-        std::copy(next.web.list(parent), next.web.list(parent) + count, dst);
+        std::uint32_t* dst = web.list(child);
+        int count = web.count[parent];
+        std::copy(web.list(parent), web.list(parent) + count, dst);
         if (count == kMaxNeighbors) --count;
         dst[count++] = parent;
-        next.web.count[child] = std::uint8_t(count);
-        std::uint32_t* plist = next.web.list(parent);
-        int pc = next.web.count[parent];
+        web.count[child] = std::uint8_t(count);
+        std::uint32_t* plist = web.list(parent);
+        int pc = web.count[parent];
         if (pc == kMaxNeighbors) --pc;
         plist[pc++] = child;
-        next.web.count[parent] = std::uint8_t(pc);
+        web.count[parent] = std::uint8_t(pc);
     }
-    next.nextWeb = std::move(st.web);
-    next.nextWeb.resizeUninitialized(m);
-    mState = std::move(next);
+    st.nextWeb = std::move(st.web);
+    st.nextWeb.resizeUninitialized(m);
+    st.web = std::move(web);
     std::vector<Vec3d> buildPos(m);
     for (std::size_t i = 0; i < n; ++i)
         if (remap[i] != ~0u) buildPos[remap[i]] = mBuildPos[i];
