@@ -126,6 +126,10 @@ private:
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
     bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
     mutable tbb::enumerable_thread_specific<WebScratch> mScratch;   // per-thread web scratch
+    // Per-thread samplers, kept between tasks (their cache changes no result, field.h): a task
+    // does not pay for new accessors and a cold cache.
+    mutable tbb::enumerable_thread_specific<Field::Sampler> mSamplers{
+        [this] { return Field::Sampler(mField); }};
 };
 
 template<typename Body>
@@ -133,7 +137,7 @@ void System::forEachLeaf(const Body& body) const
 {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mBins.leafCount()),
         [&](const tbb::blocked_range<std::size_t>& range) {
-            Field::Sampler sampler(mField);
+            Field::Sampler& sampler = mSamplers.local();
             WebScratch& scratch = mScratch.local();   // kept between tasks: no result depends on it
             for (std::size_t leaf = range.begin(); leaf != range.end(); ++leaf) {
                 std::size_t n = 0;
