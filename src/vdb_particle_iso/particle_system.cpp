@@ -135,15 +135,28 @@ private:
 template<typename Body>
 void System::forEachLeaf(const Body& body) const
 {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mBins.leafCount()),
+    // One task per leaf of the bin grid, a crowded leaf cut into pieces of at most kChunk
+    // particles: the bins are 2 sigma_max wide, so a few leaves can hold most of the particles
+    // and would leave a core idle. Every particle's result is written to its own slot, so the
+    // cut changes nothing but the balance.
+    constexpr std::size_t kChunk = 256;
+    struct Piece
+    {
+        const std::uint32_t* ids;
+        std::size_t n;
+    };
+    std::vector<Piece> pieces;
+    for (std::size_t leaf = 0; leaf < mBins.leafCount(); ++leaf) {
+        std::size_t n = 0;
+        const std::uint32_t* ids = mBins.leafIds(leaf, n);
+        for (std::size_t k = 0; k < n; k += kChunk) pieces.push_back({ids + k, std::min(kChunk, n - k)});
+    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pieces.size()),
         [&](const tbb::blocked_range<std::size_t>& range) {
             Field::Sampler& sampler = mSamplers.local();
             WebScratch& scratch = mScratch.local();   // kept between tasks: no result depends on it
-            for (std::size_t leaf = range.begin(); leaf != range.end(); ++leaf) {
-                std::size_t n = 0;
-                const std::uint32_t* ids = mBins.leafIds(leaf, n);
-                for (std::size_t k = 0; k < n; ++k) body(ids[k], sampler, scratch);
-            }
+            for (std::size_t p = range.begin(); p != range.end(); ++p)
+                for (std::size_t k = 0; k < pieces[p].n; ++k) body(pieces[p].ids[k], sampler, scratch);
         });
 }
 
