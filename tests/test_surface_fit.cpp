@@ -188,13 +188,7 @@ TEST(SurfaceFit, NoTriangleLosesItsQuality)
     const SurfaceFitSettings fs;
     const SurfaceFitStats st = fitToSurface(m, field, fs);
     auto minAngle = [](const TriangleMesh& mesh, const std::array<std::uint32_t, 3>& t) {
-        double best = 180.0;
-        for (int i = 0; i < 3; ++i) {
-            const Vec3d u = mesh.vertices[t[(i + 1) % 3]] - mesh.vertices[t[i]],
-                        v = mesh.vertices[t[(i + 2) % 3]] - mesh.vertices[t[i]];
-            best = std::min(best, std::atan2(u.cross(v).length(), u.dot(v)) * 180.0 / M_PI);
-        }
-        return best;
+        return smallestAngle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]) * 180.0 / M_PI;
     };
     std::size_t held = 0;
     for (const auto& t : m.triangles) {

@@ -123,8 +123,9 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
                        {"rounds", rounds}};
     }
     const vpi::TriangulationStats& ts = r.triangulationStats;
-    j["triangulation"] = {{"method", ts.frontBlocks > 0 ? "front" : "consensus"},
-                          {"primary_triangles", ts.frontBlocks > 0
+    const bool front = ts.method == vpi::TriangulationMethod::Front;
+    j["triangulation"] = {{"method", front ? "front" : "consensus"},
+                          {"primary_triangles", front
                                                     ? ts.frontTriangles + ts.frontSeamTriangles
                                                     : ts.unanimous + ts.majority},
                           {"front_seam_triangles", ts.frontSeamTriangles},
@@ -140,7 +141,7 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
                           {"removed_vertices", ts.removedVertices},
                           {"particles_not_in_mesh", ts.unreferencedVertices}};
     const vpi::SurfaceFitStats& fs = r.surfaceFitStats;
-    j["surface_fit"] = {{"iterations", opt.noFit ? 0 : vpi::SurfaceFitSettings{}.iterations},
+    j["surface_fit"] = {{"iterations", fs.iterations},
                         {"moved_vertices", fs.movedVertices},
                         {"max_offset_voxels", fs.maxOffsetVoxels},
                         {"rms_offset_voxels", fs.rmsOffsetVoxels},

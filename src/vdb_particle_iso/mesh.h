@@ -8,10 +8,26 @@
 #include <openvdb/math/Vec3.h>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
 namespace vpi {
+
+/// Smallest interior angle of triangle (a, b, c), in radians: at each corner atan2(|u x v|, u.v)
+/// of its two edges; 0 for a degenerate triangle.
+inline double smallestAngle(const openvdb::math::Vec3d& a, const openvdb::math::Vec3d& b,
+                            const openvdb::math::Vec3d& c)
+{
+    const openvdb::math::Vec3d p[3] = {a, b, c};
+    double m = 3.14159265358979323846;
+    for (int k = 0; k < 3; ++k) {
+        const openvdb::math::Vec3d u = p[(k + 1) % 3] - p[k], v = p[(k + 2) % 3] - p[k];
+        const double angle = std::atan2(u.cross(v).length(), u.dot(v));
+        if (angle < m) m = angle;
+    }
+    return m;
+}
 
 struct TriangleMesh
 {

@@ -868,12 +868,7 @@ TriangleQuality triangleQuality(const TriangleMesh& mesh)
                               const Tri& tri = mesh.triangles[t];
                               const Vec3d p[3] = {mesh.vertices[tri[0]], mesh.vertices[tri[1]],
                                                   mesh.vertices[tri[2]]};
-                              double m = 180.0;
-                              for (int k = 0; k < 3; ++k) {
-                                  const Vec3d u = p[(k + 1) % 3] - p[k], v = p[(k + 2) % 3] - p[k];
-                                  m = std::min(m, std::atan2(u.cross(v).length(), u.dot(v)));
-                              }
-                              minAngle[t] = m * (180.0 / 3.14159265358979323846);
+                              minAngle[t] = smallestAngle(p[0], p[1], p[2]) * (180.0 / 3.14159265358979323846);
                               const double la = (p[1] - p[0]).length(), lb = (p[2] - p[1]).length(),
                                            lc = (p[0] - p[2]).length();
                               const double area2 = (p[1] - p[0]).cross(p[2] - p[0]).lengthSqr() / 4.0;

@@ -61,21 +61,6 @@ struct CornerMoments
     std::array<double, 3> b{0.0, 0.0, 0.0};
 };
 
-/// Smallest angle of triangle (a, b, c), radians; 0 for a degenerate one.
-double smallestAngle(const Vec3d& a, const Vec3d& b, const Vec3d& c)
-{
-    const Vec3d e[3] = {b - a, c - b, a - c};
-    double best = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < 3; ++i) {
-        const Vec3d& u = e[i];
-        const Vec3d v = -e[(i + 2) % 3];   // both leave vertex i
-        const double l = u.length() * v.length();
-        if (!(l > 0.0)) return 0.0;
-        best = std::min(best, std::atan2(u.cross(v).length(), u.dot(v)));
-    }
-    return best;
-}
-
 Vec3d triangleNormal(const TriangleMesh& m, const std::array<std::uint32_t, 3>& t)
 {
     return (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
@@ -109,6 +94,7 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
                                                              + std::to_string(v) + " of "
                                                              + std::to_string(nV));
     if (settings.iterations == 0 || nF == 0) return stats;
+    stats.iterations = settings.iterations;
 
     const VertexTriangles vt = vertexTriangles(mesh);
     const std::vector<Vec3d> origin = mesh.vertices;

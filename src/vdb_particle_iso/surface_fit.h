@@ -51,6 +51,7 @@ struct SurfaceFitSettings
 
 struct SurfaceFitStats
 {
+    int iterations = 0;                ///< iterations run (0: the vertices were left alone)
     std::size_t movedVertices = 0;     ///< vertices whose final offset is not zero
     double maxOffsetVoxels = 0.0;      ///< largest |t_i|, in voxels
     double rmsOffsetVoxels = 0.0;      ///< RMS of t_i over the referenced vertices, in voxels

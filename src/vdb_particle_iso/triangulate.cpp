@@ -2046,6 +2046,7 @@ TriangleMesh triangulateImpl(const Particles& P, const std::vector<std::uint8_t>
     TriangulationStats stats;
     const std::size_t n = P.size();
     stats.particles = n;
+    stats.method = settings.method;
 
     auto t0 = std::chrono::steady_clock::now();
     const Web web = symmetricWeb(P, settings.grainSize);

@@ -110,6 +110,7 @@ struct TriangulationSettings
 struct TriangulationStats
 {
     std::size_t particles = 0;
+    TriangulationMethod method = TriangulationMethod::Consensus;   ///< the primary pass that ran
     std::size_t starTriangles = 0;       ///< triangles proposed by all stars (with repeats);
                                          ///< front method: by all blocks' fronts
     std::size_t frontBlocks = 0;         ///< front method: blocks (tasks)
