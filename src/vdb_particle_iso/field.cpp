@@ -120,6 +120,20 @@ using Vec3SLeaf = openvdb::Vec3STree::LeafNodeType;
 /// Offset of corner k = dx + 2 dy + 4 dz from the cell's lower corner, inside an 8^3 leaf.
 constexpr openvdb::Index kCornerOffset[8] = {0, 64, 8, 72, 1, 65, 9, 73};
 
+/// row[1..3] = g, widened to double (exact).
+inline void setGradient(double* row, const openvdb::Vec3s& g)
+{
+    row[1] = g[0];
+#if defined(__SSE2__)
+    // y and z: one 8-byte load, both widened at once (row + 2 is 16-byte aligned).
+    const __m128i yz = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(g.asPointer() + 1));
+    _mm_store_pd(row + 2, _mm_cvtps_pd(_mm_castsi128_ps(yz)));
+#else
+    row[2] = g[1];
+    row[3] = g[2];
+#endif
+}
+
 } // namespace
 
 inline Field::Vec3d Field::Sampler::toIndex(const Vec3d& xyz) const
@@ -179,7 +193,8 @@ void Field::Sampler::loadCell(const openvdb::Coord& c, unsigned need)
         if (b.valid && b.origin == origin && (b.gradients || !needGradients)) return b;
         return block(origin, needGradients);
     };
-    if ((c[0] & 7) != 7 && (c[1] & 7) != 7 && (c[2] & 7) != 7) {
+    const unsigned lx = unsigned(c[0]) & 7u, ly = unsigned(c[1]) & 7u, lz = unsigned(c[2]) & 7u;
+    if (lx != 7u && ly != 7u && lz != 7u) {
         // All eight corners in one 8^3 block.
         const Block& b = blockOf(openvdb::Coord(c[0] & ~7, c[1] & ~7, c[2] & ~7));
         const openvdb::Index base = FloatLeaf::coordToOffset(c);
@@ -200,20 +215,36 @@ void Field::Sampler::loadCell(const openvdb::Coord& c, unsigned need)
         if (needGradients) {
             if (b.grads) {
                 for (int k = 0; k < 8; ++k) {
-                    const openvdb::Vec3s& g = b.grads[base + kCornerOffset[k]];
-                    mC[k][1] = g[0]; mC[k][2] = g[1]; mC[k][3] = g[2];
+                    setGradient(mC[k], b.grads[base + kCornerOffset[k]]);
                 }
             } else {
-                for (auto& x : mC) { x[1] = b.tileGrad[0]; x[2] = b.tileGrad[1]; x[3] = b.tileGrad[2]; }
+                for (auto& x : mC) setGradient(x, b.tileGrad);
             }
         }
     } else {
-        // The cell straddles block faces: corner by corner, each from its own block.
+        // The cell straddles block faces (its lower corner is at 7 along some axis): its corners
+        // lie in 2, 4 or 8 blocks. Each block is looked up once (the eight blocks around a cell
+        // have distinct cache slots, so none evicts another), then corner k = dx + 2 dy + 4 dz
+        // is read from block q (bit a set when the corner is across the face along axis a) at
+        // its local offset there.
+        const unsigned sx = lx == 7u ? 1u : 0u, sy = ly == 7u ? 2u : 0u, sz = lz == 7u ? 4u : 0u;
+        const unsigned straddle = sx | sy | sz;
+        const openvdb::Coord o0(c[0] & ~7, c[1] & ~7, c[2] & ~7);
+        const Block* blk[8] = {};
+        blk[0] = &blockOf(o0);
+        for (unsigned q = 1; q < 8; ++q)
+            if ((q & straddle) == q)
+                blk[q] = &blockOf(o0.offsetBy(q & 1u ? 8 : 0, q & 2u ? 8 : 0, q & 4u ? 8 : 0));
+        const openvdb::Index xo[2] = {lx << 6, ((lx + 1u) & 7u) << 6};
+        const openvdb::Index yo[2] = {ly << 3, ((ly + 1u) & 7u) << 3};
+        const openvdb::Index zo[2] = {lz, (lz + 1u) & 7u};
+        const unsigned qx[2] = {0u, sx}, qy[2] = {0u, sy}, qz[2] = {0u, sz};
         unsigned active = 0;
+#pragma GCC unroll 8
         for (int k = 0; k < 8; ++k) {
-            const openvdb::Coord ck = c.offsetBy(k & 1, (k >> 1) & 1, (k >> 2) & 1);
-            const Block& b = blockOf(openvdb::Coord(ck[0] & ~7, ck[1] & ~7, ck[2] & ~7));
-            const openvdb::Index o = FloatLeaf::coordToOffset(ck);
+            const int dx = k & 1, dy = (k >> 1) & 1, dz = k >> 2;
+            const Block& b = *blk[qx[dx] | qy[dy] | qz[dz]];
+            const openvdb::Index o = xo[dx] | yo[dy] | zo[dz];
             if (needValues) {
                 if (b.values) {
                     mC[k][0] = b.values[o];
@@ -224,8 +255,7 @@ void Field::Sampler::loadCell(const openvdb::Coord& c, unsigned need)
                 }
             }
             if (needGradients) {
-                const openvdb::Vec3s& g = b.grads ? b.grads[o] : b.tileGrad;
-                mC[k][1] = g[0]; mC[k][2] = g[1]; mC[k][3] = g[2];
+                setGradient(mC[k], b.grads ? b.grads[o] : b.tileGrad);
             }
         }
         if (needValues) mActive = active;
@@ -233,25 +263,6 @@ void Field::Sampler::loadCell(const openvdb::Coord& c, unsigned need)
     mCell = c;
     mLoaded |= need;
 }
-
-namespace {
-
-/// acc[0..3] += w * row[0..3] in double precision: the same products and sums, lane by lane,
-/// as four scalar accumulations (SSE2 has no fused multiply-add, so no rounding changes).
-inline void accumulate(double w, const float* row, double* acc)
-{
-#if defined(__SSE2__)
-    const __m128 r = _mm_load_ps(row);
-    const __m128d wk = _mm_set1_pd(w);
-    _mm_storeu_pd(acc, _mm_add_pd(_mm_loadu_pd(acc), _mm_mul_pd(wk, _mm_cvtps_pd(r))));
-    _mm_storeu_pd(acc + 2, _mm_add_pd(_mm_loadu_pd(acc + 2),
-                                      _mm_mul_pd(wk, _mm_cvtps_pd(_mm_movehl_ps(r, r)))));
-#else
-    for (int c = 0; c < 4; ++c) acc[c] += w * double(row[c]);
-#endif
-}
-
-} // namespace
 
 template<bool WithValue, bool WithGradient>
 bool Field::Sampler::eval(const Vec3d& xyz, double* F, Vec3d* gradient)
@@ -264,32 +275,70 @@ bool Field::Sampler::eval(const Vec3d& xyz, double* F, Vec3d* gradient)
                           (WithGradient ? kGradients : 0u);
     if ((mLoaded & need) != need || i0 != mCell) loadCell(i0, need);
 
-    // Corner k = dx + 2 dy + 4 dz has weight (wx[dx] * wy[dy]) * wz[dz].
-    const double wx[2] = {1.0 - t[0], t[0]}, wy[2] = {1.0 - t[1], t[1]}, wz[2] = {1.0 - t[2], t[2]};
-    const double wxy[4] = {wx[0] * wy[0], wx[1] * wy[0], wx[0] * wy[1], wx[1] * wy[1]};
-    double w[8];
-    bool anyZero = false;
-    for (int k = 0; k < 8; ++k) {
-        w[k] = wxy[k & 3] * wz[k >> 2];
-        anyZero |= w[k] == 0.0;
-    }
-    // acc = (value, gx, gy, gz); each is the sum over k of w[k] * corner, in the order of k.
+    // Corner k = dx + 2 dy + 4 dz has weight (wx[dx] * wy[dy]) * wz[dz]. The sums below are
+    // acc = (value, gx, gy, gz) = the sum over k of w[k] * corner, in the order of k, from 0.
+    // The SSE2 branch does the same products and sums two lanes at a time (SSE2 has no fused
+    // multiply-add, so no rounding changes): the same bits as the scalar branch.
+    alignas(16) double w[8];
+    bool anyZero;
     double acc[4] = {0.0, 0.0, 0.0, 0.0};
+#if defined(__SSE2__)
+    {
+        const __m128d wx = _mm_set_pd(t[0], 1.0 - t[0]);               // (wx[0], wx[1])
+        const __m128d wxy0 = _mm_mul_pd(wx, _mm_set1_pd(1.0 - t[1]));  // wxy[0], wxy[1]
+        const __m128d wxy1 = _mm_mul_pd(wx, _mm_set1_pd(t[1]));        // wxy[2], wxy[3]
+        const __m128d wz0 = _mm_set1_pd(1.0 - t[2]), wz1 = _mm_set1_pd(t[2]);
+        const __m128d w01 = _mm_mul_pd(wxy0, wz0), w23 = _mm_mul_pd(wxy1, wz0);
+        const __m128d w45 = _mm_mul_pd(wxy0, wz1), w67 = _mm_mul_pd(wxy1, wz1);
+        const __m128d zero = _mm_setzero_pd();
+        anyZero = _mm_movemask_pd(_mm_or_pd(_mm_or_pd(_mm_cmpeq_pd(w01, zero), _mm_cmpeq_pd(w23, zero)),
+                                            _mm_or_pd(_mm_cmpeq_pd(w45, zero), _mm_cmpeq_pd(w67, zero)))) != 0;
+        if (!anyZero && (mField->mLevelSet || mActive == 0xffu)) {
+            // The usual case, without branches: every corner has weight and is read.
+            const __m128d wk[8] = {_mm_unpacklo_pd(w01, w01), _mm_unpackhi_pd(w01, w01),
+                                   _mm_unpacklo_pd(w23, w23), _mm_unpackhi_pd(w23, w23),
+                                   _mm_unpacklo_pd(w45, w45), _mm_unpackhi_pd(w45, w45),
+                                   _mm_unpacklo_pd(w67, w67), _mm_unpackhi_pd(w67, w67)};
+            __m128d a01 = zero, a23 = zero;   // (value, gx), (gy, gz)
+            for (int k = 0; k < 8; ++k) {
+                a01 = _mm_add_pd(a01, _mm_mul_pd(wk[k], _mm_load_pd(&mC[k][0])));
+                if (WithGradient) a23 = _mm_add_pd(a23, _mm_mul_pd(wk[k], _mm_load_pd(&mC[k][2])));
+            }
+            _mm_storeu_pd(acc, a01);
+            _mm_storeu_pd(acc + 2, a23);
+            if (WithValue && F) *F = acc[0] - mField->mIso;
+            if (WithGradient) *gradient = Vec3d(acc[1], acc[2], acc[3]);
+            return true;
+        }
+        _mm_store_pd(w, w01);
+        _mm_store_pd(w + 2, w23);
+        _mm_store_pd(w + 4, w45);
+        _mm_store_pd(w + 6, w67);
+    }
+#else
+    {
+        const double wx[2] = {1.0 - t[0], t[0]}, wy[2] = {1.0 - t[1], t[1]}, wz[2] = {1.0 - t[2], t[2]};
+        const double wxy[4] = {wx[0] * wy[0], wx[1] * wy[0], wx[0] * wy[1], wx[1] * wy[1]};
+        anyZero = false;
+        for (int k = 0; k < 8; ++k) {
+            w[k] = wxy[k & 3] * wz[k >> 2];
+            anyZero |= w[k] == 0.0;
+        }
+    }
+#endif
+    const bool checkDomain = !mField->mLevelSet;
     if (!anyZero) {
-        // The usual case, without branches: every corner has weight and is read.
-        if (!mField->mLevelSet && mActive != 0xffu) return false;
-        if (WithGradient) {
-            for (int k = 0; k < 8; ++k) accumulate(w[k], mC[k], acc);
-        } else {
-            for (int k = 0; k < 8; ++k) acc[0] += w[k] * double(mC[k][0]);
+        if (checkDomain && mActive != 0xffu) return false;
+        for (int k = 0; k < 8; ++k) {
+            acc[0] += w[k] * mC[k][0];
+            if (WithGradient) for (int c = 1; c < 4; ++c) acc[c] += w[k] * mC[k][c];
         }
     } else {
-        const bool checkDomain = !mField->mLevelSet;
         for (int k = 0; k < 8; ++k) {
             if (w[k] == 0.0) continue;   // a corner with no weight is not read (exact faces of the domain)
             if (checkDomain && !((mActive >> k) & 1u)) return false;
-            if (WithGradient) accumulate(w[k], mC[k], acc);
-            else acc[0] += w[k] * double(mC[k][0]);
+            acc[0] += w[k] * mC[k][0];
+            if (WithGradient) for (int c = 1; c < 4; ++c) acc[c] += w[k] * mC[k][c];
         }
     }
     if (WithValue && F) *F = acc[0] - mField->mIso;

@@ -105,9 +105,11 @@ public:
         openvdb::Coord mCell{0};
         unsigned mLoaded = 0;
         unsigned mActive = 0;                 // bit k: corner k is an active voxel
-        // Corner k: value, then the gradient's x, y, z (one 16-byte row: the interpolation
-        // sums the four with the same weight, two at a time).
-        alignas(16) float mC[8][4];
+        // Corner k: value, then the gradient's x, y, z, widened to double when the cell is loaded
+        // (exact: every float is a double), so that the interpolation of the several samples
+        // that fall in one cell converts them once; one 32-byte row: the interpolation sums the
+        // four with the same weight, two at a time.
+        alignas(16) double mC[8][4] = {};
         static constexpr int kBlocks = 16;    // the 2x2x2 blocks around a cell map to distinct slots
         Block mBlocks[kBlocks];
     };
