@@ -2,12 +2,15 @@
 
 #include "vdb_particle_iso/volume.h"
 
-#include <openvdb/points/PointConversion.h>
+#include <openvdb/points/AttributeArray.h>
 #include <openvdb/points/PointDataGrid.h>
-#include <openvdb/tools/PointIndexGrid.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <unordered_map>
 
 namespace vpi {
@@ -18,57 +21,151 @@ using PointDataLeaf = PointDataGrid::TreeType::LeafNodeType;
 
 struct Bins::Impl
 {
-    PointDataGrid::Ptr grid;
+    // Kept from build to build: a new build replaces the leaves only. The internal nodes stay
+    // (their child tables are large, and allocating and zeroing them on every build was most of
+    // its cost); an internal node left without leaves holds no points and is never reached.
+    PointDataGrid::Ptr grid = PointDataGrid::create();
+    openvdb::points::AttributeSet::Descriptor::Ptr positionOnly, descriptor;   // "P"; "P", "id"
     openvdb::math::Transform::Ptr xform;
     double binSize = 0.0;
-    std::vector<const PointDataLeaf*> leaves;
+    std::vector<PointDataLeaf*> leaves;          // tree order
     std::vector<std::size_t> leafStart;          // size leaves + 1, into ids
     std::vector<std::uint32_t> ids;              // "id" attribute, leaf by leaf
-    std::unordered_map<const PointDataLeaf*, std::uint32_t> leafIndex;
+    std::unordered_map<const PointDataLeaf*, std::uint32_t> leafIndex;   // -> tree order
     std::vector<openvdb::Coord> binOf;           // bin of every particle at build time
     std::vector<std::uint32_t> taskIds;          // ids per leaf for the tasks (renumbered)
     std::vector<std::size_t> taskStart;
     std::size_t churn = 0;
+    // Scratch of build(), kept to spare the allocations.
+    std::vector<std::uint32_t> leafOf;           // particle -> leaf, in order of first touch
+    std::vector<std::uint32_t> voxelCursor;      // (leaf in touch order, voxel) -> point count
+    std::vector<std::uint32_t> touchToTree;      // leaf in touch order -> tree order
 };
 
-Bins::Bins() : mImpl(new Impl) { initialize(); }   // registers the point attribute types
+Bins::Bins() : mImpl(new Impl)
+{
+    initialize();   // registers the point attribute types
+    using PositionArray = openvdb::points::TypedAttributeArray<openvdb::Vec3f, openvdb::points::NullCodec>;
+    using IdArray = openvdb::points::TypedAttributeArray<std::int32_t, openvdb::points::NullCodec>;
+    mImpl->positionOnly = openvdb::points::AttributeSet::Descriptor::create(PositionArray::attributeType());
+    mImpl->descriptor = mImpl->positionOnly->duplicateAppend("id", IdArray::attributeType());
+}
 Bins::~Bins() = default;
 Bins::Bins(Bins&&) noexcept = default;
 Bins& Bins::operator=(Bins&&) noexcept = default;
 
 void Bins::build(const std::vector<Vec3d>& positions, double binSize)
 {
+    // The PointDataGrid that openvdb::points::createPointDataGrid makes from a PointIndexGrid
+    // (the same bins, cell-centered as its PointPartitioner has them, points with a non-finite
+    // position left out, the same "P" and "id" attributes), made directly: a counting sort of
+    // the particles by (leaf, voxel), then each leaf's offsets and attributes in parallel.
+    // Within a voxel the points are in increasing index order.
     Impl& m = *mImpl;
+    constexpr std::uint32_t none = ~0u;
+    constexpr openvdb::Index kVoxels = PointDataLeaf::NUM_VOXELS;
     m.binSize = binSize;
     m.xform = openvdb::math::Transform::createLinearTransform(binSize);
-    m.leaves.clear();
-    m.leafStart.assign(1, 0);
-    m.ids.clear();
-    m.leafIndex.clear();
-    m.binOf.resize(positions.size());
-    for (std::size_t i = 0; i < positions.size(); ++i)
-        m.binOf[i] = m.xform->worldToIndexCellCentered(positions[i]);
-
-    const openvdb::points::PointAttributeVector<Vec3d> P(positions);
-    auto indexGrid = openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(P, *m.xform);
-    m.grid = openvdb::points::createPointDataGrid<openvdb::points::NullCodec, PointDataGrid>(
-        *indexGrid, P, *m.xform);
-    std::vector<std::int32_t> idValues(positions.size());
-    for (std::size_t i = 0; i < idValues.size(); ++i) idValues[i] = std::int32_t(i);
-    openvdb::points::appendAttribute<std::int32_t>(m.grid->tree(), "id");
-    openvdb::points::populateAttribute(m.grid->tree(), indexGrid->tree(), "id",
-        openvdb::points::PointAttributeVector<std::int32_t>(idValues));
-
-    m.grid->tree().getNodes(m.leaves);
-    m.ids.reserve(positions.size());
-    for (std::size_t l = 0; l < m.leaves.size(); ++l) {
-        const PointDataLeaf& leaf = *m.leaves[l];
-        m.leafIndex.emplace(&leaf, std::uint32_t(l));
-        openvdb::points::AttributeHandle<std::int32_t> h(leaf.constAttributeArray("id"));
-        const openvdb::Index n = openvdb::Index(leaf.pointCount());
-        for (openvdb::Index k = 0; k < n; ++k) m.ids.push_back(std::uint32_t(h.get(k)));
-        m.leafStart.push_back(m.ids.size());
+    m.grid->setTransform(m.xform);
+    PointDataGrid::TreeType& tree = m.grid->tree();
+    {
+        std::vector<PointDataLeaf*> old;
+        tree.stealNodes(old);
+        for (PointDataLeaf* leaf : old) delete leaf;
     }
+    const std::size_t n = positions.size();
+    m.binOf.resize(n);
+    m.leafOf.resize(n);
+    const openvdb::math::Transform& xform = *m.xform;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const Vec3d& p = positions[i];
+            const bool finite = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+            m.binOf[i] = finite ? xform.worldToIndexCellCentered(p) : openvdb::Coord();
+            m.leafOf[i] = finite ? 0 : none;
+        }
+    });
+
+    // Leaves in order of first touch; the point count of every (leaf, voxel).
+    m.leafIndex.clear();
+    std::vector<PointDataLeaf*> touched;
+    m.voxelCursor.clear();
+    {
+        openvdb::tree::ValueAccessor<PointDataGrid::TreeType> acc(tree);
+        openvdb::Coord lastOrigin(std::numeric_limits<openvdb::Int32>::max());
+        std::uint32_t last = none;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (m.leafOf[i] == none) continue;
+            const openvdb::Coord origin = m.binOf[i] & ~openvdb::Int32(PointDataLeaf::DIM - 1);
+            if (origin != lastOrigin) {
+                PointDataLeaf* leaf = acc.touchLeaf(origin);
+                const auto it = m.leafIndex.emplace(leaf, std::uint32_t(touched.size())).first;
+                if (it->second == touched.size()) {
+                    touched.push_back(leaf);
+                    m.voxelCursor.resize(touched.size() * kVoxels, 0);
+                }
+                last = it->second;
+                lastOrigin = origin;
+            }
+            m.leafOf[i] = last;
+            ++m.voxelCursor[last * kVoxels + PointDataLeaf::coordToOffset(m.binOf[i])];
+        }
+    }
+
+    // Tree order of the leaves (the order the grid's own iterators have).
+    m.leaves.clear();
+    tree.getNodes(m.leaves);
+    m.touchToTree.resize(m.leaves.size());
+    m.leafStart.assign(m.leaves.size() + 1, 0);
+    for (std::size_t l = 0; l < m.leaves.size(); ++l) {
+        std::uint32_t& index = m.leafIndex.at(m.leaves[l]);
+        m.touchToTree[index] = std::uint32_t(l);
+        std::uint32_t* counts = m.voxelCursor.data() + std::size_t(index) * kVoxels;
+        std::uint32_t begin = 0;   // counts -> first slot of every voxel in the leaf
+        for (openvdb::Index v = 0; v < kVoxels; ++v) {
+            const std::uint32_t c = counts[v];
+            counts[v] = begin;
+            begin += c;
+        }
+        m.leafStart[l + 1] = m.leafStart[l] + begin;
+        index = std::uint32_t(l);   // the map now gives the tree order
+    }
+    // Every particle to its slot, in increasing index order; the cursors end at the voxels' ends.
+    m.ids.resize(m.leafStart.back());
+    for (std::size_t i = 0; i < n; ++i) {
+        if (m.leafOf[i] == none) continue;
+        std::uint32_t& slot = m.voxelCursor[m.leafOf[i] * kVoxels + PointDataLeaf::coordToOffset(m.binOf[i])];
+        m.ids[m.leafStart[m.touchToTree[m.leafOf[i]]] + slot++] = std::uint32_t(i);
+    }
+    std::vector<std::uint32_t> treeToTouch(m.leaves.size());
+    for (std::size_t c = 0; c < touched.size(); ++c) treeToTouch[m.touchToTree[c]] = std::uint32_t(c);
+
+    // Each leaf: its offsets (the voxels' ends), "P" relative to the voxel centre, "id".
+    const openvdb::points::AttributeArray::ScopedRegistryLock lock;
+    const std::size_t posIndex = m.descriptor->find("P"), idIndex = m.descriptor->find("id");
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m.leaves.size()),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+            std::vector<PointDataLeaf::ValueType> offsets(kVoxels);
+            for (std::size_t l = r.begin(); l != r.end(); ++l) {
+                PointDataLeaf& leaf = *m.leaves[l];
+                const std::uint32_t* ends = m.voxelCursor.data() + std::size_t(treeToTouch[l]) * kVoxels;
+                for (openvdb::Index v = 0; v < kVoxels; ++v) offsets[v] = ends[v];
+                leaf.setOffsets(offsets, /*updateValueMask=*/true);
+                const std::size_t first = m.leafStart[l], count = m.leafStart[l + 1] - first;
+                leaf.initializeAttributes(m.positionOnly, openvdb::Index(count), &lock);
+                leaf.appendAttribute(*m.positionOnly, m.descriptor, idIndex, 1, true, nullptr, &lock);
+                openvdb::points::AttributeWriteHandle<openvdb::Vec3f, openvdb::points::NullCodec>
+                    P(leaf.attributeArray(posIndex));
+                openvdb::points::AttributeWriteHandle<std::int32_t, openvdb::points::NullCodec>
+                    id(leaf.attributeArray(idIndex));
+                for (std::size_t k = 0; k < count; ++k) {
+                    const std::uint32_t i = m.ids[first + k];
+                    P.set(openvdb::Index(k), openvdb::Vec3f(xform.worldToIndex(positions[i]) -
+                                                            m.binOf[i].asVec3d()));
+                    id.set(openvdb::Index(k), std::int32_t(i));
+                }
+            }
+        });
     m.taskIds = m.ids;
     m.taskStart = m.leafStart;
     m.churn = 0;
@@ -130,7 +227,7 @@ const std::uint32_t* Bins::leafIds(std::size_t leaf, std::size_t& count) const
 void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out) const
 {
     const Impl& m = *mImpl;
-    if (!m.grid) return;
+    if (!m.xform) return;
     const openvdb::Coord c = m.xform->worldToIndexCellCentered(p);
     auto acc = m.grid->getConstAccessor();
     for (int dx = -rings; dx <= rings; ++dx)
