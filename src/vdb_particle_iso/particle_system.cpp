@@ -10,6 +10,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -66,13 +67,16 @@ struct State
     }
 };
 
-double percentile90(const std::vector<double>& v)
+/// True when the 90th percentile of @a v (its k-th smallest, k = floor(0.9 n)) is below @a limit:
+/// when more than k values are below it. The same test as selecting that value (nth_element)
+/// and comparing it, without a copy of the values.
+bool percentile90Below(const std::vector<double>& v, double limit)
 {
-    if (v.empty()) return 0.0;
-    std::vector<double> tmp(v);
-    const std::size_t k = std::min(tmp.size() - 1, std::size_t(0.9 * double(tmp.size())));
-    std::nth_element(tmp.begin(), tmp.begin() + std::ptrdiff_t(k), tmp.end());
-    return tmp[k];
+    if (v.empty()) return 0.0 < limit;
+    const std::size_t k = std::min(v.size() - 1, std::size_t(0.9 * double(v.size())));
+    std::size_t below = 0;
+    for (const double x : v) below += x < limit;
+    return below > k;
 }
 
 Vec3d outwardNormal(const Vec3d& g, double outsideSign)
@@ -101,6 +105,7 @@ public:
 
 private:
     template<typename Body> void forEachLeaf(const Body& body) const;
+    void cutPieces();   // after every Bins::build or renumber: the tasks of forEachLeaf
     void population(std::uint64_t iteration);
     std::size_t applyFates(std::uint64_t iteration);   // st.fate applied; births + deaths
     void updateBins(bool force);
@@ -125,6 +130,21 @@ private:
     std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
     bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
+    // The tasks of forEachLeaf: pieces of the bins' leaves (cutPieces()).
+    struct Piece
+    {
+        const std::uint32_t* ids;
+        std::size_t n;
+    };
+    std::vector<Piece> mPieces;
+    // Buffers reused from iteration to iteration (their contents never outlive one use).
+    std::vector<double> mSigmaScratch;              // updateBins: the median radius
+    std::vector<std::uint8_t> mCandidate;           // population: death candidates
+    std::vector<double> mDraw;                      // population: their draws
+    std::vector<std::uint32_t> mRemap;              // applyFates: old slot -> new slot
+    std::vector<std::uint32_t> mParentOf;           // applyFates: old slot of each child's parent
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> mChildren;   // (old parent, new child)
+    std::vector<Vec3d> mBuildPosScratch;            // applyFates: renumbered build positions
     mutable tbb::enumerable_thread_specific<WebScratch> mScratch;   // per-thread web scratch
     // Per-thread samplers, kept between tasks (their cache changes no result, field.h): a task
     // does not pay for new accessors and a cold cache.
@@ -132,25 +152,26 @@ private:
         [this] { return Field::Sampler(mField); }};
 };
 
-template<typename Body>
-void System::forEachLeaf(const Body& body) const
+void System::cutPieces()
 {
     // One task per leaf of the bin grid, a crowded leaf cut into pieces of at most kChunk
     // particles: the bins are 2 sigma_max wide, so a few leaves can hold most of the particles
     // and would leave a core idle. Every particle's result is written to its own slot, so the
-    // cut changes nothing but the balance.
+    // cut changes nothing but the balance. The pieces point into the bins' task lists, which
+    // only build() and renumber() change.
     constexpr std::size_t kChunk = 256;
-    struct Piece
-    {
-        const std::uint32_t* ids;
-        std::size_t n;
-    };
-    std::vector<Piece> pieces;
+    mPieces.clear();
     for (std::size_t leaf = 0; leaf < mBins.leafCount(); ++leaf) {
         std::size_t n = 0;
         const std::uint32_t* ids = mBins.leafIds(leaf, n);
-        for (std::size_t k = 0; k < n; k += kChunk) pieces.push_back({ids + k, std::min(kChunk, n - k)});
+        for (std::size_t k = 0; k < n; k += kChunk) mPieces.push_back({ids + k, std::min(kChunk, n - k)});
     }
+}
+
+template<typename Body>
+void System::forEachLeaf(const Body& body) const
+{
+    const std::vector<Piece>& pieces = mPieces;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pieces.size()),
         [&](const tbb::blocked_range<std::size_t>& range) {
             Field::Sampler& sampler = mSamplers.local();
@@ -209,16 +230,31 @@ void System::updateBins(bool force)
     const std::size_t n = st.size();
     if (n == 0) return;
     const double sigmaMax = *std::max_element(st.sigma.begin(), st.sigma.end());
-    std::vector<double> tmp(st.sigma);
-    std::nth_element(tmp.begin(), tmp.begin() + tmp.size() / 2, tmp.end());
-    const double median = tmp[tmp.size() / 2];
-    // Paper, section 3: bins follow the largest radius (range * sigma_max); capped (settings).
-    const double wanted = mS.webRange * std::min(sigmaMax, mS.binCapFactor * median);
+    // Paper, section 3: bins follow the largest radius (range * sigma_max); capped (settings) at
+    // binCapFactor * median. The median (a selection, serial) is only needed when the cap
+    // applies: when more than n/2 radii have binCapFactor * sigma < sigma_max (x -> cap * x is
+    // monotone, so this is exactly binCapFactor * median < sigma_max).
+    const std::size_t half = n / 2;
+    std::size_t belowCap = 0;
+    for (const double s : st.sigma) belowCap += mS.binCapFactor * s < sigmaMax;
+    double capped = sigmaMax;
+    if (belowCap > half) {
+        mSigmaScratch = st.sigma;
+        std::nth_element(mSigmaScratch.begin(), mSigmaScratch.begin() + std::ptrdiff_t(half),
+                         mSigmaScratch.end());
+        capped = mS.binCapFactor * mSigmaScratch[half];
+    }
+    const double wanted = mS.webRange * std::min(sigmaMax, capped);
     const double current = mBins.binSize();
     mDrift = 0.0;
     if (mBuildPos.size() != n) force = true;
-    else for (std::size_t i = 0; i < n; ++i)
-        mDrift = std::max(mDrift, (st.pos[i] - mBuildPos[i]).lengthSqr());
+    else mDrift = tbb::parallel_reduce(tbb::blocked_range<std::size_t>(0, n), 0.0,
+        [&](const tbb::blocked_range<std::size_t>& r, double d) {   // a max: any order is exact
+            for (std::size_t i = r.begin(); i != r.end(); ++i)
+                d = std::max(d, (st.pos[i] - mBuildPos[i]).lengthSqr());
+            return d;
+        },
+        [](double a, double b) { return std::max(a, b); });
     mDrift = std::sqrt(mDrift);
     // Rebuilding the point grid costs milliseconds, so the bins are "loose": they are rebuilt
     // when they must grow, when they are far too large, when some particle drifted a quarter bin
@@ -228,6 +264,7 @@ void System::updateBins(bool force)
         mBins.churn() * 5 > n) {
         // 25% headroom so that slowly growing radii do not force a rebuild every iteration.
         mBins.build(st.pos, 1.25 * wanted);
+        cutPieces();
         mBuildPos = st.pos;
         mDrift = 0.0;
         ++mStats.binRebuilds;
@@ -359,8 +396,10 @@ void System::population(std::uint64_t iteration)
     const std::size_t n = st.size();
     // Decide per particle from its own state (parallel, deterministic), then thin the deaths so
     // that no two neighbors die together (population.h).
-    std::vector<std::uint8_t> candidate(n, 0);
-    std::vector<double> draw(n, 1.0);
+    std::vector<std::uint8_t>& candidate = mCandidate;
+    std::vector<double>& draw = mDraw;
+    candidate.assign(n, 0);
+    draw.assign(n, 1.0);
     forEachLeaf([&](std::uint32_t i, Field::Sampler&, WebScratch&) {
         Fate f = st.lost[i] ? Fate::Die
                : decideFate(st.id[i], iteration, st.nearEq[i] != 0, st.sigma[i], st.sigmaHat[i],
@@ -396,8 +435,9 @@ std::size_t System::applyFates(std::uint64_t iteration)
     // Apply serially in slot (= id) order: survivors keep their order, children are appended in
     // their parents' order with new ids. In place: a survivor only moves down (m <= i), so the
     // slots it overwrites were already read.
-    Field::Sampler sampler(mField);
-    std::vector<std::uint32_t> remap(n, ~0u);
+    Field::Sampler& sampler = mSamplers.local();   // its cache changes no result (field.h)
+    std::vector<std::uint32_t>& remap = mRemap;
+    remap.assign(n, ~0u);
     std::size_t m = 0;
     for (std::size_t i = 0; i < n; ++i) {
         if (st.fate[i] == std::uint8_t(Fate::Die)) continue;
@@ -409,8 +449,10 @@ std::size_t System::applyFates(std::uint64_t iteration)
     // Old slot -> fate is still needed for the splits: st.fate was compacted with the rest, and
     // fate[remap[i]] is particle i's own fate.
     if (births > 0) st.resize(std::max(n, survivors + births));
-    std::vector<std::uint32_t> parentOf;
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> children;   // (old parent, new child)
+    std::vector<std::uint32_t>& parentOf = mParentOf;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>>& children = mChildren;
+    parentOf.clear();
+    children.clear();
     for (std::size_t i = 0; i < n && births > 0; ++i) {
         const std::uint32_t parent = remap[i];
         if (parent == ~0u || st.fate[parent] != std::uint8_t(Fate::Split)) continue;
@@ -476,12 +518,14 @@ std::size_t System::applyFates(std::uint64_t iteration)
     st.nextWeb = std::move(st.web);
     st.nextWeb.resizeUninitialized(m);
     st.web = std::move(web);
-    std::vector<Vec3d> buildPos(m);
+    std::vector<Vec3d>& buildPos = mBuildPosScratch;
+    buildPos.resize(m);
     for (std::size_t i = 0; i < n; ++i)
         if (remap[i] != ~0u) buildPos[remap[i]] = mBuildPos[i];
     for (const auto& pc : children) buildPos[pc.second] = mBuildPos[pc.first];
     mBuildPos.swap(buildPos);
     mBins.renumber(remap, children);
+    cutPieces();
     mStats.births += births;
     mStats.deaths += deaths;
     mLastChanges = births + deaths;
@@ -573,13 +617,14 @@ void System::run(const Progress& progress, const RunLimits& limits)
         const double count = double(st.size());
         double sumMove = 0.0;
         for (std::size_t i = 0; i < st.size(); ++i) sumMove += st.moved[i] * st.moved[i];
-        const double maxMove = std::sqrt(sumMove / count), maxSigma = percentile90(st.dSigma),
-                     maxSigmaHat = percentile90(st.dSigmaHat);
+        const double maxMove = std::sqrt(sumMove / count);
         // With a fixed population sigma-hat steers nothing (it only decides births and deaths):
         // its changes do not count.
         const bool still = double(mLastChanges) <= mS.populationTolerance * count &&
-                           maxMove < mS.positionTolerance && maxSigma < mS.radiusTolerance &&
-                           (limits.fixedPopulation || maxSigmaHat < mS.radiusTolerance);
+                           maxMove < mS.positionTolerance &&
+                           percentile90Below(st.dSigma, mS.radiusTolerance) &&
+                           (limits.fixedPopulation ||
+                            percentile90Below(st.dSigmaHat, mS.radiusTolerance));
         quiet = still ? quiet + 1 : 0;
         if (mS.populationSettle > 0 && !mPopulationSettled) {
             const bool calm = double(mLastChanges) <= mS.populationTolerance * count;
