@@ -106,7 +106,13 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
                       {"final_count", ps.finalCount},
                       {"particle_steps", ps.particleSteps},
                       {"rejected_steps", ps.rejectedSteps},
-                      {"stop_reason", ps.stopReason}};
+                      {"bin_rebuilds", ps.binRebuilds},
+                      {"stop_reason", ps.stopReason},
+                      {"seconds", {{"population", ps.secondsPopulation},
+                                   {"bins", ps.secondsBins},
+                                   {"web_forces", ps.secondsWebForces},
+                                   {"motion", ps.secondsMotion},
+                                   {"total", ps.secondsTotal}}}};
     nlohmann::json rounds = nlohmann::json::array();
     for (const vpi::BudgetRound& b : r.budget.rounds) {
         rounds.push_back({{"scale", b.scale}, {"vertices", b.vertices}, {"iterations", b.iterations},

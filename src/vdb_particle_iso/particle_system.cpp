@@ -43,27 +43,42 @@ struct State
 
     std::size_t size() const { return pos.size(); }
 
+    /// @a f(a's array, b's array) for every per-particle array (not the webs).
+    template<typename A, typename B, typename Fn> static void arrays(A& a, B& b, const Fn& f)
+    {
+        f(a.pos, b.pos); f(a.grad, b.grad); f(a.normal, b.normal); f(a.force, b.force);
+        f(a.curvaturePos, b.curvaturePos); f(a.F, b.F); f(a.sigma, b.sigma);
+        f(a.sigmaHat, b.sigmaHat); f(a.curvature, b.curvature); f(a.energy, b.energy);
+        f(a.dEnergy, b.dEnergy); f(a.speed, b.speed); f(a.step, b.step); f(a.moved, b.moved);
+        f(a.dSigma, b.dSigma); f(a.dSigmaHat, b.dSigmaHat); f(a.onBoundary, b.onBoundary);
+        f(a.nearEq, b.nearEq); f(a.lost, b.lost); f(a.fate, b.fate); f(a.accepted, b.accepted);
+        f(a.rejected, b.rejected); f(a.id, b.id);
+    }
+
     void resize(std::size_t n)
     {
-        for (auto* v : {&pos, &grad, &normal, &force, &curvaturePos}) v->resize(n);
-        for (auto* v : {&F, &sigma, &sigmaHat, &curvature, &energy, &dEnergy, &speed, &step,
-                        &moved, &dSigma, &dSigmaHat}) v->resize(n);
-        for (auto* v : {&onBoundary, &nearEq, &lost, &fate, &accepted, &rejected}) v->resize(n);
-        id.resize(n);
+        arrays(*this, *this, [n](auto& v, auto&) { v.resize(n); });
     }
 
     /// Copy particle @a from of @a src into slot @a to.
     void copyFrom(const State& src, std::size_t from, std::size_t to)
     {
-        pos[to] = src.pos[from]; grad[to] = src.grad[from]; normal[to] = src.normal[from];
-        force[to] = src.force[from]; curvaturePos[to] = src.curvaturePos[from]; F[to] = src.F[from]; sigma[to] = src.sigma[from];
-        sigmaHat[to] = src.sigmaHat[from]; curvature[to] = src.curvature[from];
-        energy[to] = src.energy[from]; dEnergy[to] = src.dEnergy[from];
-        speed[to] = src.speed[from]; step[to] = src.step[from]; moved[to] = src.moved[from];
-        dSigma[to] = src.dSigma[from]; dSigmaHat[to] = src.dSigmaHat[from];
-        onBoundary[to] = src.onBoundary[from]; nearEq[to] = src.nearEq[from];
-        lost[to] = src.lost[from]; fate[to] = src.fate[from]; id[to] = src.id[from];
-        accepted[to] = src.accepted[from]; rejected[to] = src.rejected[from];
+        arrays(*this, src, [from, to](auto& dst, const auto& s) { dst[to] = s[from]; });
+    }
+
+    /// Keep the particles @a keep (old slots, increasing) in slots 0..keep.size()-1, in
+    /// parallel: gathered into @a spare's arrays, which are then swapped with these (@a spare
+    /// keeps the old arrays' storage for the next time).
+    void compact(const std::vector<std::uint32_t>& keep, State& spare)
+    {
+        const std::size_t m = keep.size();
+        spare.resize(m);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m), [&](const tbb::blocked_range<std::size_t>& r) {
+            arrays(spare, *this, [&](auto& dst, const auto& src) {
+                for (std::size_t j = r.begin(); j != r.end(); ++j) dst[j] = src[keep[j]];
+            });
+        });
+        arrays(*this, spare, [](auto& a, auto& b) { a.swap(b); });
     }
 };
 
@@ -142,6 +157,8 @@ private:
     std::vector<std::uint8_t> mCandidate;           // population: death candidates
     std::vector<double> mDraw;                      // population: their draws
     std::vector<std::uint32_t> mRemap;              // applyFates: old slot -> new slot
+    std::vector<std::uint32_t> mKeep;               // applyFates: old slots of the survivors
+    State mSpare;                                   // applyFates: the compacted arrays' storage
     std::vector<std::uint32_t> mParentOf;           // applyFates: old slot of each child's parent
     std::vector<std::pair<std::uint32_t, std::uint32_t>> mChildren;   // (old parent, new child)
     std::vector<Vec3d> mBuildPosScratch;            // applyFates: renumbered build positions
@@ -432,23 +449,24 @@ std::size_t System::applyFates(std::uint64_t iteration)
     }
     if (deaths == 0 && births == 0) return 0;
 
-    // Apply serially in slot (= id) order: survivors keep their order, children are appended in
-    // their parents' order with new ids. In place: a survivor only moves down (m <= i), so the
-    // slots it overwrites were already read.
+    // Survivors keep their order (slot = id order), children are appended in their parents'
+    // order with new ids. The survivors are gathered in parallel (State::compact).
     Field::Sampler& sampler = mSamplers.local();   // its cache changes no result (field.h)
     std::vector<std::uint32_t>& remap = mRemap;
-    remap.assign(n, ~0u);
-    std::size_t m = 0;
+    std::vector<std::uint32_t>& keep = mKeep;
+    remap.resize(n);
+    keep.clear();
     for (std::size_t i = 0; i < n; ++i) {
-        if (st.fate[i] == std::uint8_t(Fate::Die)) continue;
-        remap[i] = std::uint32_t(m);
-        if (m != i) st.copyFrom(st, i, m);
-        ++m;
+        if (st.fate[i] == std::uint8_t(Fate::Die)) { remap[i] = ~0u; continue; }
+        remap[i] = std::uint32_t(keep.size());
+        keep.push_back(std::uint32_t(i));
     }
+    st.compact(keep, mSpare);
+    std::size_t m = keep.size();
     const std::size_t survivors = m;
     // Old slot -> fate is still needed for the splits: st.fate was compacted with the rest, and
     // fate[remap[i]] is particle i's own fate.
-    if (births > 0) st.resize(std::max(n, survivors + births));
+    if (births > 0) st.resize(survivors + births);
     std::vector<std::uint32_t>& parentOf = mParentOf;
     std::vector<std::pair<std::uint32_t, std::uint32_t>>& children = mChildren;
     parentOf.clear();
@@ -490,15 +508,17 @@ std::size_t System::applyFates(std::uint64_t iteration)
     // of the spare web are reused without clearing them.
     NeighborWeb web = std::move(st.nextWeb);
     web.resizeUninitialized(m);
-    for (std::size_t i = 0; i < n; ++i) {
-        if (remap[i] == ~0u) continue;
-        const std::uint32_t* src = st.web.list(i);
-        std::uint32_t* dst = web.list(remap[i]);
-        int c = 0;
-        for (int k = 0; k < st.web.count[i]; ++k)
-            if (remap[src[k]] != ~0u) dst[c++] = remap[src[k]];
-        web.count[remap[i]] = std::uint8_t(c);
-    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, survivors), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t j = r.begin(); j != r.end(); ++j) {   // each survivor writes its own list
+            const std::uint32_t i = keep[j];
+            const std::uint32_t* src = st.web.list(i);
+            std::uint32_t* dst = web.list(j);
+            int c = 0;
+            for (int k = 0; k < st.web.count[i]; ++k)
+                if (remap[src[k]] != ~0u) dst[c++] = remap[src[k]];
+            web.count[j] = std::uint8_t(c);
+        }
+    });
     const std::size_t firstChild = m - births;
     for (std::size_t c = 0; c < births; ++c) {
         const std::uint32_t child = std::uint32_t(firstChild + c);
