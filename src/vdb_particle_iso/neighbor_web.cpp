@@ -32,11 +32,16 @@ struct Bins::Impl
     std::vector<std::size_t> leafStart;          // size leaves + 1, into ids
     std::vector<std::uint32_t> ids;              // "id" attribute, leaf by leaf
     std::unordered_map<const PointDataLeaf*, std::uint32_t> leafIndex;   // -> tree order
-    std::vector<openvdb::Coord> binOf;           // bin of every particle at build time
+    std::vector<Vec3d> positions;                // at build time, renumbered with the particles
     std::vector<std::uint32_t> taskIds;          // ids per leaf for the tasks (renumbered)
     std::vector<std::size_t> taskStart;
     std::size_t churn = 0;
-    // Scratch of build(), kept to spare the allocations.
+    // Scratch of build() and renumber(), kept to spare the allocations.
+    std::vector<openvdb::Coord> binOf;           // bin of every particle
+    std::vector<std::uint32_t> firstKid, nextKid;
+    std::vector<std::uint32_t> taskIdsScratch;
+    std::vector<std::size_t> taskStartScratch;
+    std::vector<Vec3d> positionsScratch;
     std::vector<std::uint32_t> leafOf;           // particle -> leaf, in order of first touch
     std::vector<std::uint32_t> voxelCursor;      // (leaf in touch order, voxel) -> point count
     std::vector<std::uint32_t> touchToTree;      // leaf in touch order -> tree order
@@ -168,6 +173,7 @@ void Bins::build(const std::vector<Vec3d>& positions, double binSize)
         });
     m.taskIds = m.ids;
     m.taskStart = m.leafStart;
+    m.positions = positions;
     m.churn = 0;
 }
 
@@ -176,40 +182,51 @@ void Bins::renumber(const std::vector<std::uint32_t>& oldToNew,
 {
     Impl& m = *mImpl;
     constexpr std::uint32_t dead = ~0u;
+    using Range = tbb::blocked_range<std::size_t>;
     // Bin contents: the dead become tombstones, the survivors get their new numbers.
-    for (std::uint32_t& id : m.ids) id = id == dead ? dead : oldToNew[id];
-    // Task lists: survivors in place, each child right after its parent.
-    std::vector<std::vector<std::uint32_t>> kids;
-    std::vector<std::uint32_t> firstKid(oldToNew.size(), dead);
-    for (std::size_t c = 0; c < children.size(); ++c) {
-        const std::uint32_t parent = children[c].first;
-        if (firstKid[parent] == dead) { firstKid[parent] = std::uint32_t(kids.size()); kids.emplace_back(); }
-        kids[firstKid[parent]].push_back(children[c].second);
+    tbb::parallel_for(Range(0, m.ids.size()), [&](const Range& r) {
+        for (std::size_t k = r.begin(); k != r.end(); ++k)
+            if (m.ids[k] != dead) m.ids[k] = oldToNew[m.ids[k]];
+    });
+    // Each parent's children, in the order given: a list through nextKid from firstKid (whose
+    // entries are all dead between calls).
+    if (m.firstKid.size() < oldToNew.size()) m.firstKid.resize(oldToNew.size(), dead);
+    m.nextKid.resize(children.size());
+    for (std::size_t c = children.size(); c-- > 0;) {
+        m.nextKid[c] = m.firstKid[children[c].first];
+        m.firstKid[children[c].first] = std::uint32_t(c);
     }
-    std::vector<std::uint32_t> ids;
-    std::vector<std::size_t> start(1, 0);
-    ids.reserve(m.taskIds.size() + children.size());
+    // Task lists: survivors in place, each child right after its parent.
+    std::vector<std::uint32_t>& ids = m.taskIdsScratch;
+    std::vector<std::size_t>& start = m.taskStartScratch;
+    ids.clear();
+    start.assign(1, 0);
     for (std::size_t l = 0; l + 1 < m.taskStart.size(); ++l) {
         for (std::size_t k = m.taskStart[l]; k < m.taskStart[l + 1]; ++k) {
             const std::uint32_t old = m.taskIds[k];
             if (oldToNew[old] == dead) { ++m.churn; continue; }
             ids.push_back(oldToNew[old]);
-            if (firstKid[old] != dead)
-                for (std::uint32_t child : kids[firstKid[old]]) { ids.push_back(child); ++m.churn; }
+            for (std::uint32_t c = m.firstKid[old]; c != dead; c = m.nextKid[c]) {
+                ids.push_back(children[c].second);
+                ++m.churn;
+            }
         }
         start.push_back(ids.size());
     }
+    for (const auto& pc : children) m.firstKid[pc.first] = dead;
     m.taskIds.swap(ids);
     m.taskStart.swap(start);
-    std::vector<openvdb::Coord> binOf(m.taskIds.size());
-    // binOf is only used by stale(): a renumbered set is always "stale" in count terms, so
-    // keep the survivors' bins and give children their parent's.
-    std::vector<std::uint32_t> newToOld(m.taskIds.size(), dead);
-    for (std::size_t i = 0; i < oldToNew.size(); ++i)
-        if (oldToNew[i] != dead) newToOld[oldToNew[i]] = std::uint32_t(i);
-    for (const auto& pc : children) newToOld[pc.second] = pc.first;
-    for (std::size_t i = 0; i < binOf.size(); ++i) binOf[i] = m.binOf[newToOld[i]];
-    m.binOf.swap(binOf);
+    // Build positions: the survivors' own, a child its parent's.
+    std::size_t count = children.size();
+    for (const std::uint32_t v : oldToNew) count += v != dead;
+    std::vector<Vec3d>& pos = m.positionsScratch;
+    pos.resize(count);
+    tbb::parallel_for(Range(0, oldToNew.size()), [&](const Range& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i)
+            if (oldToNew[i] != dead) pos[oldToNew[i]] = m.positions[i];
+    });
+    for (const auto& pc : children) pos[pc.second] = m.positions[pc.first];
+    m.positions.swap(pos);
 }
 
 std::size_t Bins::churn() const { return mImpl->churn; }
@@ -249,11 +266,15 @@ void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out) co
 bool Bins::stale(const std::vector<Vec3d>& positions) const
 {
     const Impl& m = *mImpl;
-    if (positions.size() != m.binOf.size()) return true;
+    if (positions.size() != m.positions.size()) return true;
     for (std::size_t i = 0; i < positions.size(); ++i)
-        if (m.xform->worldToIndexCellCentered(positions[i]) != m.binOf[i]) return true;
+        if (m.xform->worldToIndexCellCentered(positions[i]) !=
+            m.xform->worldToIndexCellCentered(m.positions[i]))
+            return true;
     return false;
 }
+
+const std::vector<Vec3d>& Bins::positions() const { return mImpl->positions; }
 
 namespace {
 

@@ -71,6 +71,8 @@ public:
     /// True when some particle of @a positions lies in another bin than at build time (or the
     /// count changed).
     bool stale(const std::vector<openvdb::math::Vec3d>& positions) const;
+    /// The positions given to build(), renumbered by renumber() (a child has its parent's).
+    const std::vector<openvdb::math::Vec3d>& positions() const;
     /// After births and deaths: @a oldToNew maps the old indices to the new (~0u: died);
     /// @a children lists (old parent index, new child index). The dead are skipped and each
     /// child is processed with its parent's leaf; bin searches see the children only after the

@@ -139,8 +139,7 @@ private:
     State mState;
     Bins mBins;
     std::size_t mLastChanges = 0;
-    std::vector<Vec3d> mBuildPos;   // positions when the bins were built
-    double mDrift = 0.0;            // largest |pos - buildPos|
+    double mDrift = 0.0;            // largest |pos - mBins.positions()|
     std::vector<double> mTarget;    // smoothed curvature radius (voxels), 0 where none yet
     std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
@@ -161,7 +160,6 @@ private:
     State mSpare;                                   // applyFates: the compacted arrays' storage
     std::vector<std::uint32_t> mParentOf;           // applyFates: old slot of each child's parent
     std::vector<std::pair<std::uint32_t, std::uint32_t>> mChildren;   // (old parent, new child)
-    std::vector<Vec3d> mBuildPosScratch;            // applyFates: renumbered build positions
     mutable tbb::enumerable_thread_specific<WebScratch> mScratch;   // per-thread web scratch
     // Per-thread samplers, kept between tasks (their cache changes no result, field.h): a task
     // does not pay for new accessors and a cold cache.
@@ -264,11 +262,12 @@ void System::updateBins(bool force)
     const double wanted = mS.webRange * std::min(sigmaMax, capped);
     const double current = mBins.binSize();
     mDrift = 0.0;
-    if (mBuildPos.size() != n) force = true;
+    const std::vector<Vec3d>& built = mBins.positions();
+    if (built.size() != n) force = true;
     else mDrift = tbb::parallel_reduce(tbb::blocked_range<std::size_t>(0, n), 0.0,
         [&](const tbb::blocked_range<std::size_t>& r, double d) {   // a max: any order is exact
             for (std::size_t i = r.begin(); i != r.end(); ++i)
-                d = std::max(d, (st.pos[i] - mBuildPos[i]).lengthSqr());
+                d = std::max(d, (st.pos[i] - built[i]).lengthSqr());
             return d;
         },
         [](double a, double b) { return std::max(a, b); });
@@ -282,7 +281,6 @@ void System::updateBins(bool force)
         // 25% headroom so that slowly growing radii do not force a rebuild every iteration.
         mBins.build(st.pos, 1.25 * wanted);
         cutPieces();
-        mBuildPos = st.pos;
         mDrift = 0.0;
         ++mStats.binRebuilds;
     }
@@ -538,12 +536,6 @@ std::size_t System::applyFates(std::uint64_t iteration)
     st.nextWeb = std::move(st.web);
     st.nextWeb.resizeUninitialized(m);
     st.web = std::move(web);
-    std::vector<Vec3d>& buildPos = mBuildPosScratch;
-    buildPos.resize(m);
-    for (std::size_t i = 0; i < n; ++i)
-        if (remap[i] != ~0u) buildPos[remap[i]] = mBuildPos[i];
-    for (const auto& pc : children) buildPos[pc.second] = mBuildPos[pc.first];
-    mBuildPos.swap(buildPos);
     mBins.renumber(remap, children);
     cutPieces();
     mStats.births += births;
