@@ -12,6 +12,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <chrono>
@@ -66,19 +67,19 @@ struct State
         arrays(*this, src, [from, to](auto& dst, const auto& s) { dst[to] = s[from]; });
     }
 
-    /// Keep the particles @a keep (old slots, increasing) in slots 0..keep.size()-1, in
-    /// parallel: gathered into @a spare's arrays, which are then swapped with these (@a spare
-    /// keeps the old arrays' storage for the next time).
-    void compact(const std::vector<std::uint32_t>& keep, State& spare)
+    /// Keep the particles @a keep (old slots, increasing) in slots 0..keep.size()-1, in place:
+    /// a survivor only moves down (keep[j] >= j), so the slots it overwrites were already read.
+    /// From slot @a first on (the first that moves); one task per array.
+    void compact(const std::vector<std::uint32_t>& keep, std::size_t first)
     {
-        const std::size_t m = keep.size();
-        spare.resize(m);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m), [&](const tbb::blocked_range<std::size_t>& r) {
-            arrays(spare, *this, [&](auto& dst, const auto& src) {
-                for (std::size_t j = r.begin(); j != r.end(); ++j) dst[j] = src[keep[j]];
+        tbb::task_group tasks;
+        arrays(*this, *this, [&](auto& v, auto&) {
+            tasks.run([&v, &keep, first] {
+                for (std::size_t j = first; j < keep.size(); ++j) v[j] = v[keep[j]];
+                v.resize(keep.size());
             });
         });
-        arrays(*this, spare, [](auto& a, auto& b) { a.swap(b); });
+        tasks.wait();
     }
 };
 
@@ -157,7 +158,6 @@ private:
     std::vector<double> mDraw;                      // population: their draws
     std::vector<std::uint32_t> mRemap;              // applyFates: old slot -> new slot
     std::vector<std::uint32_t> mKeep;               // applyFates: old slots of the survivors
-    State mSpare;                                   // applyFates: the compacted arrays' storage
     std::vector<std::uint32_t> mParentOf;           // applyFates: old slot of each child's parent
     std::vector<std::pair<std::uint32_t, std::uint32_t>> mChildren;   // (old parent, new child)
     mutable tbb::enumerable_thread_specific<WebScratch> mScratch;   // per-thread web scratch
@@ -448,18 +448,24 @@ std::size_t System::applyFates(std::uint64_t iteration)
     if (deaths == 0 && births == 0) return 0;
 
     // Survivors keep their order (slot = id order), children are appended in their parents'
-    // order with new ids. The survivors are gathered in parallel (State::compact).
+    // order with new ids. The survivors move down in place, the arrays in parallel
+    // (State::compact).
     Field::Sampler& sampler = mSamplers.local();   // its cache changes no result (field.h)
     std::vector<std::uint32_t>& remap = mRemap;
     std::vector<std::uint32_t>& keep = mKeep;
     remap.resize(n);
     keep.clear();
+    std::size_t firstMoved = n;
     for (std::size_t i = 0; i < n; ++i) {
-        if (st.fate[i] == std::uint8_t(Fate::Die)) { remap[i] = ~0u; continue; }
+        if (st.fate[i] == std::uint8_t(Fate::Die)) {
+            remap[i] = ~0u;
+            firstMoved = std::min(firstMoved, keep.size());
+            continue;
+        }
         remap[i] = std::uint32_t(keep.size());
         keep.push_back(std::uint32_t(i));
     }
-    st.compact(keep, mSpare);
+    st.compact(keep, firstMoved);
     std::size_t m = keep.size();
     const std::size_t survivors = m;
     // Old slot -> fate is still needed for the splits: st.fate was compacted with the rest, and
