@@ -83,15 +83,13 @@ struct State
     }
 };
 
-/// True when the 90th percentile of @a v (its k-th smallest, k = floor(0.9 n)) is below @a limit:
-/// when more than k values are below it. The same test as selecting that value (nth_element)
-/// and comparing it, without a copy of the values.
-bool percentile90Below(const std::vector<double>& v, double limit)
+/// True when the 90th percentile of n values (the k-th smallest, k = floor(0.9 n)) is below a
+/// limit, given how many values are below it: when more than k are. The same test as selecting
+/// that value (nth_element) and comparing it, without a copy of the values.
+bool percentile90Below(std::size_t n, std::uint64_t below, double limit)
 {
-    if (v.empty()) return 0.0 < limit;
-    const std::size_t k = std::min(v.size() - 1, std::size_t(0.9 * double(v.size())));
-    std::size_t below = 0;
-    for (const double x : v) below += x < limit;
+    if (n == 0) return 0.0 < limit;
+    const std::size_t k = std::min(n - 1, std::size_t(0.9 * double(n)));
     return below > k;
 }
 
@@ -121,6 +119,25 @@ public:
 
 private:
     template<typename Body> void forEachLeaf(const Body& body) const;
+    /// body(i) for every slot, in parallel (for bodies that write slot i only).
+    template<typename Body> void forEachSlot(const Body& body) const
+    {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mState.size()),
+            [&](const tbb::blocked_range<std::size_t>& r) {
+                for (std::size_t i = r.begin(); i != r.end(); ++i) body(i);
+            });
+    }
+    /// The sum of the integers count(i) over all slots (in parallel: integer sums are exact in
+    /// any order).
+    template<typename Count> std::uint64_t countSlots(const Count& count) const
+    {
+        return tbb::parallel_reduce(tbb::blocked_range<std::size_t>(0, mState.size()), std::uint64_t(0),
+            [&](const tbb::blocked_range<std::size_t>& r, std::uint64_t c) {
+                for (std::size_t i = r.begin(); i != r.end(); ++i) c += std::uint64_t(count(i));
+                return c;
+            },
+            [](std::uint64_t a, std::uint64_t b) { return a + b; });
+    }
     void cutPieces();   // after every Bins::build or renumber: the tasks of forEachLeaf
     void population(std::uint64_t iteration);
     std::size_t applyFates(std::uint64_t iteration);   // st.fate applied; births + deaths
@@ -250,8 +267,8 @@ void System::updateBins(bool force)
     // applies: when more than n/2 radii have binCapFactor * sigma < sigma_max (x -> cap * x is
     // monotone, so this is exactly binCapFactor * median < sigma_max).
     const std::size_t half = n / 2;
-    std::size_t belowCap = 0;
-    for (const double s : st.sigma) belowCap += mS.binCapFactor * s < sigmaMax;
+    const std::uint64_t belowCap =
+        countSlots([&](std::size_t i) { return mS.binCapFactor * st.sigma[i] < sigmaMax; });
     double capped = sigmaMax;
     if (belowCap > half) {
         mSigmaScratch = st.sigma;
@@ -318,12 +335,14 @@ void System::motion()
     // particle's and its neighbours' radii, settings.targetSmoothing passes). Each pass reads
     // the previous pass only: deterministic at any thread count.
     if (mS.targetSmoothing > 0) {
-        mTarget = st.curvature;
         std::vector<double>& inv = mSmoothA;   // reused buffers: this runs every iteration
         std::vector<double>& next = mSmoothB;
         inv.resize(st.size());
         next.resize(st.size());
-        for (std::size_t i = 0; i < st.size(); ++i) inv[i] = mTarget[i] > 0.0 ? 1.0 / mTarget[i] : 0.0;
+        mTarget.resize(st.size());
+        forEachSlot([&](std::size_t i) {
+            inv[i] = st.curvature[i] > 0.0 ? 1.0 / st.curvature[i] : 0.0;
+        });
         for (int pass = 0; pass < mS.targetSmoothing; ++pass) {
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, st.size()),
                 [&](const tbb::blocked_range<std::size_t>& range) {
@@ -341,7 +360,7 @@ void System::motion()
                 });
             inv.swap(next);
         }
-        for (std::size_t i = 0; i < st.size(); ++i) if (inv[i] > 0.0) mTarget[i] = 1.0 / inv[i];
+        forEachSlot([&](std::size_t i) { mTarget[i] = inv[i] > 0.0 ? 1.0 / inv[i] : st.curvature[i]; });
     }
     // Every particle reads and writes only its own state here: forces were all computed before.
     forEachLeaf([&](std::uint32_t i, Field::Sampler& sampler, WebScratch&) {
@@ -397,10 +416,8 @@ void System::motion()
         st.sigmaHat[i] = h1;
         st.dSigmaHat[i] = std::abs(h1 - h0) / h0;
     });
-    for (std::size_t i = 0; i < st.size(); ++i) {
-        mStats.particleSteps += st.accepted[i];
-        mStats.rejectedSteps += st.rejected[i];
-    }
+    mStats.particleSteps += countSlots([&](std::size_t i) { return st.accepted[i]; });
+    mStats.rejectedSteps += countSlots([&](std::size_t i) { return st.rejected[i]; });
     mStats.secondsMotion += since(t0);
 }
 
@@ -640,9 +657,11 @@ void System::run(const Progress& progress, const RunLimits& limits)
         // its changes do not count.
         const bool still = double(mLastChanges) <= mS.populationTolerance * count &&
                            maxMove < mS.positionTolerance &&
-                           percentile90Below(st.dSigma, mS.radiusTolerance) &&
+                           percentile90Below(st.size(), countSlots([&](std::size_t i) {
+                               return st.dSigma[i] < mS.radiusTolerance; }), mS.radiusTolerance) &&
                            (limits.fixedPopulation ||
-                            percentile90Below(st.dSigmaHat, mS.radiusTolerance));
+                            percentile90Below(st.size(), countSlots([&](std::size_t i) {
+                                return st.dSigmaHat[i] < mS.radiusTolerance; }), mS.radiusTolerance));
         quiet = still ? quiet + 1 : 0;
         if (mS.populationSettle > 0 && !mPopulationSettled) {
             const bool calm = double(mLastChanges) <= mS.populationTolerance * count;
