@@ -12,6 +12,9 @@ add_library(vdb_particle_iso_core STATIC
   vdb_particle_iso/particle_system.cpp
   vdb_particle_iso/vertex_budget.cpp
   vdb_particle_iso/triangulate.cpp
+  vdb_particle_iso/triangulate_front.cpp
+  vdb_particle_iso/triangulate_consensus.cpp
+  vdb_particle_iso/triangulate_repair.cpp
   vdb_particle_iso/surface_fit.cpp
   vdb_particle_iso/atomic_file.cpp
   vdb_particle_iso/mesh_io.cpp

@@ -1,0 +1,255 @@
+// detail/triangulate_internal.h — what the stages of the triangulation share (not public API).
+//
+// The triangulation (triangulate.h, paper section 6) is split by stage:
+//   triangulate.cpp            entry points, validation, the symmetric web, orchestration;
+//   triangulate_front.cpp      the paper's front per block of particles (FrontBlock, frontPass);
+//   triangulate_consensus.cpp  every particle's star at once and their agreement;
+//   triangulate_repair.cpp     hole repair (uncover, fill, erode, crossings) and quality repair.
+// They share the tangent frames, a few triangle measures and the mesh under construction with
+// the acceptance rules of step 2 (MeshBuilder), declared here. Only the library's own sources
+// include this header.
+#pragma once
+
+#include "vdb_particle_iso/particles.h"
+#include "vdb_particle_iso/triangulate.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+namespace vpi {
+namespace detail {
+
+using Vec3d = openvdb::math::Vec3d;
+using Tri = std::array<std::uint32_t, 3>;
+using Web = std::vector<std::vector<std::uint32_t>>;
+
+inline constexpr double kTwoPi = 6.283185307179586476925286766559;
+inline constexpr double kPi = 3.1415926535897932384626433832795;
+inline constexpr double kAngleEps = 1e-9;
+
+inline double seconds(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Tangent frame (u, v, n), right-handed, from the unit normal (paper, section 4, figure 1).
+struct Frame
+{
+    Vec3d u, v, n;
+};
+
+inline Frame makeFrame(const Vec3d& n)
+{
+    Frame f;
+    f.n = n;
+    const Vec3d a = std::abs(n.x()) < 0.6 ? Vec3d(1, 0, 0)
+                    : (std::abs(n.y()) < 0.6 ? Vec3d(0, 1, 0) : Vec3d(0, 0, 1));
+    f.u = a - n * a.dot(n);
+    f.u.normalize();
+    f.v = n.cross(f.u);
+    return f;
+}
+
+/// Smallest angle (radians) of the 3D triangle; 0 when degenerate.
+inline double minAngle(const Vec3d& a, const Vec3d& b, const Vec3d& c)
+{
+    const double la = (b - c).lengthSqr(), lb = (c - a).lengthSqr(), lc = (a - b).lengthSqr();
+    const double area2 = (b - a).cross(c - a).length();   // twice the area
+    if (!(area2 > 0.0)) return 0.0;
+    // Angle opposite side s0: |s1||s2| sin = 2 area, |s1||s2| cos = (s1^2 + s2^2 - s0^2) / 2.
+    double best = kPi;
+    const double sides[3][3] = {{la, lb, lc}, {lb, lc, la}, {lc, la, lb}};
+    for (const auto& s : sides) best = std::min(best, std::atan2(area2, (s[1] + s[2] - s[0]) * 0.5));
+    return best;
+}
+
+/// Winding normal of triangle @a t (not normalised): (b - a) x (c - a).
+inline Vec3d faceNormal(const Particles& P, const Tri& t)
+{
+    const Vec3d& a = P.positions[t[0]];
+    return (P.positions[t[1]] - a).cross(P.positions[t[2]] - a);
+}
+
+/// True when @a t is wound counter-clockwise about its vertices' (outward) normals.
+inline bool facesOutward(const Particles& P, const Tri& t)
+{
+    return faceNormal(P, t).dot(P.normals[t[0]] + P.normals[t[1]] + P.normals[t[2]]) > 0.0;
+}
+
+struct Candidate
+{
+    Tri t;              // rotated so that t[0] is the smallest id (orientation kept)
+    std::uint8_t votes;
+    double quality;     // smallest angle
+};
+
+/// The mesh under construction with the acceptance rules of step 2. Triangles can be removed
+/// (repair); removed ones stay in the array as dead entries until compacted().
+class MeshBuilder
+{
+public:
+    MeshBuilder(const Particles& P, const std::vector<Frame>& frames)
+        : mP(P), mFrames(frames), mSectors(P.size()), mIncident(P.size())
+    {
+    }
+
+    void reserve(std::size_t triangles)
+    {
+        mTris.reserve(triangles);
+        mAlive.reserve(triangles);
+    }
+
+    /// Angle of particle b around particle a, in a's tangent frame.
+    double angle(std::uint32_t a, std::uint32_t b) const
+    {
+        const Vec3d d = mP.positions[b] - mP.positions[a];
+        return std::atan2(d.dot(mFrames[a].v), d.dot(mFrames[a].u));
+    }
+
+    /// Sector (start, width) of triangle (a, b, c) at a; width <= 0 when not CCW about a.
+    std::pair<double, double> sector(std::uint32_t a, std::uint32_t b, std::uint32_t c) const
+    {
+        const double tb = angle(a, b), tc = angle(a, c);
+        double w = tc - tb;
+        if (w <= -kPi) w += kTwoPi;
+        if (w > kPi) w -= kTwoPi;
+        return {tb, w};
+    }
+
+    bool sectorFree(std::uint32_t a, double s, double w) const
+    {
+        for (const auto& sw : mSectors[a]) {
+            double d = s - sw.first;   // start of the new sector relative to the old one
+            d = std::fmod(d, kTwoPi);
+            if (d < 0.0) d += kTwoPi;
+            // Open arcs [0, sw.second] and [d, d + w] on the circle.
+            if (d < sw.second - kAngleEps) return false;
+            if (d + w > kTwoPi + kAngleEps) return false;
+        }
+        return true;
+    }
+
+    bool edgeFree(std::uint32_t a, std::uint32_t b) const { return triangleWith(a, b) < 0; }
+    bool edgeExists(std::uint32_t a, std::uint32_t b) const
+    {
+        return !edgeFree(a, b) || !edgeFree(b, a);
+    }
+
+    /// All rules of step 2 for triangle t (CCW about the outward normal).
+    using Sectors = std::array<std::pair<double, double>, 3>;
+
+    /// All rules of step 2 for triangle t (CCW about the outward normal); on success the
+    /// sectors at its corners are in @a sw (for add()).
+    bool canAdd(const Tri& t, Sectors* swOut = nullptr) const
+    {
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) return false;
+        for (int i = 0; i < 3; ++i)
+            if (!edgeFree(t[i], t[(i + 1) % 3])) return false;
+        Sectors sw;
+        for (int i = 0; i < 3; ++i) {
+            sw[i] = sector(t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
+            if (!(sw[i].second > kAngleEps) || sw[i].second >= kPi - kAngleEps) return false;
+            if (!sectorFree(t[i], sw[i].first, sw[i].second)) return false;
+        }
+        if (swOut) *swOut = sw;
+        return true;
+    }
+
+    void add(const Tri& t, const Sectors* sw = nullptr)
+    {
+        const auto id = std::uint32_t(mTris.size());
+        mTris.push_back(t);
+        mAlive.push_back(1);
+        for (int i = 0; i < 3; ++i) {
+            mSectors[t[i]].push_back(sw ? (*sw)[i] : sector(t[i], t[(i + 1) % 3], t[(i + 2) % 3]));
+            mIncident[t[i]].push_back(id);
+        }
+    }
+
+    void remove(std::uint32_t id)
+    {
+        if (!mAlive[id]) return;
+        mAlive[id] = 0;
+        const Tri& t = mTris[id];
+        for (int i = 0; i < 3; ++i) {
+            auto& inc = mIncident[t[i]];
+            for (std::size_t k = 0; k < inc.size(); ++k)
+                if (inc[k] == id) {
+                    inc.erase(inc.begin() + std::ptrdiff_t(k));
+                    mSectors[t[i]].erase(mSectors[t[i]].begin() + std::ptrdiff_t(k));
+                    break;
+                }
+        }
+    }
+
+    /// Undo the last @a n additions.
+    void removeLast(std::size_t n)
+    {
+        for (std::size_t k = 0; k < n; ++k) {
+            remove(std::uint32_t(mTris.size() - 1));
+            mTris.pop_back();
+            mAlive.pop_back();
+        }
+    }
+
+    bool alive(std::uint32_t id) const { return mAlive[id] != 0; }
+    const std::vector<Tri>& triangles() const { return mTris; }   // dead entries included
+    const std::vector<std::uint32_t>& incident(std::uint32_t v) const { return mIncident[v]; }
+    bool referenced(std::uint32_t v) const { return !mIncident[v].empty(); }
+    /// The live triangle holding half-edge a->b, or -1 (a scan of a's few triangles).
+    std::int64_t triangleWith(std::uint32_t a, std::uint32_t b) const
+    {
+        for (std::uint32_t id : mIncident[a]) {
+            const Tri& t = mTris[id];
+            const int i = t[0] == a ? 0 : (t[1] == a ? 1 : 2);
+            if (t[(i + 1) % 3] == b) return std::int64_t(id);
+        }
+        return -1;
+    }
+
+    /// The live triangles, in order of acceptance.
+    std::vector<Tri> compacted() const
+    {
+        std::vector<Tri> out;
+        out.reserve(mTris.size());
+        for (std::size_t i = 0; i < mTris.size(); ++i)
+            if (mAlive[i]) out.push_back(mTris[i]);
+        return out;
+    }
+
+private:
+    const Particles& mP;
+    const std::vector<Frame>& mFrames;
+    std::vector<Tri> mTris;
+    std::vector<char> mAlive;
+    std::vector<std::vector<std::pair<double, double>>> mSectors;   // per vertex, aligned with
+    std::vector<std::vector<std::uint32_t>> mIncident;              // its incident triangles
+};
+
+/// Step 1-2 of the front method (triangulate_front.cpp): the blocks' fronts, then the seams.
+void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& frames,
+               const std::vector<std::uint8_t>& border, const TriangulationSettings& settings,
+               MeshBuilder& mesh, TriangulationStats& stats);
+
+/// Steps 1-2 of the consensus method (triangulate_consensus.cpp): all stars, then agreement.
+/// Sets secondsStars (the stars alone) and secondsMerge.
+void consensusPass(const Particles& P, const Web& web, const std::vector<Frame>& frames,
+                   const TriangulationSettings& settings, MeshBuilder& mesh,
+                   TriangulationStats& stats);
+
+/// Step 3 (triangulate_repair.cpp): uncover, close holes and pockets, remove crossings.
+void repairHoles(const Particles& P, const Web& web, const std::vector<std::uint8_t>& border,
+                 MeshBuilder& mesh, const TriangulationSettings& settings,
+                 TriangulationStats& stats);
+
+/// Step 4 (triangulate_repair.cpp): flips and vertex removal for the triangle quality.
+void repairQuality(const Particles& P, const std::vector<std::uint8_t>& border, MeshBuilder& mesh,
+                   const TriangulationSettings& settings, TriangulationStats& stats);
+
+} // namespace detail
+} // namespace vpi

@@ -1,0 +1,1115 @@
+// triangulate_repair.cpp — steps 3-4, common to both primary passes: the local repair that
+// makes the contract of triangulate.h hold (holes, pockets, uncovered particles, crossings) and
+// the quality repair (flips, vertex removal).
+//
+//   3. Repair, in rounds until nothing changes (at most 16), each round:
+//      a. Uncover: a particle in no triangle (its star was outvoted, or its neighbors'
+//         triangles were accepted over it) is inserted where it projects into the mesh: the
+//         triangles it projects into, grown Bowyer-Watson style by the neighbors whose
+//         circumscribed (diametral) ball holds it, are replaced by a fan around it — the
+//         paper's star — if every fan triangle passes the rules of step 2; else with only
+//         the covering triangles; else those are removed and step b closes the hole.
+//      b. Holes: boundary loops are traced (at a vertex with several gaps the loop turns into
+//         the gap it arrived in, found by angle). An edge between two onBoundary particles is
+//         the paper's boundary edge kind: loops made only of those are the surface's border on
+//         the volume's faces and stay open; a loop with none is a hole and is closed; in a loop
+//         with both, each run of interior edges between two boundary particles is a pocket,
+//         closed by the chord between them. A hole or pocket is closed by a fan around an
+//         unreferenced particle of its web if one fits, else triangulated by dynamic
+//         programming over its polygon maximising the smallest angle, using only triangles
+//         that pass the rules of step 2 and face outward (normal agrees with the particle
+//         normals); the fill is inserted with the same checks, and rolled back if one fails.
+//      c. Erode: a loop that could not be closed (an island inside a hole, a polygon no
+//         triangulation fits) loses every triangle touching its vertices, and the larger hole
+//         is tried again next round.
+//      d. When a round leaves no open hole and inserts nothing, crossing triangle pairs are
+//         searched (uniform grid of boxes, segment-triangle tests); both triangles of each pair
+//         are removed and the next round closes the holes. The last round only fills.
+//   4. Quality (class QualityRepair): Lawson flips of the edges of triangles under
+//      qualityTargetDeg that raise the pair's smallest angle, then removal of vertices whose
+//      link, re-triangulated by the max-min-angle fill, beats their fan (slivers between two
+//      particles much closer to each other than to the rest, which no flip can mend); each
+//      change is checked like the repair's (step-2 rules, outward, no duplicate, no crossing)
+//      and taken back otherwise, so the guarantees of steps 2-3 survive. Removed particles stay
+//      in the vertex array, unreferenced (TriangulationStats::removedVertices).
+//
+#include "vdb_particle_iso/detail/triangulate_internal.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+#include <unordered_set>
+#include <utility>
+#include <vector>
+
+namespace vpi {
+namespace detail {
+
+namespace {
+
+/// Max-min-angle triangulation of the polygon @a poly (m vertices, in order) by dynamic
+/// programming over its sub-chains: score(i, j) is the best smallest angle of poly[i..j] closed
+/// by the edge (i, j), split at the k that maximises min(score(i, k), score(k, j),
+/// triangleScore(i, k, j)); triangleScore returns -1 for a triangle that may not be used.
+/// Ties go to the smallest k. @return the best smallest angle and its triangles in @a out
+/// (sorted), or -1 (and @a out empty) when no triangulation passes.
+template<typename TriangleScore>
+double maxMinAngleFill(const std::vector<std::uint32_t>& poly, const TriangleScore& triangleScore,
+                       std::vector<Tri>& out)
+{
+    const std::size_t m = poly.size();
+    out.clear();
+    std::vector<double> score(m * m, -1.0);
+    std::vector<std::uint32_t> split(m * m, 0);
+    auto at = [m](std::size_t i, std::size_t j) { return i * m + j; };
+    for (std::size_t i = 0; i + 1 < m; ++i) score[at(i, i + 1)] = kPi;   // an edge: no cost
+    for (std::size_t len = 2; len < m; ++len)
+        for (std::size_t i = 0; i + len < m; ++i) {
+            const std::size_t j = i + len;
+            for (std::size_t k = i + 1; k < j; ++k) {
+                const double s1 = score[at(i, k)], s2 = score[at(k, j)];
+                if (s1 < 0.0 || s2 < 0.0) continue;
+                const double q = std::min(std::min(s1, s2), triangleScore(i, k, j));
+                if (q > score[at(i, j)]) {
+                    score[at(i, j)] = q;
+                    split[at(i, j)] = std::uint32_t(k);
+                }
+            }
+        }
+    if (score[at(0, m - 1)] < 0.0) return -1.0;
+    std::vector<std::pair<std::size_t, std::size_t>> stack{{0, m - 1}};
+    while (!stack.empty()) {
+        const auto [i, j] = stack.back();
+        stack.pop_back();
+        if (j - i < 2) continue;
+        const std::size_t k = split[at(i, j)];
+        out.push_back({poly[i], poly[k], poly[j]});
+        stack.push_back({i, k});
+        stack.push_back({k, j});
+    }
+    std::sort(out.begin(), out.end());
+    return score[at(0, m - 1)];
+}
+
+inline std::uint64_t edgeKey(std::uint32_t a, std::uint32_t b)
+{
+    return (std::uint64_t(a) << 32) | b;
+}
+
+/// Does segment pq cross triangle abc? Möller-Trumbore; a segment in the triangle's plane is
+/// not counted (curved sheets make that case vanishingly rare). With @a skipP a hit at p
+/// itself (a shared vertex) is ignored.
+bool segmentHitsTriangle(const Vec3d& p, const Vec3d& q, const Vec3d& a, const Vec3d& b,
+                         const Vec3d& c, bool skipP)
+{
+    const Vec3d e1 = b - a, e2 = c - a, d = q - p;
+    const Vec3d h = d.cross(e2);
+    const double det = e1.dot(h);
+    if (!(std::abs(det) > 1e-12 * e1.length() * e2.length() * d.length())) return false;
+    const double inv = 1.0 / det;
+    const Vec3d s = p - a;
+    const double u = s.dot(h) * inv;
+    if (u < 0.0 || u > 1.0) return false;
+    const Vec3d qv = s.cross(e1);
+    const double v = d.dot(qv) * inv;
+    if (v < 0.0 || u + v > 1.0) return false;
+    const double t = e2.dot(qv) * inv;
+    return t >= (skipP ? 1e-9 : 0.0) && t <= 1.0;
+}
+
+/// Triangles i, j cross each other (beyond a shared vertex). Pairs sharing an edge are never
+/// reported: the sector rule keeps them on opposite sides of it.
+bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const Tri& B)
+{
+    int shared = 0;
+    std::uint32_t sv = 0;
+    for (std::uint32_t a : A)
+        for (std::uint32_t b : B)
+            if (a == b) { ++shared; sv = a; }
+    if (shared >= 2) return false;
+    for (int k = 0; k < 2; ++k) {
+        const Tri& S = k ? B : A;
+        const Tri& T = k ? A : B;
+        for (int i = 0; i < 3; ++i) {
+            std::uint32_t p = S[i], q = S[(i + 1) % 3];
+            if (shared && q == sv) std::swap(p, q);   // the shared vertex first
+            if (segmentHitsTriangle(X[p], X[q], X[T[0]], X[T[1]], X[T[2]], shared && p == sv))
+                return true;
+        }
+    }
+    return false;
+}
+
+/// All crossing pairs (indices into @a tris, sorted), through a uniform grid of triangle boxes
+/// (cell: twice the mean edge length). Parallel over cells; the sorted result is deterministic.
+std::vector<std::pair<std::uint32_t, std::uint32_t>>
+crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
+{
+    using Pair = std::pair<std::uint32_t, std::uint32_t>;
+    std::vector<Pair> result;
+    if (tris.size() < 2) return result;
+    double sum = 0.0;
+    for (const Tri& t : tris) sum += (X[t[1]] - X[t[0]]).length();
+    const double cell = 2.0 * sum / double(tris.size());
+    if (!(cell > 0.0)) return result;
+    auto key = [cell](double x) { return std::int64_t(std::floor(x / cell)); };
+    struct Entry
+    {
+        std::uint64_t cell;
+        std::uint32_t tri;
+        bool operator<(const Entry& o) const { return cell != o.cell ? cell < o.cell : tri < o.tri; }
+    };
+    std::vector<Vec3d> blo(tris.size()), bhi(tris.size());
+    std::vector<std::vector<Entry>> parts((tris.size() + 4095) / 4096);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, parts.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t b = r.begin(); b != r.end(); ++b) {
+            const std::size_t end = std::min(tris.size(), (b + 1) * 4096);
+            for (std::size_t i = b * 4096; i < end; ++i) {
+                Vec3d lo = X[tris[i][0]], hi = lo;
+                for (int k = 1; k < 3; ++k) {
+                    lo = openvdb::math::minComponent(lo, X[tris[i][k]]);
+                    hi = openvdb::math::maxComponent(hi, X[tris[i][k]]);
+                }
+                blo[i] = lo;
+                bhi[i] = hi;
+                const std::int64_t x0 = key(lo.x()), x1 = key(hi.x()), y0 = key(lo.y()),
+                                   y1 = key(hi.y()), z0 = key(lo.z()), z1 = key(hi.z());
+                if ((x1 - x0 + 1) * (y1 - y0 + 1) * (z1 - z0 + 1) > 1000000) continue;
+                for (std::int64_t x = x0; x <= x1; ++x)
+                    for (std::int64_t y = y0; y <= y1; ++y)
+                        for (std::int64_t z = z0; z <= z1; ++z) {
+                            const std::uint64_t h = (std::uint64_t(x + (1 << 20)) << 42) ^
+                                                    (std::uint64_t(y + (1 << 20)) << 21) ^
+                                                    std::uint64_t(z + (1 << 20));
+                            parts[b].push_back({h, std::uint32_t(i)});
+                        }
+            }
+        }
+    });
+    std::vector<Entry> entries;
+    for (auto& p : parts) entries.insert(entries.end(), p.begin(), p.end());
+    tbb::parallel_sort(entries.begin(), entries.end());
+    std::vector<std::size_t> starts;
+    for (std::size_t i = 0; i < entries.size(); ++i)
+        if (i == 0 || entries[i].cell != entries[i - 1].cell) starts.push_back(i);
+    starts.push_back(entries.size());
+    std::vector<std::vector<Pair>> found(starts.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, starts.size() - 1, 256),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t c = r.begin(); c != r.end(); ++c)
+            for (std::size_t i = starts[c]; i < starts[c + 1]; ++i)
+                for (std::size_t j = i + 1; j < starts[c + 1]; ++j) {
+                    const std::uint32_t a = entries[i].tri, b = entries[j].tri;
+                    // Boxes must overlap; the pair is tested only in the cell holding the
+                    // low corner of the overlap, so each pair once.
+                    const Vec3d lo = openvdb::math::maxComponent(blo[a], blo[b]), hi = openvdb::math::minComponent(bhi[a], bhi[b]);
+                    if (lo.x() > hi.x() || lo.y() > hi.y() || lo.z() > hi.z()) continue;
+                    const std::uint64_t h = (std::uint64_t(key(lo.x()) + (1 << 20)) << 42) ^
+                                            (std::uint64_t(key(lo.y()) + (1 << 20)) << 21) ^
+                                            std::uint64_t(key(lo.z()) + (1 << 20));
+                    if (h != entries[i].cell) continue;
+                    if (trianglesCross(X, tris[a], tris[b])) found[c].push_back({std::min(a, b), std::max(a, b)});
+                }
+    });
+    for (auto& f : found) result.insert(result.end(), f.begin(), f.end());
+    std::sort(result.begin(), result.end());
+    result.erase(std::unique(result.begin(), result.end()), result.end());
+    return result;
+}
+
+/// Step 3: trace the boundary loops of the mesh and close holes and pockets.
+class HoleRepair
+{
+public:
+    HoleRepair(const Particles& P, const Web& web, const std::vector<std::uint8_t>& border,
+               MeshBuilder& mesh, const TriangulationSettings& s, TriangulationStats& stats)
+        : mP(P), mWeb(web), mBorder(border), mMesh(mesh), mSettings(s), mStats(stats)
+    {
+    }
+
+    /// Rounds of: uncover unreferenced particles, trace loops, fill them. A particle left in no
+    /// triangle (its star was outvoted, or neighbors' triangles were accepted over it) first has
+    /// the triangles covering it removed, so that it lies inside a hole; a hole that encloses
+    /// such a particle is closed by a fan around it (the paper's star), others by the DP fill.
+    void run()
+    {
+        const std::size_t maxRounds = 16;
+        for (std::size_t round = 0; round < maxRounds; ++round) {
+            const bool last = round + 1 == maxRounds;
+            const std::size_t uncovered = last ? 0 : uncover();
+            mStats.holesLeftOpen = 0;
+            mStats.domainBoundaryLoops = 0;
+            mFailed.clear();
+            traceAndFill();
+            if (last) break;
+            if (!mFailed.empty()) {
+                erode();
+                continue;
+            }
+            if (uncovered > 0 && anyUnreferencedNearMesh()) continue;
+            if (removeIntersections() == 0) break;
+        }
+    }
+
+private:
+    /// Loops that could not be closed get room: every triangle touching one of their vertices
+    /// is removed, and the larger hole is tried again in the next round (this also dissolves
+    /// small islands inside a hole, whose two loops no polygon fill can join).
+    void erode()
+    {
+        std::vector<std::uint32_t> ids;
+        for (const auto& loop : mFailed)
+            for (std::uint32_t v : loop)
+                for (std::uint32_t id : mMesh.incident(v)) ids.push_back(id);
+        std::sort(ids.begin(), ids.end());
+        ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+        for (std::uint32_t id : ids) mMesh.remove(id);
+    }
+
+    /// Removes both triangles of every crossing pair; the holes are closed in the next round.
+    /// Returns the number of pairs.
+    std::size_t removeIntersections()
+    {
+        std::vector<Tri> live;
+        std::vector<std::uint32_t> ids;
+        const auto& tris = mMesh.triangles();
+        for (std::uint32_t id = 0; id < tris.size(); ++id)
+            if (mMesh.alive(id)) {
+                live.push_back(tris[id]);
+                ids.push_back(id);
+            }
+        const auto pairs = crossingPairs(mP.positions, live);
+        for (const auto& pr : pairs) {
+            mMesh.remove(ids[pr.first]);
+            mMesh.remove(ids[pr.second]);
+        }
+        mStats.intersectionsRemoved += pairs.size();
+        return pairs.size();
+    }
+
+    bool anyUnreferencedNearMesh() const
+    {
+        for (std::uint32_t p = 0; p < mP.size(); ++p)
+            if (!mMesh.referenced(p))
+                for (std::uint32_t q : mWeb[p])
+                    if (mMesh.referenced(q)) return true;
+        return false;
+    }
+
+    /// True when particle p projects into triangle id along its normal (within 2 sigma_p, on the
+    /// same side of the sheet).
+    bool covers(std::uint32_t id, std::uint32_t p) const
+    {
+        const Tri& t = mMesh.triangles()[id];
+        const Vec3d& x = mP.positions[p];
+        const Vec3d& a = mP.positions[t[0]];
+        const Vec3d& b = mP.positions[t[1]];
+        const Vec3d& c = mP.positions[t[2]];
+        Vec3d n = (b - a).cross(c - a);
+        const double area2 = n.length();
+        if (!(area2 > 0.0)) return false;
+        n /= area2;
+        if (n.dot(mP.normals[p]) <= 0.0) return false;
+        const double dist = (x - a).dot(n);
+        if (std::abs(dist) > 2.0 * mP.radius[p]) return false;
+        const Vec3d y = x - n * dist;
+        const double wa = (b - y).cross(c - y).dot(n), wb = (c - y).cross(a - y).dot(n),
+                     wc = (a - y).cross(b - y).dot(n);
+        const double tol = -1e-9 * area2;
+        return wa >= tol && wb >= tol && wc >= tol;
+    }
+
+    /// Adds every triangle of @a tris in order, or none: stops at the first that breaks the
+    /// mesh's rules (or, with @a checkFacing, faces inward) and takes back what it added.
+    bool addAll(const std::vector<Tri>& tris, bool checkFacing)
+    {
+        std::size_t added = 0;
+        for (const Tri& t : tris) {
+            if ((checkFacing && !facesOutward(mP, t)) || !mMesh.canAdd(t)) {
+                mMesh.removeLast(added);
+                return false;
+            }
+            mMesh.add(t);
+            ++added;
+        }
+        return true;
+    }
+
+    /// Replaces the triangles @a cavity by a fan around particle p over the cavity's border, if
+    /// every fan triangle passes the rules; otherwise leaves the mesh as it was.
+    /// On failure the triangles are restored under new ids, written back into @a cavity.
+    bool insert(std::uint32_t p, std::vector<std::uint32_t>& cavity)
+    {
+        std::vector<Tri> old;
+        for (std::uint32_t id : cavity) old.push_back(mMesh.triangles()[id]);
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> border;
+        for (const Tri& t : old)
+            for (int i = 0; i < 3; ++i) {
+                const std::uint32_t a = t[i], b = t[(i + 1) % 3];
+                const std::int64_t nb = mMesh.triangleWith(b, a);
+                if (nb < 0 || std::find(cavity.begin(), cavity.end(), std::uint32_t(nb)) == cavity.end())
+                    border.emplace_back(a, b);
+            }
+        for (std::uint32_t id : cavity) mMesh.remove(id);
+        std::vector<Tri> fanTris;
+        for (const auto& e : border) fanTris.push_back({p, e.first, e.second});
+        if (addAll(fanTris, /*checkFacing=*/true)) {
+            mStats.holeTriangles += fanTris.size();
+            return true;
+        }
+        for (std::size_t k = 0; k < old.size(); ++k) {
+            cavity[k] = std::uint32_t(mMesh.triangles().size());
+            mMesh.add(old[k]);
+        }
+        return false;
+    }
+
+    /// Removes the triangles that cover unreferenced particles (p projects into the triangle
+    /// along its normal, within 2 sigma_p, same side). Returns the number removed.
+    std::size_t uncover()
+    {
+        std::size_t changed = 0;
+        std::vector<std::uint32_t> cand, lonely;
+        for (std::uint32_t p = 0; p < mP.size(); ++p) {
+            if (mMesh.referenced(p)) continue;
+            cand.clear();
+            for (std::uint32_t q : mWeb[p]) {   // triangles within two web steps
+                for (std::uint32_t id : mMesh.incident(q)) cand.push_back(id);
+                for (std::uint32_t r : mWeb[q])
+                    for (std::uint32_t id : mMesh.incident(r)) cand.push_back(id);
+            }
+            if (uncoverOne(p, cand)) ++changed;
+            else lonely.push_back(p);
+        }
+        if (lonely.empty()) return changed;
+        // Particles whose web does not reach the triangles over them (a void bridged by the
+        // hole fill): look the triangles up in a grid of their bounding boxes.
+        double cell = 0.0;
+        for (std::uint32_t p : lonely) cell = std::max(cell, 2.0 * mP.radius[p]);
+        auto key = [cell](const Vec3d& x, int k) { return std::int64_t(std::floor(x[k] / cell)); };
+        std::unordered_map<std::int64_t, std::vector<std::uint32_t>> grid;
+        auto hash = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+            return (i * 73856093) ^ (j * 19349663) ^ (k * 83492791);
+        };
+        const auto& tris = mMesh.triangles();
+        for (std::uint32_t id = 0; id < tris.size(); ++id) {
+            if (!mMesh.alive(id)) continue;
+            Vec3d lo = mP.positions[tris[id][0]], hi = lo;
+            for (int i = 1; i < 3; ++i) {
+                lo = openvdb::math::minComponent(lo, mP.positions[tris[id][i]]);
+                hi = openvdb::math::maxComponent(hi, mP.positions[tris[id][i]]);
+            }
+            const std::int64_t span = (key(hi, 0) - key(lo, 0) + 1) * (key(hi, 1) - key(lo, 1) + 1) *
+                                      (key(hi, 2) - key(lo, 2) + 1);
+            if (span > 4096) continue;   // absurdly large triangle: skip
+            for (std::int64_t i = key(lo, 0); i <= key(hi, 0); ++i)
+                for (std::int64_t j = key(lo, 1); j <= key(hi, 1); ++j)
+                    for (std::int64_t k = key(lo, 2); k <= key(hi, 2); ++k) grid[hash(i, j, k)].push_back(id);
+        }
+        for (std::uint32_t p : lonely) {
+            const Vec3d& x = mP.positions[p];
+            auto it = grid.find(hash(key(x, 0), key(x, 1), key(x, 2)));
+            if (it == grid.end()) continue;
+            cand = it->second;
+            if (uncoverOne(p, cand)) ++changed;
+        }
+        return changed;
+    }
+
+    /// Finds the triangles among @a cand covering unreferenced particle p; inserts p into
+    /// them (grown to a Bowyer-Watson cavity if possible) or removes them. False if none.
+    bool uncoverOne(std::uint32_t p, std::vector<std::uint32_t>& cand)
+    {
+        std::sort(cand.begin(), cand.end());
+        cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+        const Vec3d& x = mP.positions[p];
+        std::vector<std::uint32_t> cavity;
+        for (std::uint32_t id : cand)
+            if (mMesh.alive(id) && covers(id, p)) cavity.push_back(id);
+        if (cavity.empty()) return false;
+        // Grow the cavity (Bowyer-Watson): neighbors across an edge whose circumscribed
+        // (diametral) ball holds p, so that the hole around p is star-shaped from it.
+        for (std::size_t k = 0; k < cavity.size() && cavity.size() < 64; ++k) {
+            const Tri t = mMesh.triangles()[cavity[k]];
+            for (int i = 0; i < 3; ++i) {
+                const std::int64_t nb = mMesh.triangleWith(t[(i + 1) % 3], t[i]);
+                if (nb < 0 || std::find(cavity.begin(), cavity.end(), std::uint32_t(nb)) != cavity.end())
+                    continue;
+                const Tri& u = mMesh.triangles()[std::size_t(nb)];
+                const Vec3d& a = mP.positions[u[0]];
+                const Vec3d ab = mP.positions[u[1]] - a, ac = mP.positions[u[2]] - a;
+                const Vec3d n = ab.cross(ac);
+                const double n2 = n.lengthSqr();
+                if (!(n2 > 0.0) || n.dot(mP.normals[p]) <= 0.0) continue;
+                const Vec3d cc = a + (n.cross(ab) * ac.lengthSqr() + ac.cross(n) * ab.lengthSqr()) / (2.0 * n2);
+                if ((x - cc).lengthSqr() < (a - cc).lengthSqr()) cavity.push_back(std::uint32_t(nb));
+            }
+        }
+        std::vector<std::size_t> seedAt;   // positions in cavity (ids change on restore)
+        for (std::size_t k = 0; k < cavity.size(); ++k)
+            if (covers(cavity[k], p)) seedAt.push_back(k);
+        if (insert(p, cavity)) return true;
+        std::vector<std::uint32_t> seeds;
+        for (std::size_t k : seedAt) seeds.push_back(cavity[k]);
+        if (insert(p, seeds)) return true;
+        for (std::uint32_t id : seeds) mMesh.remove(id);   // left to the hole fill
+        return true;
+    }
+
+    /// Traces the loops and closes holes and pockets; returns the number closed.
+    std::size_t traceAndFill()
+    {
+        std::size_t filledBefore = mStats.holesFilled;
+        // Hole edges: reverses of half-edges without a twin; the hole lies on their left.
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> holeEdges;
+        const auto& tris = mMesh.triangles();
+        for (std::uint32_t id = 0; id < tris.size(); ++id) {
+            if (!mMesh.alive(id)) continue;
+            const Tri& t = tris[id];
+            for (int i = 0; i < 3; ++i) {
+                const std::uint32_t a = t[i], b = t[(i + 1) % 3];
+                if (mMesh.edgeFree(b, a)) holeEdges.emplace_back(b, a);
+            }
+        }
+        std::sort(holeEdges.begin(), holeEdges.end());
+        if (holeEdges.empty()) return 0;
+        std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> out;   // from -> tos
+        for (const auto& e : holeEdges) out[e.first].push_back(e.second);
+        std::unordered_set<std::uint64_t> visited;
+
+        std::vector<std::vector<std::uint32_t>> loops;
+        for (const auto& e0 : holeEdges) {
+            if (visited.count(edgeKey(e0.first, e0.second))) continue;
+            std::vector<std::uint32_t> loop;
+            std::uint32_t u = e0.first, v = e0.second;
+            visited.insert(edgeKey(u, v));
+            loop.push_back(u);
+            bool closed = false;
+            for (std::size_t guard = 0; guard <= holeEdges.size(); ++guard) {
+                loop.push_back(v);
+                // At v the mesh turns counter-clockwise from u; the gap is clockwise from u.
+                const double tu = mMesh.angle(v, u);
+                std::uint32_t best = 0;
+                double bestTurn = std::numeric_limits<double>::infinity();
+                bool found = false;
+                for (std::uint32_t w : out[v]) {
+                    double turn = std::fmod(tu - mMesh.angle(v, w), kTwoPi);
+                    if (turn <= 0.0) turn += kTwoPi;
+                    if (turn < bestTurn || (turn == bestTurn && w < best)) {
+                        bestTurn = turn;
+                        best = w;
+                        found = true;
+                    }
+                }
+                if (!found) break;
+                const std::uint64_t k = edgeKey(v, best);
+                if (k == edgeKey(e0.first, e0.second)) { closed = true; break; }
+                if (visited.count(k)) break;
+                visited.insert(k);
+                u = v;
+                v = best;
+            }
+            loop.pop_back();   // the start vertex, reached again
+            if (!closed || loop.size() < 3) {
+                ++mStats.holesLeftOpen;
+                mFailed.push_back(loop);
+                continue;
+            }
+            loops.push_back(std::move(loop));
+        }
+
+        for (const auto& loop : loops) {
+            const std::size_t m = loop.size();
+            std::vector<char> kind(m);   // 1: boundary kind (both ends onBoundary)
+            std::size_t nBoundary = 0;
+            for (std::size_t i = 0; i < m; ++i) {
+                kind[i] = onBoundary(loop[i]) && onBoundary(loop[(i + 1) % m]);
+                nBoundary += kind[i];
+            }
+            if (nBoundary == m) {
+                ++mStats.domainBoundaryLoops;
+                continue;
+            }
+            if (nBoundary == 0) {
+                fill(loop, false);
+                continue;
+            }
+            // Pockets: maximal runs of interior edges between boundary-kind edges.
+            std::size_t start = 0;
+            while (!kind[start]) ++start;   // a boundary-kind edge; runs begin after it
+            for (std::size_t k = 1; k <= m; ++k) {
+                const std::size_t i = (start + k) % m;
+                if (kind[i] || !kind[(i + m - 1) % m]) continue;   // i: first edge of a run
+                std::vector<std::uint32_t> poly{loop[i]};
+                std::size_t j = i;
+                while (!kind[j]) {
+                    j = (j + 1) % m;
+                    poly.push_back(loop[j]);
+                }
+                if (poly.front() == poly.back()) {
+                    poly.pop_back();
+                    fill(poly, false);
+                } else if (thinPocket(poly)) {
+                    fill(poly, true);
+                } else {
+                    ++mStats.domainBoundaryLoops;   // a wide run: the border itself
+                }
+            }
+        }
+        return mStats.holesFilled - filledBefore;
+    }
+
+    bool onBoundary(std::uint32_t i) const { return mBorder[i] != 0; }
+
+    /// A pocket is closed only when it is a sliver along the border: at most 8 edges, every
+    /// vertex within 2 sigma of the chord (one particle spacing: a particle that the
+    /// repulsion from its border neighbors pushed one row inward, about 1.25 sigma from the
+    /// face, lies up to ~1.8 sigma from the chord). Anything wider is taken to be the surface's
+    /// own border (never capped).
+    bool thinPocket(const std::vector<std::uint32_t>& poly) const
+    {
+        if (poly.size() > 9) return false;
+        const Vec3d& a = mP.positions[poly.front()];
+        const Vec3d ab = mP.positions[poly.back()] - a;
+        const double l2 = ab.lengthSqr();
+        for (std::size_t i = 1; i + 1 < poly.size(); ++i) {
+            const Vec3d ap = mP.positions[poly[i]] - a;
+            const double t = l2 > 0.0 ? std::clamp(ap.dot(ab) / l2, 0.0, 1.0) : 0.0;
+            if ((ap - ab * t).length() > 2.0 * mP.radius[poly[i]]) return false;
+        }
+        return true;
+    }
+
+    /// Triangulate the polygon (hole on its left) maximising the smallest angle. With
+    /// @a chord the closing edge back->front is new (a pocket at the boundary).
+    void fill(const std::vector<std::uint32_t>& poly, bool chord)
+    {
+        const std::size_t m = poly.size();
+        if (fan(poly, chord)) return;
+        if (m < 3 || m > mSettings.maxHoleVertices) {
+            failed(poly, chord);
+            return;
+        }
+        std::vector<Tri> tris;
+        const auto scoreOf = [&](std::size_t i, std::size_t k, std::size_t j) {
+            return triangleScore(poly, i, k, j, chord);
+        };
+        if (maxMinAngleFill(poly, scoreOf, tris) < 0.0) {
+            failed(poly, chord);
+            return;
+        }
+        if (!addAll(tris, /*checkFacing=*/false)) {   // the split scores checked the facing
+            failed(poly, chord);
+            return;
+        }
+        ++mStats.holesFilled;
+        mStats.holeTriangles += tris.size();
+    }
+
+    /// A loop left open; holes (not pockets, which touch the border) are eroded next round.
+    void failed(const std::vector<std::uint32_t>& poly, bool pocket)
+    {
+        ++mStats.holesLeftOpen;
+        if (!pocket) mFailed.push_back(poly);
+    }
+
+    /// Closes the polygon with a star around an unreferenced web neighbor of its vertices, the
+    /// first (by id) for which every triangle passes the rules. With @a chord (a pocket) and an
+    /// onBoundary center the chord is not closed: the center joins the border instead.
+    bool fan(const std::vector<std::uint32_t>& poly, bool chord)
+    {
+        std::vector<std::uint32_t> centers;
+        for (std::uint32_t v : poly)
+            for (std::uint32_t q : mWeb[v])
+                if (!mMesh.referenced(q)) centers.push_back(q);
+        std::sort(centers.begin(), centers.end());
+        centers.erase(std::unique(centers.begin(), centers.end()), centers.end());
+        const std::size_t m = poly.size();
+        for (std::uint32_t p : centers) {
+            std::vector<Tri> tris;
+            for (std::size_t i = 0; i + 1 < m; ++i) tris.push_back({p, poly[i], poly[i + 1]});
+            if (!chord || !onBoundary(p)) tris.push_back({p, poly[m - 1], poly[0]});
+            if (addAll(tris, /*checkFacing=*/true)) {
+                ++mStats.holesFilled;
+                mStats.holeTriangles += tris.size();
+                return true;
+            }
+        }
+        return false;
+    }
+
+    /// Smallest angle of triangle (poly[i], poly[k], poly[j]), or -1 when it may not be used.
+    double triangleScore(const std::vector<std::uint32_t>& poly, std::size_t i, std::size_t k,
+                         std::size_t j, bool chord) const
+    {
+        const std::size_t m = poly.size();
+        const Tri t{poly[i], poly[k], poly[j]};
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) return -1.0;
+        // Diagonals (and a pocket's chord) must be new edges.
+        auto isSide = [&](std::size_t a, std::size_t b) {
+            return b == a + 1 || (!chord && a == 0 && b == m - 1);
+        };
+        if (!isSide(i, k) && mMesh.edgeExists(t[0], t[1])) return -1.0;
+        if (!isSide(k, j) && mMesh.edgeExists(t[1], t[2])) return -1.0;
+        if (!isSide(i, j) && mMesh.edgeExists(t[0], t[2])) return -1.0;
+        const Vec3d& a = mP.positions[t[0]];
+        const Vec3d& b = mP.positions[t[1]];
+        const Vec3d& c = mP.positions[t[2]];
+        if (!facesOutward(mP, t) || !mMesh.canAdd(t)) return -1.0;
+        return minAngle(a, b, c);
+    }
+
+    const Particles& mP;
+    const Web& mWeb;
+    const std::vector<std::uint8_t>& mBorder;   // per particle: on the volume's boundary
+    MeshBuilder& mMesh;
+    const TriangulationSettings& mSettings;
+    TriangulationStats& mStats;
+    std::vector<std::vector<std::uint32_t>> mFailed;   // loops left open this round
+};
+
+/// Step 4: triangle quality. The mesh from steps 2-3 is manifold, outward and free of crossings
+/// but keeps the shape of the particle packing: where the particle system has not settled (a
+/// particle much closer to one neighbor than to the others, a thin gap) some triangles are
+/// needles or caps. Two local, deterministic operations raise the smallest angle; both keep
+/// the vertices where they are (the particles lie on the isosurface) and both are taken back
+/// unless every rule below holds, so the contract of steps 2-3 is kept:
+///
+///   a. Flip. For a bad triangle (a, b, c) and the triangle (b, a, d) across one of its edges,
+///      the pair is replaced by (a, d, c), (d, b, c) when that raises the smaller of the two
+///      triangles' smallest angles (Lawson's max-min rule, which on a plane converges to the
+///      Delaunay triangulation; each accepted flip raises the pair's minimum, so the sorted
+///      angle list grows lexicographically and the flipping terminates). A flip is accepted
+///      only if: a and b keep at least three triangles each and c-d is not yet an edge (no
+///      duplicate or non-manifold edge, no two-triangle pinch); both new triangles pass the
+///      rules of step 2 (free directed edges, counter-clockwise non-overlapping sectors in the
+///      tangent plane of each of their vertices: no fold at a vertex); both face outward
+///      (normal agrees with their particles' normals) and are not folded against each other
+///      more than the old pair (normals at most 90 degrees apart, or no worse than before);
+///      neither crosses a triangle of the mesh (segment-triangle tests against the triangles
+///      of the particles near it, from a grid of the particles; the two triangles lie inside the
+///      old pair's neighbourhood so nothing farther can be hit).
+///   b. Remove a vertex. Flips cannot mend a triangle whose two vertices are much closer to
+///      each other than to the rest (any triangulation keeping both has a sliver). For a
+///      triangle still under TriangulationSettings::removeBelowDeg after flipping, each of its
+///      vertices that is interior (not on the volume's boundary, its triangles one closed fan)
+///      is tried: its triangles are removed and its link polygon is re-triangulated by the
+///      max-min-angle dynamic programme of the hole fill, under the same rules as a flip
+///      (diagonals new, step-2 rules, outward, no duplicate, no crossing). The candidate with
+///      the largest smallest angle is kept if it beats the smallest angle of the vertex's old
+///      fan; the particle is then left out of the mesh (TriangulationStats::removedVertices).
+///      Replacing a closed disk (the fan of k triangles) by a triangulated disk with the same
+///      border (k - 2 triangles, k - 3 new diagonals) keeps the surface closed and manifold and
+///      its topology: V changes by -1, E by -k + (k - 3) = -3 (spokes out, diagonals in), F by
+///      -k + (k - 2) = -2, so V - E + F by -1 + 3 - 2 = 0, and the component stays connected
+///      through the border.
+///   c. Budget. Removing vertices trades detail for angles, so beyond the triangles under
+///      removeBelowDeg (which are always worked on: the contract allows none) the triangles
+///      under qualityTargetDeg are worked on, worst first, only while more than
+///      maxFractionUnderTarget of all triangles are under it; and no more than
+///      maxRemovedFraction of the particles are ever removed (on a badly packed input the
+///      worst triangles get the removals, the rest keeps its vertices).
+/// Rounds of flipping and removal alternate until a round changes nothing (at most 8). Every
+/// step is sequential over a list sorted by (angle, vertex ids): the result does not depend on
+/// the thread count.
+class QualityRepair
+{
+public:
+    QualityRepair(const Particles& P, const std::vector<std::uint8_t>& border, MeshBuilder& mesh,
+                  const TriangulationSettings& s, TriangulationStats& stats)
+        : mP(P), mBorder(border), mMesh(mesh), mSettings(s), mStats(stats)
+    {
+    }
+
+    void run()
+    {
+        const double target = mSettings.qualityTargetDeg * kPi / 180.0;
+        const double removeBelow = mSettings.removeBelowDeg * kPi / 180.0;
+        if (!(target > 0.0) || badTriangles(target).empty()) return;   // nothing to mend
+        for (int round = 0; round < 8; ++round) {
+            std::size_t changed = 0;
+            for (int pass = 0; pass < 32; ++pass) {
+                const std::size_t f = flipPass(target);
+                changed += f;
+                if (f == 0) break;
+            }
+            if (removeBelow > 0.0) changed += removalPass(removeBelow, target, /*budget=*/false);
+            if (removeBelow > 0.0 && mSettings.maxFractionUnderTarget < 1.0)
+                changed += removalPass(target, target, /*budget=*/true);
+            if (changed == 0) break;
+        }
+    }
+
+private:
+    double quality(const Tri& t) const
+    {
+        return minAngle(mP.positions[t[0]], mP.positions[t[1]], mP.positions[t[2]]);
+    }
+
+    /// Live triangles under @a below, worst first (ties by vertex ids): the work list of a
+    /// pass. Triangles are named by their vertices: a trial that is taken back restores them
+    /// under new ids.
+    std::vector<Tri> badTriangles(double below) const
+    {
+        std::vector<std::pair<double, Tri>> bad;
+        const auto& tris = mMesh.triangles();
+        for (std::uint32_t id = 0; id < tris.size(); ++id)
+            if (mMesh.alive(id)) {
+                const double q = quality(tris[id]);
+                if (q < below) bad.emplace_back(q, tris[id]);
+            }
+        std::sort(bad.begin(), bad.end());
+        std::vector<Tri> out;
+        for (const auto& b : bad) out.push_back(b.second);
+        return out;
+    }
+
+    /// The id of live triangle @a t, or -1 when it is no longer in the mesh.
+    std::int64_t find(const Tri& t) const
+    {
+        const std::int64_t id = mMesh.triangleWith(t[0], t[1]);   // the half-edge t0 -> t1
+        if (id < 0) return -1;
+        const Tri& u = mMesh.triangles()[std::size_t(id)];
+        return (u[0] == t[2] || u[1] == t[2] || u[2] == t[2]) ? id : -1;
+    }
+
+    std::size_t liveTriangles() const
+    {
+        std::size_t n = 0;
+        for (std::uint32_t id = 0; id < mMesh.triangles().size(); ++id) n += mMesh.alive(id);
+        return n;
+    }
+
+    /// Grid of the live triangles' bounding boxes (cell: twice the mean edge length); triangles
+    /// added later are entered by add(), dead ones are skipped when found.
+    void buildGrid()
+    {
+        double sum = 0.0;
+        std::size_t count = 0;
+        const auto& tris = mMesh.triangles();
+        for (std::uint32_t id = 0; id < tris.size(); ++id)
+            if (mMesh.alive(id)) {
+                sum += (mP.positions[tris[id][1]] - mP.positions[tris[id][0]]).length();
+                ++count;
+            }
+        mCell = count ? 2.0 * sum / double(count) : 0.0;
+        if (!(mCell > 0.0)) return;
+        for (std::uint32_t id = 0; id < tris.size(); ++id)
+            if (mMesh.alive(id)) enter(id);
+    }
+
+    /// Cell range of the bounding box of @a t.
+    std::array<std::int64_t, 6> cells(const Tri& t) const
+    {
+        Vec3d lo = mP.positions[t[0]], hi = lo;
+        for (int i = 1; i < 3; ++i) {
+            lo = openvdb::math::minComponent(lo, mP.positions[t[i]]);
+            hi = openvdb::math::maxComponent(hi, mP.positions[t[i]]);
+        }
+        auto key = [this](double x) { return std::int64_t(std::floor(x / mCell)); };
+        return {key(lo.x()), key(lo.y()), key(lo.z()), key(hi.x()), key(hi.y()), key(hi.z())};
+    }
+
+    static std::uint64_t hashCell(std::int64_t i, std::int64_t j, std::int64_t k)
+    {
+        return (std::uint64_t(i + (1 << 20)) << 42) ^ (std::uint64_t(j + (1 << 20)) << 21) ^
+               std::uint64_t(k + (1 << 20));
+    }
+
+    static std::int64_t span(const std::array<std::int64_t, 6>& c)
+    {
+        return (c[3] - c[0] + 1) * (c[4] - c[1] + 1) * (c[5] - c[2] + 1);
+    }
+
+    void enter(std::uint32_t id)
+    {
+        const auto c = cells(mMesh.triangles()[id]);
+        if (span(c) > 512) {   // a huge triangle (a bridged void): checked against everything
+            mLarge.push_back(id);
+            return;
+        }
+        for (std::int64_t i = c[0]; i <= c[3]; ++i)
+            for (std::int64_t j = c[1]; j <= c[4]; ++j)
+                for (std::int64_t k = c[2]; k <= c[5]; ++k) mGrid[hashCell(i, j, k)].push_back(id);
+    }
+
+    /// Adds @a t to the mesh and to the grid.
+    void add(const Tri& t, const MeshBuilder::Sectors* sw = nullptr)
+    {
+        mMesh.add(t, sw);
+        if (mGridBuilt && mCell > 0.0) enter(std::uint32_t(mMesh.triangles().size() - 1));
+    }
+
+    /// True when triangle @a t (not in the mesh) crosses a live triangle of the mesh.
+    bool crossesMesh(const Tri& t)
+    {
+        if (!mGridBuilt) {   // built on first use: most meshes need few or no changes
+            buildGrid();
+            mGridBuilt = true;
+        }
+        if (!(mCell > 0.0)) return true;   // all triangles degenerate: change nothing
+        const auto c = cells(t);
+        mIds = mLarge;
+        if (span(c) > 512) {
+            for (std::uint32_t id = 0; id < mMesh.triangles().size(); ++id) mIds.push_back(id);
+        } else {
+            for (std::int64_t i = c[0]; i <= c[3]; ++i)
+                for (std::int64_t j = c[1]; j <= c[4]; ++j)
+                    for (std::int64_t k = c[2]; k <= c[5]; ++k) {
+                        auto it = mGrid.find(hashCell(i, j, k));
+                        if (it != mGrid.end()) mIds.insert(mIds.end(), it->second.begin(), it->second.end());
+                    }
+        }
+        std::sort(mIds.begin(), mIds.end());
+        mIds.erase(std::unique(mIds.begin(), mIds.end()), mIds.end());
+        for (std::uint32_t id : mIds)
+            if (mMesh.alive(id) && trianglesCross(mP.positions, t, mMesh.triangles()[id])) return true;
+        return false;
+    }
+
+    /// A triangle with the same three vertices is already in the mesh (either orientation).
+    bool duplicate(const Tri& t) const
+    {
+        for (std::uint32_t id : mMesh.incident(t[0])) {
+            const Tri& u = mMesh.triangles()[id];
+            int same = 0;
+            for (std::uint32_t a : u) same += (a == t[1] || a == t[2]);
+            if (same == 2) return true;
+        }
+        return false;
+    }
+
+    /// Adds @a tris in order if every one passes the rules (step 2, outward, no duplicate, no
+    /// crossing); otherwise adds none.
+    bool addChecked(const std::vector<Tri>& tris)
+    {
+        std::size_t added = 0;
+        for (const Tri& t : tris) {
+            MeshBuilder::Sectors sw;
+            if (!facesOutward(mP, t) || duplicate(t) || !mMesh.canAdd(t, &sw) || crossesMesh(t)) {
+                mMesh.removeLast(added);
+                return false;
+            }
+            add(t, &sw);
+            ++added;
+        }
+        return true;
+    }
+
+    std::size_t valence(std::uint32_t v) const { return mMesh.incident(v).size(); }
+
+    /// One pass of step a over the bad triangles; returns the number of flips.
+    std::size_t flipPass(double target)
+    {
+        std::size_t flips = 0;
+        for (const Tri& bad : badTriangles(target)) {
+            const std::int64_t found = find(bad);
+            if (found < 0) continue;
+            const auto id = std::uint32_t(found);
+            const Tri t = mMesh.triangles()[id];
+            // The best of the three flips by the max-min rule.
+            double bestGain = 0.0;
+            int bestEdge = -1;
+            for (int e = 0; e < 3; ++e) {
+                const std::uint32_t a = t[e], b = t[(e + 1) % 3], c = t[(e + 2) % 3];
+                const std::int64_t nb = mMesh.triangleWith(b, a);
+                if (nb < 0) continue;
+                const Tri& u = mMesh.triangles()[std::size_t(nb)];
+                const int ia = u[0] == a ? 0 : (u[1] == a ? 1 : 2);
+                const std::uint32_t d = u[(ia + 1) % 3];
+                if (d == c || valence(a) <= 3 || valence(b) <= 3 || mMesh.edgeExists(c, d)) continue;
+                const double before = std::min(quality(t), quality(u));
+                const double after = std::min(quality({a, d, c}), quality({d, b, c}));
+                if (after > before + kAngleEps && after - before > bestGain) {
+                    bestGain = after - before;
+                    bestEdge = e;
+                }
+            }
+            if (bestEdge < 0) continue;
+            if (flip(id, bestEdge)) ++flips;
+        }
+        mStats.flips += flips;
+        return flips;
+    }
+
+    /// Flips edge @a e of triangle @a id if every rule holds; else leaves the mesh as it was.
+    bool flip(std::uint32_t id, int e)
+    {
+        const Tri t = mMesh.triangles()[id];
+        const std::uint32_t a = t[e], b = t[(e + 1) % 3], c = t[(e + 2) % 3];
+        const auto nb = std::uint32_t(mMesh.triangleWith(b, a));
+        const Tri u = mMesh.triangles()[nb];
+        const int ia = u[0] == a ? 0 : (u[1] == a ? 1 : 2);
+        const std::uint32_t d = u[(ia + 1) % 3];
+        const Tri n1{a, d, c}, n2{d, b, c};
+        // Not folded against each other more than the old pair (nor beyond 90 degrees).
+        Vec3d o1 = faceNormal(mP, t), o2 = faceNormal(mP, u), f1 = faceNormal(mP, n1),
+              f2 = faceNormal(mP, n2);
+        const double lo1 = o1.length(), lo2 = o2.length(), lf1 = f1.length(), lf2 = f2.length();
+        if (!(lf1 > 0.0 && lf2 > 0.0 && lo1 > 0.0 && lo2 > 0.0)) return false;
+        const double oldDot = o1.dot(o2) / (lo1 * lo2), newDot = f1.dot(f2) / (lf1 * lf2);
+        if (newDot < std::min(oldDot, 0.0)) return false;
+        mMesh.remove(id);
+        mMesh.remove(nb);
+        if (addChecked({n1, n2})) return true;
+        add(t);   // restored under new ids
+        add(u);
+        return false;
+    }
+
+    /// The link of interior vertex v in counter-clockwise order (the border of its fan), or
+    /// empty when v is on the volume's boundary or its triangles are not one closed fan.
+    std::vector<std::uint32_t> link(std::uint32_t v) const
+    {
+        std::vector<std::uint32_t> poly;
+        if (mBorder[v]) return poly;
+        const auto& inc = mMesh.incident(v);
+        if (inc.size() < 3) return poly;
+        std::unordered_map<std::uint32_t, std::uint32_t> next;   // a -> b for triangles (v, a, b)
+        for (std::uint32_t id : inc) {
+            const Tri& t = mMesh.triangles()[id];
+            const int i = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
+            if (!next.emplace(t[(i + 1) % 3], t[(i + 2) % 3]).second) return {};
+        }
+        const Tri& t0 = mMesh.triangles()[inc.front()];
+        const int i0 = t0[0] == v ? 0 : (t0[1] == v ? 1 : 2);
+        const std::uint32_t start = t0[(i0 + 1) % 3];
+        std::uint32_t x = start;
+        do {
+            poly.push_back(x);
+            auto it = next.find(x);
+            if (it == next.end() || poly.size() > inc.size()) return {};
+            x = it->second;
+        } while (x != start);
+        if (poly.size() != inc.size()) return {};
+        return poly;
+    }
+
+    /// Max-min-angle triangulation of the closed polygon @a poly (hole on its left, i.e. the
+    /// link of a removed vertex) under the rules of the hole fill; score -1 when none.
+    double bestFill(const std::vector<std::uint32_t>& poly, std::vector<Tri>& out) const
+    {
+        const std::size_t m = poly.size();
+        out.clear();
+        if (m < 3 || m > mSettings.maxHoleVertices) return -1.0;
+        // Diagonals must be new edges; the polygon's sides (closing side included) exist.
+        auto side = [m](std::size_t x, std::size_t y) { return y == x + 1 || (x == 0 && y == m - 1); };
+        const auto scoreOf = [&](std::size_t i, std::size_t k, std::size_t j) {
+            const Tri t{poly[i], poly[k], poly[j]};
+            if ((!side(i, k) && mMesh.edgeExists(t[0], t[1])) ||
+                (!side(k, j) && mMesh.edgeExists(t[1], t[2])) ||
+                (!side(i, j) && mMesh.edgeExists(t[0], t[2])))
+                return -1.0;
+            if (!facesOutward(mP, t) || !mMesh.canAdd(t)) return -1.0;
+            return quality(t);
+        };
+        return maxMinAngleFill(poly, scoreOf, out);
+    }
+
+    /// The smallest angle of the best re-triangulation of interior vertex v's link (with v
+    /// removed) when it beats the smallest angle of v's fan, else -1. The mesh is unchanged.
+    double removalScore(std::uint32_t v)
+    {
+        const std::vector<std::uint32_t> poly = link(v);
+        if (poly.empty()) return -1.0;
+        const std::vector<std::uint32_t> inc = mMesh.incident(v);
+        std::vector<Tri> old;
+        double oldQ = kPi;
+        for (std::uint32_t id : inc) {
+            old.push_back(mMesh.triangles()[id]);
+            oldQ = std::min(oldQ, quality(old.back()));
+        }
+        for (std::uint32_t id : inc) mMesh.remove(id);
+        std::vector<Tri> fill;
+        const double q = bestFill(poly, fill);
+        for (const Tri& t : old) add(t);   // restored under new ids
+        return q > oldQ + kAngleEps ? q : -1.0;
+    }
+
+    /// Removes interior vertex v and fills its link, if the fill passes every rule; else the
+    /// mesh is left as it was. @a underTarget is updated by the change in the number of
+    /// triangles under @a target.
+    bool remove(std::uint32_t v, double target, std::size_t& underTarget)
+    {
+        const std::vector<std::uint32_t> poly = link(v);
+        if (poly.empty()) return false;
+        const std::vector<std::uint32_t> inc = mMesh.incident(v);
+        std::vector<Tri> old;
+        for (std::uint32_t id : inc) old.push_back(mMesh.triangles()[id]);
+        for (std::uint32_t id : inc) mMesh.remove(id);
+        std::vector<Tri> fill;
+        if (bestFill(poly, fill) >= 0.0 && addChecked(fill)) {
+            for (const Tri& t : old) underTarget -= quality(t) < target;
+            for (const Tri& t : fill) underTarget += quality(t) < target;
+            return true;
+        }
+        for (const Tri& t : old) add(t);
+        return false;
+    }
+
+    /// One pass of step b over the triangles under @a below, worst first; with @a budget, only
+    /// while more than maxFractionUnderTarget of the triangles are under @a target. Returns the
+    /// number of vertices removed.
+    std::size_t removalPass(double below, double target, bool budget)
+    {
+        std::size_t removed = 0;
+        std::size_t live = liveTriangles(), under = badTriangles(target).size();
+        const double allowed = mSettings.maxFractionUnderTarget;
+        const auto cap = std::size_t(mSettings.maxRemovedFraction * double(mP.size()));
+        for (const Tri& bad : badTriangles(below)) {
+            if (budget && double(under) <= allowed * double(live)) break;
+            if (mStats.removedVertices + removed >= cap) break;
+            const std::int64_t found = find(bad);
+            if (found < 0) continue;
+            const Tri t = mMesh.triangles()[std::size_t(found)];
+            std::array<std::pair<double, int>, 3> order;
+            for (int i = 0; i < 3; ++i) order[std::size_t(i)] = {-removalScore(t[i]), i};
+            std::sort(order.begin(), order.end());   // best fill first
+            for (const auto& o : order) {
+                if (o.first > 0.0) break;   // no fill beats the fan
+                if (remove(t[std::size_t(o.second)], target, under)) {
+                    ++removed;
+                    live -= 2;   // a fan of k triangles becomes a fill of k - 2
+                    break;
+                }
+            }
+        }
+        mStats.removedVertices += removed;
+        return removed;
+    }
+
+    const Particles& mP;
+    const std::vector<std::uint8_t>& mBorder;
+    MeshBuilder& mMesh;
+    const TriangulationSettings& mSettings;
+    TriangulationStats& mStats;
+    bool mGridBuilt = false;
+    double mCell = 0.0;
+    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> mGrid;   // cell -> triangle ids
+    std::vector<std::uint32_t> mLarge, mIds;
+};
+
+} // namespace
+
+void repairHoles(const Particles& P, const Web& web, const std::vector<std::uint8_t>& border,
+                 MeshBuilder& mesh, const TriangulationSettings& settings,
+                 TriangulationStats& stats)
+{
+    HoleRepair(P, web, border, mesh, settings, stats).run();
+}
+
+void repairQuality(const Particles& P, const std::vector<std::uint8_t>& border, MeshBuilder& mesh,
+                   const TriangulationSettings& settings, TriangulationStats& stats)
+{
+    QualityRepair(P, border, mesh, settings, stats).run();
+}
+
+} // namespace detail
+} // namespace vpi
