@@ -505,57 +505,71 @@ TEST(TriangulateFront, FrontPassAloneCoversMostOfTheSurface)
     }
 }
 
-// The full contract with the front as the primary pass (the repairs are shared).
-TEST(TriangulateFront, Sphere) { run("sphere", {1, {0}, {0}}, withMethod(TriangulationMethod::Front)); }
-TEST(TriangulateFront, Torus) { run("torus", {1, {1}, {0}}, withMethod(TriangulationMethod::Front)); }
-TEST(TriangulateFront, TorusNarrowWeb)
+// The full contract with the consensus as the primary pass (the repairs are shared; the
+// Triangulate suite above runs the default, the front).
+TEST(TriangulateConsensus, Sphere) { run("sphere", {1, {0}, {0}}, withMethod(TriangulationMethod::Consensus)); }
+TEST(TriangulateConsensus, Torus) { run("torus", {1, {1}, {0}}, withMethod(TriangulationMethod::Consensus)); }
+TEST(TriangulateConsensus, TorusNarrowWeb)
 {
-    run("torusNarrowWeb", {1, {1}, {0}}, withMethod(TriangulationMethod::Front));
+    run("torusNarrowWeb", {1, {1}, {0}}, withMethod(TriangulationMethod::Consensus));
 }
-TEST(TriangulateFront, TwoSpheresUnderOneVoxelApart)
+TEST(TriangulateConsensus, TwoSpheresUnderOneVoxelApart)
 {
-    run("twoSpheres", {2, {0, 0}, {0, 0}}, withMethod(TriangulationMethod::Front));
+    run("twoSpheres", {2, {0, 0}, {0, 0}}, withMethod(TriangulationMethod::Consensus));
 }
-TEST(TriangulateFront, Genus2) { run("genus2", {1, {2}, {0}}, withMethod(TriangulationMethod::Front)); }
-TEST(TriangulateFront, ThinNeck) { run("neck", {1, {0}, {0}}, withMethod(TriangulationMethod::Front)); }
-TEST(TriangulateFront, HyperboloidTwoSheetsStayOpen)
+TEST(TriangulateConsensus, Genus2) { run("genus2", {1, {2}, {0}}, withMethod(TriangulationMethod::Consensus)); }
+TEST(TriangulateConsensus, ThinNeck) { run("neck", {1, {0}, {0}}, withMethod(TriangulationMethod::Consensus)); }
+TEST(TriangulateConsensus, HyperboloidTwoSheetsStayOpen)
 {
-    run("hyperboloid2", {2, {0, 0}, {1, 1}}, withMethod(TriangulationMethod::Front));
+    run("hyperboloid2", {2, {0, 0}, {1, 1}}, withMethod(TriangulationMethod::Consensus));
 }
-TEST(TriangulateFront, HyperboloidOneSheetStaysOpen)
+TEST(TriangulateConsensus, HyperboloidOneSheetStaysOpen)
 {
-    run("hyperboloid1", {1, {0}, {2}}, withMethod(TriangulationMethod::Front));
+    run("hyperboloid1", {1, {0}, {2}}, withMethod(TriangulationMethod::Consensus));
 }
-TEST(TriangulateFront, AdaptiveSpacingSphere)
+TEST(TriangulateConsensus, AdaptiveSpacingSphere)
 {
-    run("adaptiveSphere", {1, {0}, {0}}, withMethod(TriangulationMethod::Front));
+    run("adaptiveSphere", {1, {0}, {0}}, withMethod(TriangulationMethod::Consensus));
 }
-TEST(TriangulateFront, AsymmetricWeb)
+TEST(TriangulateConsensus, AsymmetricWeb)
 {
-    run("torusOneSidedWeb", {1, {1}, {0}}, withMethod(TriangulationMethod::Front));
+    run("torusOneSidedWeb", {1, {1}, {0}}, withMethod(TriangulationMethod::Consensus));
 }
-// Not asserted for the front: on "jitteredSphere" (tangential noise 0.3 spacing) the repair
-// closes the surface but leaves 5 particles of a tight cluster out of the mesh (an eroded
-// hole whose re-insertion fails), which the consensus pass does not; see JitteredSphere below
-// for the numbers printed.
-TEST(TriangulateFront, JitteredSpherePrintsItsNumbers)
+// Badly packed input (tangential noise 0.3 spacing, tight clusters): the fronts leave more to
+// the repair than on a good packing, and the repair must still close the surface and keep every
+// particle in the mesh (steps 1-3 alone: maxRemoved = 0, no particle may be unreferenced).
+TEST(TriangulateFront, JitteredSphereIsStillClosedAndKeepsEveryParticle)
 {
     const PrimaryOnly r = primaryOnly("jitteredSphere", TriangulationMethod::Front, 0);
     EXPECT_EQ(r.outwardFailures, 0u);
     EXPECT_EQ(r.topo.misorientedEdges, 0u);
     EXPECT_EQ(r.topo.nonManifoldEdges, 0u);
-}
-TEST(TriangulateFront, HeavilyJitteredTorusIsStillClosed)
-{
-    Expected e{1, {1}, {0}};
+    Expected e{1, {0}, {0}};
     e.checkQuality = false;
-    run("heavyJitterTorus", e, withMethod(TriangulationMethod::Front, withoutQualityRepair()));
+    TriangulationStats st;
+    const Particles& P = cached("jitteredSphere");
+    const TriangleMesh M =
+        triangulate(P, withMethod(TriangulationMethod::Front, withoutQualityRepair()), &st);
+    checkContract("jitteredSphere front", P, M, st, e);
+    EXPECT_EQ(st.unreferencedVertices, 0u);
 }
-TEST(TriangulateFront, HolesInThePackingAreRepaired)
+TEST(TriangulateConsensus, JitteredSphereIsStillClosed)
 {
     Expected e{1, {0}, {0}};
     e.checkQuality = false;
-    run("sphereWithGaps", e, withMethod(TriangulationMethod::Front, withoutQualityRepair()));
+    run("jitteredSphere", e, withMethod(TriangulationMethod::Consensus, withoutQualityRepair()));
+}
+TEST(TriangulateConsensus, HeavilyJitteredTorusIsStillClosed)
+{
+    Expected e{1, {1}, {0}};
+    e.checkQuality = false;
+    run("heavyJitterTorus", e, withMethod(TriangulationMethod::Consensus, withoutQualityRepair()));
+}
+TEST(TriangulateConsensus, HolesInThePackingAreRepaired)
+{
+    Expected e{1, {0}, {0}};
+    e.checkQuality = false;
+    run("sphereWithGaps", e, withMethod(TriangulationMethod::Consensus, withoutQualityRepair()));
 }
 
 // Blocks and seams: the result depends neither on the thread count nor on the scheduling; with

@@ -3,7 +3,7 @@
 //
 //   vdb_iso_compare INPUT.vdb [--grid NAME] [--iso S] [--scale S1 S2 ...] [--target-verts N1,N2]
 //                   [--table FILE.md] [--json FILE.json] [--meshes DIR] [--max-tries K]
-//                   [--threads N] [-q|-v]
+//                   [--triangulation front|consensus] [--threads N] [-q|-v]
 //
 // For every budget (each --scale value, then each --target-verts value; default: scale 1) it
 // meshes the volume with
@@ -56,6 +56,7 @@ constexpr const char* kName = "vdb_iso_compare";
 struct Options
 {
     std::string input, grid, table, json, meshes;
+    std::string triangulation;   // empty: the library's default
     std::optional<double> iso;
     std::vector<double> scales;
     std::vector<std::size_t> targets;
@@ -98,6 +99,9 @@ int run(const Options& opt)
     vpi::compare::CompareSettings settings;
     settings.ours.isovalue = opt.iso;
     if (opt.noFit) settings.ours.surfaceFit.iterations = 0;
+    if (opt.triangulation == "front") settings.ours.triangulation.method = vpi::TriangulationMethod::Front;
+    if (opt.triangulation == "consensus")
+        settings.ours.triangulation.method = vpi::TriangulationMethod::Consensus;
     settings.search.maxTries = opt.maxTries;
     // Refuse an impossible budget option before loading anything.
     for (const auto& b : budgets) vpi::compare::withBudget(settings.ours, b);
@@ -184,6 +188,9 @@ int main(int argc, char** argv)
     app.add_option("--max-tries", opt.maxTries, "Most volumeToMesh calls of the adaptivity search")
         ->capture_default_str()
         ->check(CLI::Range(2, 1000));
+    app.add_option("--triangulation", opt.triangulation,
+                   "Our primary triangulation pass: front (the paper's edge list, default) or consensus (stars)")
+        ->check(CLI::IsMember({"front", "consensus"}));
     app.add_flag("--no-fit", opt.noFit, "Our vertices stay at the particles, on the isosurface (no surface fit)");
     app.add_option("--threads", opt.threads, "Number of threads (default: all cores)")
         ->check(CLI::PositiveNumber);

@@ -274,7 +274,7 @@ int main(int argc, char** argv)
     app.add_option("--view", opt.view, "Preview camera: azimuth and elevation in degrees (default 45 30)")
         ->expected(2);
     app.add_option("--triangulation", opt.triangulation,
-                   "Primary triangulation pass: front (the paper's edge list) or consensus (stars)")
+                   "Primary triangulation pass: front (the paper's edge list, default) or consensus (stars)")
         ->check(CLI::IsMember({"front", "consensus"}));
     app.add_flag("--no-fit", opt.noFit,
                  "Keep the vertices at the particles, on the isosurface (default: fit the mesh to it)");

@@ -35,11 +35,11 @@
 // topology, as long as the web connects each sheet and separates different sheets.
 // The output is identical (byte for byte) for any number of threads.
 //
-// Method (details in triangulate.cpp), TriangulationSettings::method: either the paper's front
-// (an edge list advanced pivot by pivot, per block of particles in TBB tasks, the seams stitched
-// in a fixed order) or the paper's per-pivot ring and star built for every particle at once, a
-// triangle accepted when the stars of its vertices agree; then, for both, a deterministic local
-// repair closes what is left open and mends the triangle quality.
+// Method (details in triangulate.cpp), TriangulationSettings::method: the paper's front (the
+// default: an edge list advanced pivot by pivot, per block of particles in TBB tasks, the seams
+// stitched in a fixed order) or the paper's per-pivot ring and star built for every particle at
+// once, a triangle accepted when the stars of its vertices agree; then, for both, a
+// deterministic local repair closes what is left open and mends the triangle quality.
 //
 // Throws vpi::Error (Input) when the arrays of @a particles disagree in length, a normal is not
 // finite or zero, or the web names a particle id out of range; vpi::Error (Settings) for a
@@ -67,8 +67,9 @@ enum class TriangulationMethod
 
 struct TriangulationSettings
 {
-    /// Which primary pass proposes the triangles (see TriangulationMethod).
-    TriangulationMethod method = TriangulationMethod::Consensus;
+    /// Which primary pass proposes the triangles (see TriangulationMethod); the paper's front
+    /// by default.
+    TriangulationMethod method = TriangulationMethod::Front;
     /// Front method: edge of the cubic blocks of particles that advance their fronts in one
     /// task, in units of the median repulsion radius (16: a VDB leaf of 8^3 bins of 2 sigma).
     /// Must be > 0.
@@ -110,7 +111,7 @@ struct TriangulationSettings
 struct TriangulationStats
 {
     std::size_t particles = 0;
-    TriangulationMethod method = TriangulationMethod::Consensus;   ///< the primary pass that ran
+    TriangulationMethod method = TriangulationMethod::Front;   ///< the primary pass that ran
     std::size_t starTriangles = 0;       ///< triangles proposed by all stars (with repeats);
                                          ///< front method: by all blocks' fronts
     std::size_t frontBlocks = 0;         ///< front method: blocks (tasks)

@@ -44,7 +44,10 @@ namespace {
 /// pass the rules of step 2 (MeshBuilder::canAdd), face outward and have a circumradius of at
 /// most maxCircumradiusFactor * sigma_p (not asked of (p, a, b) alone with a, b onBoundary and
 /// no angle under 30 degrees: the pocket of a particle one row in from the volume's faces),
-/// else the ring vertex it failed on is dropped (and, for (p, a, b) alone, the pivot fails). The star's outer edges replace a->p->b; a ring particle
+/// else the ring vertex it failed on is dropped. When no ring fits that way (down to
+/// (p, a, b) alone), the pivot takes the fan over the longest start of its full ring that
+/// passes and keeps p on the front with its free sector reduced (a -> r1 ... rk -> p -> b); it
+/// fails only when not even the first triangle fits. The star's outer edges replace a->p->b; a ring particle
 /// that was already on a front gets a second node, and the two nodes exchange successors, so
 /// that each keeps the free sector on its side (this splits or joins loops where fronts meet);
 /// spikes u->v->u (both sides of an edge triangulated) are cancelled. Particles are "used" once
@@ -291,6 +294,8 @@ private:
         dropRing(p, ring);
 
         const double maxR = mFactor * mLP.radius[p];
+        const std::vector<std::uint32_t> full = ring;
+        bool partial = false;   // only a fan over the start of the ring (see below)
         for (;;) {
             std::size_t added = 0, failedAt = ring.size();
             for (std::size_t i = 0; i + 1 < ring.size(); ++i) {
@@ -311,7 +316,27 @@ private:
             }
             if (failedAt == ring.size()) break;
             mMesh->removeLast(added);
-            if (ring.size() <= 2) return false;
+            if (ring.size() <= 2) {
+                // Dropping ring vertices could not make the star fit (its triangles grow as
+                // the ring thins: a coarse packing, a seed whose whole circle cannot close).
+                // Instead of failing, the pivot takes the fan over the longest start of the
+                // full ring that passes, (p, r0, r1), ..., (p, r(k-1), rk), and stays on the
+                // front with its free sector reduced to rk .. b: the list advances where the
+                // star fits and leaves the rest for later pivots (or, at last, the repair).
+                ring = full;
+                std::size_t k = 0;
+                for (; k + 1 < ring.size(); ++k) {
+                    const Tri t{p, ring[k], ring[k + 1]};
+                    MeshBuilder::Sectors sw;
+                    if (!facesOutward(mLP, t) || circumradius(t) > maxR || !mMesh->canAdd(t, &sw))
+                        break;
+                    mMesh->add(t, &sw);
+                }
+                if (k == 0) return false;
+                ring.resize(k + 1);
+                partial = true;
+                break;
+            }
             // Drop the interior ring vertex of the failed triangle (the farther one if both).
             std::size_t drop = failedAt + 1;
             if (failedAt == 0) drop = 1;
@@ -340,10 +365,12 @@ private:
 
         // The star's outer edges replace a -> p -> b.
         std::vector<std::pair<int, int>> swaps;   // (old node, new node) of particles on a front
+        // A partial fan keeps p: a -> r1 -> ... -> rk -> p -> b.
         std::vector<int> touched{A, B};
-        deleteNode(n);
+        if (partial) touched.push_back(n);
+        else deleteNode(n);
         int prevNode = A;
-        for (std::size_t i = 1; i + 1 < ring.size(); ++i) {
+        for (std::size_t i = 1; i + (partial ? 0 : 1) < ring.size(); ++i) {
             const std::uint32_t x = ring[i];
             const int old = mUsed[x] ? facing(x, p) : -1;
             mUsed[x] = 1;
@@ -353,7 +380,7 @@ private:
             touched.push_back(m);
             if (old >= 0) swaps.emplace_back(old, m);
         }
-        link(prevNode, B);
+        link(prevNode, partial ? n : B);
         for (const auto& [o, m] : swaps) {
             const int on = mNodes[o].next, mn = mNodes[m].next;
             link(o, mn);

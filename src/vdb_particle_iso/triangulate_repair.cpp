@@ -8,7 +8,10 @@
 //         triangles it projects into, grown Bowyer-Watson style by the neighbors whose
 //         circumscribed (diametral) ball holds it, are replaced by a fan around it — the
 //         paper's star — if every fan triangle passes the rules of step 2; else with only
-//         the covering triangles; else those are removed and step b closes the hole.
+//         the covering triangles; else those are removed and step b closes the hole. A
+//         particle that nothing covers but that lies beside the mesh's open border (an
+//         onBoundary particle no front reached) is joined to it by a fan over one or two
+//         border edges between its web neighbors (HoleRepair::attach).
 //      b. Holes: boundary loops are traced (at a vertex with several gaps the loop turns into
 //         the gap it arrived in, found by angle). An edge between two onBoundary particles is
 //         the paper's boundary edge kind: loops made only of those are the surface's border on
@@ -22,6 +25,9 @@
 //      c. Erode: a loop that could not be closed (an island inside a hole, a polygon no
 //         triangulation fits) loses every triangle touching its vertices, and the larger hole
 //         is tried again next round.
+//      After a round that uncovered or filled something, while an unreferenced particle is
+//      next to the mesh, another round follows (a fill around one of the particles an erosion
+//      freed covers the others, which the next round inserts).
 //      d. When a round leaves no open hole and inserts nothing, crossing triangle pairs are
 //         searched (uniform grid of boxes, segment-triangle tests); both triangles of each pair
 //         are removed and the next round closes the holes. The last round only fills.
@@ -247,13 +253,13 @@ public:
             mStats.holesLeftOpen = 0;
             mStats.domainBoundaryLoops = 0;
             mFailed.clear();
-            traceAndFill();
+            const std::size_t filled = traceAndFill();
             if (last) break;
             if (!mFailed.empty()) {
                 erode();
                 continue;
             }
-            if (uncovered > 0 && anyUnreferencedNearMesh()) continue;
+            if ((uncovered > 0 || filled > 0) && anyUnreferencedNearMesh()) continue;
             if (removeIntersections() == 0) break;
         }
     }
@@ -416,11 +422,59 @@ private:
         for (std::uint32_t p : lonely) {
             const Vec3d& x = mP.positions[p];
             auto it = grid.find(hash(key(x, 0), key(x, 1), key(x, 2)));
-            if (it == grid.end()) continue;
-            cand = it->second;
-            if (uncoverOne(p, cand)) ++changed;
+            if (it != grid.end()) {
+                cand = it->second;
+                if (uncoverOne(p, cand)) {
+                    ++changed;
+                    continue;
+                }
+            }
+            if (attach(p)) ++changed;
         }
         return changed;
+    }
+
+    /// Particle p lies outside the mesh, beside its open border (nothing covers it; typically
+    /// an onBoundary particle the front never reached, in a pocket too wide to be closed by a
+    /// chord): it is joined to the mesh by a fan over one or two consecutive border edges
+    /// between its web neighbors (hole edges b -> a, a -> c: the triangles (b, a, p) and
+    /// (a, c, p)), the best-shaped fan whose triangles pass the rules of step 2 and face
+    /// outward (ties by vertex ids). The next fill closes what is left around it. False when
+    /// no such fan fits.
+    bool attach(std::uint32_t p)
+    {
+        const auto inWeb = [&](std::uint32_t q) {
+            return q != p && std::find(mWeb[p].begin(), mWeb[p].end(), q) != mWeb[p].end();
+        };
+        // Hole edges (the reverses of half-edges without twin) between web neighbors of p.
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> hole;
+        for (std::uint32_t a : mWeb[p])
+            for (std::uint32_t id : mMesh.incident(a)) {
+                const Tri& t = mMesh.triangles()[id];
+                const int i = t[0] == a ? 0 : (t[1] == a ? 1 : 2);
+                const std::uint32_t b = t[(i + 1) % 3];
+                if (mMesh.edgeFree(b, a) && inWeb(b)) hole.emplace_back(b, a);
+            }
+        std::sort(hole.begin(), hole.end());
+        std::vector<Tri> best;
+        double bestQ = -1.0;
+        const auto consider = [&](std::vector<Tri> fan) {
+            double q = kPi;
+            for (const Tri& t : fan) q = std::min(q, minAngle(mP.positions[t[0]], mP.positions[t[1]], mP.positions[t[2]]));
+            if (!(q > bestQ || (q == bestQ && fan < best))) return;
+            if (!addAll(fan, /*checkFacing=*/true)) return;
+            mMesh.removeLast(fan.size());
+            bestQ = q;
+            best = std::move(fan);
+        };
+        for (const auto& [b, a] : hole) {
+            consider({{b, a, p}});
+            for (const auto& [a2, c] : hole)
+                if (a2 == a && c != b) consider({{b, a, p}, {a, c, p}});
+        }
+        if (bestQ < 0.0 || !addAll(best, /*checkFacing=*/true)) return false;
+        mStats.holeTriangles += best.size();
+        return true;
     }
 
     /// Finds the triangles among @a cand covering unreferenced particle p; inserts p into
