@@ -47,9 +47,10 @@ namespace {
 /// else the ring vertex it failed on is dropped. When no ring fits that way (down to
 /// (p, a, b) alone), the pivot takes the fan over the longest start of its full ring that
 /// passes and keeps p on the front with its free sector reduced (a -> r1 ... rk -> p -> b); it
-/// fails only when not even the first triangle fits. The star's outer edges replace a->p->b; a ring particle
-/// that was already on a front gets a second node, and the two nodes exchange successors, so
-/// that each keeps the free sector on its side (this splits or joins loops where fronts meet);
+/// fails only when not even the first triangle fits. The star's outer edges replace a->p->b;
+/// a ring particle that was already on a front gets a second node, and the two nodes exchange
+/// successors, so that each keeps the free sector on its side (this splits or joins loops where
+/// fronts meet);
 /// spikes u->v->u (both sides of an edge triangulated) are cancelled. Particles are "used" once
 /// in a ring and "done" once on no loop. The next pivot is the successor b (counter-clockwise
 /// along the list). Edges between two onBoundary particles are the boundary kind: a node

@@ -460,7 +460,8 @@ private:
         double bestQ = -1.0;
         const auto consider = [&](std::vector<Tri> fan) {
             double q = kPi;
-            for (const Tri& t : fan) q = std::min(q, minAngle(mP.positions[t[0]], mP.positions[t[1]], mP.positions[t[2]]));
+            for (const Tri& t : fan)
+                q = std::min(q, minAngle(mP.positions[t[0]], mP.positions[t[1]], mP.positions[t[2]]));
             if (!(q > bestQ || (q == bestQ && fan < best))) return;
             if (!addAll(fan, /*checkFacing=*/true)) return;
             mMesh.removeLast(fan.size());
