@@ -238,6 +238,25 @@ TEST(ExtractContract, HyperboloidTwoOpenSheetsBorderOnTheFaces)
         checkBoundaryOnFaces(retriangulate(r, m), r.field->worldBounds());
 }
 
+// Review of issue 4 (front as the default): at coarse levels of detail the hyperboloid's border
+// leaves the faces (a notch reaching 0.44 world units, 2.5 median edges, into the lower sheet at
+// scale 2; coverage max 3.8 voxels) and at scale 3 a triangle's smallest angle is 9.3 degrees.
+// Disabled until the front is fixed; the CLI repro: vdb_particle_iso samples/hyperboloid.vdb
+// --iso 0.0005 --scale 2 (or 3) --threads 1 --report r.json.
+TEST(ExtractContract, DISABLED_HyperboloidCoarseScalesBorderOnTheFaces)
+{
+    openvdb::initialize();
+    const Volume volume = makeVolume(samples::hyperboloid(), "hyperboloid");
+    for (double scale : {2.0, 3.0}) {
+        ExtractSettings s;
+        s.isovalue = samples::kHyperboloidIso;
+        s.particles.scale = scale;
+        const ExtractResult r = extractIsosurface(volume, s);
+        checkContract("hyperboloid scale " + std::to_string(scale), r, {{0, 0}, {1, 1}});
+        checkBoundaryOnFaces(r, r.field->worldBounds());
+    }
+}
+
 TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
 {
     const ExtractResult r = extract(samples::twoSpheres(8.0, 0.6), "two_spheres");
