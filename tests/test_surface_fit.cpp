@@ -2,12 +2,14 @@
 // chords that cut under it; the fit moves every vertex outward along its normal, centres the
 // signed error on zero and cuts the surface RMS error at least in half, without touching
 // connectivity or normals. Same result at any thread count; vertices of a fog volume stay in
-// its domain; bad settings and inputs are refused.
+// its domain; moves that would make two triangles intersect are taken back (but pairs that
+// intersected before the fit are not blamed); bad settings and inputs are refused.
 #include "vdb_particle_iso/surface_fit.h"
 
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/quality_report.h"
 #include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/volume.h"
@@ -121,6 +123,21 @@ Field sphereField()
     return Field(volume, 0.0);
 }
 
+/// Two single-triangle sheets over the top of the sphere of radius @a R, one a voxel outside and
+/// one a voxel inside, tilted opposite ways (z = R + 1 + s x and z = R - 1 - s x, footprints
+/// overlapping over x = 0), all normals up; both triangles face up.
+TriangleMesh twoTiltedSheets(double R, double s)
+{
+    TriangleMesh m;
+    for (const Vec3d& p : {Vec3d(-4, -3, 0), Vec3d(4, -3, 0), Vec3d(0, 4, 0)})
+        m.vertices.push_back(Vec3d(p.x(), p.y(), R + 1.0 + s * p.x()));
+    for (const Vec3d& p : {Vec3d(-4, 3, 0), Vec3d(0, -4, 0), Vec3d(4, 3, 0)})
+        m.vertices.push_back(Vec3d(p.x(), p.y(), R - 1.0 - s * p.x()));
+    m.triangles = {{0, 1, 2}, {3, 4, 5}};
+    m.normals.assign(6, Vec3d(0, 0, 1));
+    return m;
+}
+
 } // namespace
 
 TEST(SurfaceFit, SphereChordsMoveOutwardAndTheErrorHalves)
@@ -205,6 +222,40 @@ TEST(SurfaceFit, NoTriangleLosesItsQuality)
     EXPECT_GT(st.revertedMoves, 0u);   // the guard had work to do
     EXPECT_GT(st.movedVertices, m.vertices.size() / 2);
     EXPECT_LT(signedError(m, field).rms, 0.75 * signedError(before, field).rms);
+}
+
+TEST(SurfaceFit, MovesThatWouldMakeTrianglesCrossAreTakenBack)
+{
+    // Two tilted sheets (s = 0.15): apart before the fit (gap 2 - 2 s |x| >= 0.8). The fit takes
+    // out each sheet's constant offset in one iteration but only 1/4 of its tilt per iteration,
+    // so both land on the surface still tilted opposite ways and would cross along x = 0.
+    // Issue 4: no two triangles intersect, so the fit must take those moves back.
+    const Field field = sphereField();
+    const TriangleMesh m = twoTiltedSheets(20.0, 0.15);
+    ASSERT_GT(((m.vertices[1] - m.vertices[0]).cross(m.vertices[2] - m.vertices[0])).z(), 0.0);
+    ASSERT_GT(((m.vertices[4] - m.vertices[3]).cross(m.vertices[5] - m.vertices[3])).z(), 0.0);
+    ASSERT_TRUE(findSelfIntersections(m).empty());
+
+    TriangleMesh fitted = m;
+    const SurfaceFitStats st = fitToSurface(fitted, field);
+    EXPECT_TRUE(findSelfIntersections(fitted).empty()) << "the fit made the sheets cross";
+    EXPECT_GT(st.crossingPairs, 0u);        // without the guard the sheets would cross
+    EXPECT_EQ(st.crossingReverts, 6u);      // both triangles went back to their particles
+    EXPECT_EQ(fitted.vertices, m.vertices);
+}
+
+TEST(SurfaceFit, PairsThatCrossedBeforeTheFitAreNotBlamed)
+{
+    // The same two sheets, tilted so steeply that they already cross (along x = -2): the fit is not
+    // the cause, so it neither takes moves back for them nor counts them.
+    const Field field = sphereField();
+    const TriangleMesh m = twoTiltedSheets(20.0, 0.5);
+    ASSERT_EQ(findSelfIntersections(m).size(), 1u);
+    TriangleMesh fitted = m;
+    const SurfaceFitStats st = fitToSurface(fitted, field);
+    EXPECT_EQ(st.crossingPairs, 0u);
+    EXPECT_EQ(st.crossingReverts, 0u);
+    EXPECT_GT(st.movedVertices, 0u);
 }
 
 TEST(SurfaceFit, ZeroIterationsLeaveTheMeshAlone)

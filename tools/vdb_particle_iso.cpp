@@ -152,7 +152,9 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
                         {"max_offset_voxels", fs.maxOffsetVoxels},
                         {"rms_offset_voxels", fs.rmsOffsetVoxels},
                         {"clamped_moves", fs.clampedMoves},
-                        {"reverted_moves", fs.revertedMoves}};
+                        {"reverted_moves", fs.revertedMoves},
+                        {"crossing_pairs", fs.crossingPairs},
+                        {"crossing_reverts", fs.crossingReverts}};
     nlohmann::json times = nlohmann::json::array();
     times.push_back({{"stage", "load"}, {"seconds", loadSeconds}});
     for (const auto& t : r.times) times.push_back({{"stage", t.stage}, {"seconds", t.seconds}});

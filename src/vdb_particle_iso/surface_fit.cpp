@@ -3,6 +3,7 @@
 
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/mesh_analysis.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <vector>
@@ -124,7 +126,38 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
     });
 
     std::vector<double> offset(nV, 0.0), next(nV, 0.0);
-    std::vector<char> clamped(nV, 0), reverted(nV, 0), back(nV, 0);
+    std::vector<char> clamped(nV, 0), reverted(nV, 0), crossReverted(nV, 0), back(nV, 0);
+    // Sets mesh.vertices to the offsets @a want, then takes back (to @a fallback, by default
+    // @a accepted) the moves of every triangle changed since @a accepted that is worse than its
+    // floor angle or turned over, until none is; marks the vertices taken back in @a marks.
+    auto keepAngles = [&](std::vector<double>& want, const std::vector<double>& accepted,
+                          std::vector<char>& marks, const std::vector<double>* fallback = nullptr) {
+        const std::vector<double>& to = fallback ? *fallback : accepted;
+        for (int round = 0;; ++round) {
+            for (std::size_t v = 0; v < nV; ++v) mesh.vertices[v] = origin[v] + mesh.normals[v] * want[v];
+            std::fill(back.begin(), back.end(), 0);
+            bool any = false;
+            for (std::size_t f = 0; f < nF; ++f) {
+                const auto& t = mesh.triangles[f];
+                if (want[t[0]] == accepted[t[0]] && want[t[1]] == accepted[t[1]]
+                    && want[t[2]] == accepted[t[2]])
+                    continue;   // unchanged since the last accepted state
+                const bool worse =
+                    smallestAngle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]])
+                        < floorAngle[f] - 1e-12 ||
+                    !(triangleNormal(mesh, t).dot(normal0[f]) > 0.0);
+                if (!worse) continue;
+                for (std::uint32_t v : t) back[v] = 1;
+                any = true;
+            }
+            if (!any) break;
+            for (std::size_t v = 0; v < nV; ++v)
+                if (back[v] || round >= 20) {
+                    if (want[v] != to[v]) marks[v] = 1;
+                    want[v] = to[v];
+                }
+        }
+    };
     std::vector<CornerMoments> moments(nF);
     const double sign = field.outsideSign();
     for (int it = 0; it < settings.iterations; ++it) {
@@ -186,31 +219,43 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
         });
         // Keep the triangles' angles and orientation: take moves back until no triangle is worse
         // than its floor (the previous offsets are such a state, so this ends).
-        for (int round = 0;; ++round) {
-            for (std::size_t v = 0; v < nV; ++v) mesh.vertices[v] = origin[v] + mesh.normals[v] * next[v];
-            std::fill(back.begin(), back.end(), 0);
-            bool any = false;
-            for (std::size_t f = 0; f < nF; ++f) {
-                const auto& t = mesh.triangles[f];
-                if (next[t[0]] == offset[t[0]] && next[t[1]] == offset[t[1]] && next[t[2]] == offset[t[2]])
-                    continue;   // unchanged since the last accepted state
-                const bool worse =
-                    smallestAngle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]])
-                        < floorAngle[f] - 1e-12 ||
-                    !(triangleNormal(mesh, t).dot(normal0[f]) > 0.0);
-                if (!worse) continue;
-                for (std::uint32_t v : t) back[v] = 1;
-                any = true;
-            }
-            if (!any) break;
-            for (std::size_t v = 0; v < nV; ++v)
-                if (back[v] || round >= 20) {
-                    if (next[v] != offset[v]) reverted[v] = 1;
-                    next[v] = offset[v];
-                }
-        }
+        keepAngles(next, offset, reverted);
         offset.swap(next);
         next = offset;
+    }
+
+    // Issue 4: no two triangles intersect. A pair that crosses now but did not before the fit
+    // (the triangulator's own pairs are neither blamed nor hidden) sends the vertices of both
+    // triangles back to their particles (offset 0), all at once, in index order; the angle rule
+    // is then checked again around them. The particles' positions satisfy both rules and every
+    // round takes back at least one move, so this ends; after 20 rounds every move is taken back.
+    const std::vector<double> none(nV, 0.0);
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> crossedBefore;
+    bool haveBefore = false;
+    for (int round = 0;; ++round) {
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs = findSelfIntersections(mesh);
+        if (pairs.empty()) break;
+        if (!haveBefore) {
+            TriangleMesh atParticles;
+            atParticles.vertices = origin;
+            atParticles.triangles = mesh.triangles;
+            crossedBefore = findSelfIntersections(atParticles);
+            haveBefore = true;
+        }
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> fresh;
+        std::set_difference(pairs.begin(), pairs.end(), crossedBefore.begin(), crossedBefore.end(),
+                            std::back_inserter(fresh));
+        if (fresh.empty()) break;
+        stats.crossingPairs += fresh.size();
+        next = offset;
+        for (const auto& pr : fresh)
+            for (std::uint32_t f : {pr.first, pr.second})
+                for (std::uint32_t v : mesh.triangles[f]) next[v] = 0.0;
+        if (round >= 20) next = none;
+        for (std::size_t v = 0; v < nV; ++v)
+            if (next[v] != offset[v]) crossReverted[v] = 1;
+        keepAngles(next, offset, crossReverted, &none);
+        offset.swap(next);
     }
 
     double sum2 = 0.0;
@@ -223,6 +268,7 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
         if (offset[v] != 0.0) ++stats.movedVertices;
         if (clamped[v]) ++stats.clampedMoves;
         if (reverted[v]) ++stats.revertedMoves;
+        if (crossReverted[v]) ++stats.crossingReverts;
     }
     const double voxel = field.voxelLength();
     stats.maxOffsetVoxels /= voxel;

@@ -20,7 +20,11 @@
 // angle fell below min(its smallest angle before the fit, keepAngleDeg), or whose normal turned
 // by 90 degrees or more, sends its three vertices back to their previous offsets (repeated
 // until no triangle is worse; the previous offsets satisfy the rule). Vertices of no triangle
-// do not move.
+// do not move. No two triangles intersect (issue 4): after the iterations, a pair that
+// intersects (mesh_analysis.h findSelfIntersections) but did not at the particles sends the six
+// vertices of its two triangles back to their particles, every such pair at once, and the angle
+// rule is checked again around them; repeated until no new pair is left (at most 20 rounds, then
+// every move is taken back). Pairs that intersected before the fit are left as they are.
 //
 // Deterministic: each triangle's samples are computed in parallel into their own slots and each
 // vertex sums its triangles in index order, so the result is the same at any thread count.
@@ -57,6 +61,8 @@ struct SurfaceFitStats
     double rmsOffsetVoxels = 0.0;      ///< RMS of t_i over the referenced vertices, in voxels
     std::size_t clampedMoves = 0;      ///< moves limited by maxOffset or by the domain
     std::size_t revertedMoves = 0;     ///< vertex moves taken back to keep the triangles' angles
+    std::size_t crossingPairs = 0;     ///< intersecting pairs the moves made (summed over rounds)
+    std::size_t crossingReverts = 0;   ///< vertex moves taken back so that no new pair intersects
 };
 
 /// @throw vpi::Error (Settings) naming the member (or --no-fit) for an out-of-range setting.
