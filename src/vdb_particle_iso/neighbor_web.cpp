@@ -278,6 +278,15 @@ const std::vector<Vec3d>& Bins::positions() const { return mImpl->positions; }
 
 namespace {
 
+inline void prefetch(const void* p)
+{
+#if defined(__GNUC__)
+    __builtin_prefetch(p);
+#else
+    (void)p;
+#endif
+}
+
 inline bool sameSheet(const WebInput& in, std::uint32_t i, std::uint32_t j)
 {
     return in.normals[i].dot(in.normals[j]) > 0.0;
@@ -348,6 +357,9 @@ int updateNeighbors(std::uint32_t i, const WebInput& in, const NeighborWeb& old,
     // candidate = -1: seen as a newcomer out of range or on another sheet.
     const std::uint32_t* mine = old.list(i);
     const int n = old.count[i];
+    // The neighbors' lists are scattered over memory (particles are numbered by age, not by
+    // place): ask for all of them before the first is read. A prefetch changes no result.
+    for (int a = 0; a < n; ++a) prefetch(old.list(mine[a]));
     for (int a = 0; a < n; ++a) {
         const std::uint32_t j = mine[a];
         WebScratch::Seen& e = s.seen[j];
