@@ -344,20 +344,17 @@ void System::motion()
             inv[i] = st.curvature[i] > 0.0 ? 1.0 / st.curvature[i] : 0.0;
         });
         for (int pass = 0; pass < mS.targetSmoothing; ++pass) {
-            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, st.size()),
-                [&](const tbb::blocked_range<std::size_t>& range) {
-                    for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                        if (!(inv[i] > 0.0)) { next[i] = inv[i]; continue; }
-                        double sum = inv[i];
-                        int c = 1;
-                        const std::uint32_t* list = st.web.list(i);
-                        for (int k = 0; k < st.web.count[i]; ++k) {
-                            const double v = inv[list[k]];
-                            if (v > 0.0) { sum += v; ++c; }
-                        }
-                        next[i] = sum / c;
-                    }
-                });
+            forEachSlot([&](std::size_t i) {
+                if (!(inv[i] > 0.0)) { next[i] = inv[i]; return; }
+                double sum = inv[i];
+                int c = 1;
+                const std::uint32_t* list = st.web.list(i);
+                for (int k = 0; k < st.web.count[i]; ++k) {
+                    const double v = inv[list[k]];
+                    if (v > 0.0) { sum += v; ++c; }
+                }
+                next[i] = sum / c;
+            });
             inv.swap(next);
         }
         forEachSlot([&](std::size_t i) { mTarget[i] = inv[i] > 0.0 ? 1.0 / inv[i] : st.curvature[i]; });

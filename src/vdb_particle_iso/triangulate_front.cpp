@@ -297,25 +297,28 @@ private:
         const double maxR = mFactor * mLP.radius[p];
         const std::vector<std::uint32_t> full = ring;
         bool partial = false;   // only a fan over the start of the ring (see below)
-        for (;;) {
-            std::size_t added = 0, failedAt = ring.size();
-            for (std::size_t i = 0; i + 1 < ring.size(); ++i) {
-                const Tri t{p, ring[i], ring[i + 1]};
+        // Adds the fan (p, r0, r1), (p, r1, r2), ... up to the first triangle that does not fit;
+        // returns how many were added. The size limit keeps stars from bridging gaps. At the
+        // volume's boundary, (p, a, b) alone between two onBoundary particles closes the pocket
+        // of a particle one row inward (no gap: the border), unless it is a sliver.
+        const auto addFan = [&](const std::vector<std::uint32_t>& r) {
+            std::size_t added = 0;
+            for (; added + 1 < r.size(); ++added) {
+                const Tri t{p, r[added], r[added + 1]};
                 MeshBuilder::Sectors sw;
-                // The size limit keeps stars from bridging gaps. At the volume's boundary,
-                // (p, a, b) alone between two onBoundary particles closes the pocket of a
-                // particle one row inward (no gap: the border), unless it is a sliver.
-                const bool closing = ring.size() == 2 && mBorder[a] && mBorder[b] &&
+                const bool closing = r.size() == 2 && mBorder[a] && mBorder[b] &&
                                      quality(p, a, b) >= kPi / 6.0;
                 if (!facesOutward(mLP, t) || (!closing && circumradius(t) > maxR) ||
-                    !mMesh->canAdd(t, &sw)) {
-                    failedAt = i;
+                    !mMesh->canAdd(t, &sw))
                     break;
-                }
                 mMesh->add(t, &sw);
-                ++added;
             }
-            if (failedAt == ring.size()) break;
+            return added;
+        };
+        for (;;) {
+            const std::size_t added = addFan(ring);
+            if (added + 1 == ring.size()) break;
+            const std::size_t failedAt = added;
             mMesh->removeLast(added);
             if (ring.size() <= 2) {
                 // Dropping ring vertices could not make the star fit (its triangles grow as
@@ -325,14 +328,7 @@ private:
                 // front with its free sector reduced to rk .. b: the list advances where the
                 // star fits and leaves the rest for later pivots (or, at last, the repair).
                 ring = full;
-                std::size_t k = 0;
-                for (; k + 1 < ring.size(); ++k) {
-                    const Tri t{p, ring[k], ring[k + 1]};
-                    MeshBuilder::Sectors sw;
-                    if (!facesOutward(mLP, t) || circumradius(t) > maxR || !mMesh->canAdd(t, &sw))
-                        break;
-                    mMesh->add(t, &sw);
-                }
+                const std::size_t k = addFan(ring);
                 if (k == 0) return false;
                 ring.resize(k + 1);
                 partial = true;
