@@ -108,6 +108,13 @@ inline std::uint64_t edgeKey(std::uint32_t a, std::uint32_t b)
     return (std::uint64_t(a) << 32) | b;
 }
 
+/// Key of grid cell (i, j, k) of the crossing searches.
+inline std::uint64_t hashCell(std::int64_t i, std::int64_t j, std::int64_t k)
+{
+    return (std::uint64_t(i + (1 << 20)) << 42) ^ (std::uint64_t(j + (1 << 20)) << 21) ^
+           std::uint64_t(k + (1 << 20));
+}
+
 /// Does segment pq cross triangle abc? Möller-Trumbore; a segment in the triangle's plane is
 /// not counted (curved sheets make that case vanishingly rare). With @a skipP a hit at p
 /// itself (a shared vertex) is ignored.
@@ -129,9 +136,76 @@ bool segmentHitsTriangle(const Vec3d& p, const Vec3d& q, const Vec3d& a, const V
     return t >= (skipP ? 1e-9 : 0.0) && t <= 1.0;
 }
 
-/// Triangles i, j cross each other (beyond a shared vertex). Pairs sharing an edge are never
-/// reported: the sector rule keeps them on opposite sides of it.
-bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const Tri& B)
+/// A triangle's plane for the rejection test of trianglesCross: n = e1 x e2 with the edge
+/// vectors of the Möller-Trumbore test (e1 = T1 - T0, e2 = T2 - T0), usable when T's angle at
+/// T0 has a sine of at least 0.1 (~5.7 degrees).
+struct TrianglePlane
+{
+    Vec3d a, n;
+    double n2 = 0.0;
+    double longest2 = 0.0;   // longest edge, squared
+    bool usable = false;
+
+    TrianglePlane() = default;
+    TrianglePlane(const std::vector<Vec3d>& X, const Tri& T) : a(X[T[0]])
+    {
+        const Vec3d e1 = X[T[1]] - a, e2 = X[T[2]] - a;
+        n = e1.cross(e2);
+        n2 = n.lengthSqr();
+        const double l1 = e1.lengthSqr(), l2 = e2.lengthSqr();
+        longest2 = std::max({l1, l2, (X[T[2]] - X[T[1]]).lengthSqr()});
+        usable = n2 > 0.0 && n2 >= 0.01 * l1 * l2;
+    }
+};
+
+/// The vertices of @a Q that are not vertices of @a P lie on one side of P's plane @a pl, each
+/// at least sqrt(m2) from it.
+bool offPlane(const std::vector<Vec3d>& X, const TrianglePlane& pl, const Tri& P, const Tri& Q,
+              double m2)
+{
+    if (!pl.usable) return false;
+    int side = 0;
+    for (std::uint32_t v : Q) {
+        if (v == P[0] || v == P[1] || v == P[2]) continue;
+        const double d = pl.n.dot(X[v] - pl.a);   // |n| times the signed distance
+        if (!(d * d >= m2 * pl.n2)) return false;
+        const int sd = d > 0.0 ? 1 : -1;
+        if (side != 0 && sd != side) return false;
+        side = sd;
+    }
+    return true;
+}
+
+/// Which edges of the pair (A, B) can make trianglesCross true: bit 0 the edges of A (tested
+/// against B), bit 1 those of B (against A). A's edges cannot hit B when A's other vertices lie
+/// on one side of B's plane, at least m = 1e-4 of the pair's longest edge L from it (Möller's
+/// plane rejection) — in exact arithmetic and in the floating point of segmentHitsTriangle
+/// alike: with K = |e1| |e2| and sin(alpha) = |e1 x e2| / K >= 0.1 for B, the computed triple
+/// products of the test carry errors under 2e-15 (|s| + |d|) K, so
+///   - an edge with both ends off the plane on one side has its exact parameter t outside
+///     [0, 1] by more than m / |d|, and t's sign and its comparison with 1 come out right
+///     (m sin(alpha) >= 1e-5 L dwarfs 2e-15 (|s| + |d|) for any |s| < 1e9 L; when the det
+///     guard passes, det's sign is exact);
+///   - an edge from the shared vertex p (skipP) has s = p - a equal to 0, e1 or e2 exactly, so
+///     the computed t is 0 or at most 2e-15 |e2| K / (m K sin(alpha)) = 2e-10, under the 1e-9
+///     that skipP asks for.
+/// So dropping those edges leaves trianglesCross's answer unchanged: the crossing searches find
+/// exactly the pairs they found without the test.
+int crossingCandidates(const std::vector<Vec3d>& X, const Tri& A, const TrianglePlane& pa,
+                       const Tri& B, const TrianglePlane& pb)
+{
+    const double m2 = 1e-8 * std::max(pa.longest2, pb.longest2);
+    int which = 3;
+    if (offPlane(X, pb, B, A, m2)) which &= ~1;
+    if (offPlane(X, pa, A, B, m2)) which &= ~2;
+    return which;
+}
+
+/// Triangles A, B (planes @a pa, @a pb) cross each other (beyond a shared vertex). Pairs
+/// sharing an edge are never reported: the sector rule keeps them on opposite sides of it.
+/// Only the edges crossingCandidates leaves are tested (the others cannot hit).
+bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const TrianglePlane& pa, const Tri& B,
+                    const TrianglePlane& pb)
 {
     int shared = 0;
     std::uint32_t sv = 0;
@@ -139,7 +213,9 @@ bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const Tri& B)
         for (std::uint32_t b : B)
             if (a == b) { ++shared; sv = a; }
     if (shared >= 2) return false;
+    const int which = crossingCandidates(X, A, pa, B, pb);
     for (int k = 0; k < 2; ++k) {
+        if (!(which & (1 << k))) continue;
         const Tri& S = k ? B : A;
         const Tri& T = k ? A : B;
         for (int i = 0; i < 3; ++i) {
@@ -172,6 +248,8 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
         bool operator<(const Entry& o) const { return cell != o.cell ? cell < o.cell : tri < o.tri; }
     };
     std::vector<Vec3d> blo(tris.size()), bhi(tris.size());
+    std::vector<std::array<std::int64_t, 3>> clo(tris.size());   // cell of the box's low corner
+    std::vector<TrianglePlane> plane(tris.size());
     std::vector<std::vector<Entry>> parts((tris.size() + 4095) / 4096);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, parts.size(), 1),
                       [&](const tbb::blocked_range<std::size_t>& r) {
@@ -185,17 +263,15 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
                 }
                 blo[i] = lo;
                 bhi[i] = hi;
+                plane[i] = TrianglePlane(X, tris[i]);
                 const std::int64_t x0 = key(lo.x()), x1 = key(hi.x()), y0 = key(lo.y()),
                                    y1 = key(hi.y()), z0 = key(lo.z()), z1 = key(hi.z());
+                clo[i] = {x0, y0, z0};
                 if ((x1 - x0 + 1) * (y1 - y0 + 1) * (z1 - z0 + 1) > 1000000) continue;
                 for (std::int64_t x = x0; x <= x1; ++x)
                     for (std::int64_t y = y0; y <= y1; ++y)
-                        for (std::int64_t z = z0; z <= z1; ++z) {
-                            const std::uint64_t h = (std::uint64_t(x + (1 << 20)) << 42) ^
-                                                    (std::uint64_t(y + (1 << 20)) << 21) ^
-                                                    std::uint64_t(z + (1 << 20));
-                            parts[b].push_back({h, std::uint32_t(i)});
-                        }
+                        for (std::int64_t z = z0; z <= z1; ++z)
+                            parts[b].push_back({hashCell(x, y, z), std::uint32_t(i)});
             }
         }
     });
@@ -214,14 +290,16 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
                 for (std::size_t j = i + 1; j < starts[c + 1]; ++j) {
                     const std::uint32_t a = entries[i].tri, b = entries[j].tri;
                     // Boxes must overlap; the pair is tested only in the cell holding the
-                    // low corner of the overlap, so each pair once.
-                    const Vec3d lo = openvdb::math::maxComponent(blo[a], blo[b]), hi = openvdb::math::minComponent(bhi[a], bhi[b]);
-                    if (lo.x() > hi.x() || lo.y() > hi.y() || lo.z() > hi.z()) continue;
-                    const std::uint64_t h = (std::uint64_t(key(lo.x()) + (1 << 20)) << 42) ^
-                                            (std::uint64_t(key(lo.y()) + (1 << 20)) << 21) ^
-                                            std::uint64_t(key(lo.z()) + (1 << 20));
+                    // low corner of the overlap, so each pair once (floor is monotone: that
+                    // cell is the larger of the two boxes' low cells on each axis).
+                    if (blo[a].x() > bhi[b].x() || blo[b].x() > bhi[a].x() || blo[a].y() > bhi[b].y() ||
+                        blo[b].y() > bhi[a].y() || blo[a].z() > bhi[b].z() || blo[b].z() > bhi[a].z())
+                        continue;
+                    const std::uint64_t h = hashCell(std::max(clo[a][0], clo[b][0]), std::max(clo[a][1], clo[b][1]),
+                                                     std::max(clo[a][2], clo[b][2]));
                     if (h != entries[i].cell) continue;
-                    if (trianglesCross(X, tris[a], tris[b])) found[c].push_back({std::min(a, b), std::max(a, b)});
+                    if (trianglesCross(X, tris[a], plane[a], tris[b], plane[b]))
+                        found[c].push_back({std::min(a, b), std::max(a, b)});
                 }
     });
     for (auto& f : found) result.insert(result.end(), f.begin(), f.end());
@@ -815,9 +893,20 @@ private:
     {
         std::vector<std::pair<double, Tri>> bad;
         const auto& tris = mMesh.triangles();
+        // Most triangles are far above @a below: the sine of the smallest angle (twice the area
+        // over the two longest sides) decides them without the three atan2 of minAngle. The
+        // threshold sits 1e-6 (relative) above @a below, far beyond the rounding of either
+        // computation, so exactly the triangles with quality() < below are kept.
+        const double s = std::sin(std::min(below * (1.0 + 1e-6), kPi / 3.0));
+        const double s2 = below > 0.0 ? s * s : 0.0;
         for (std::uint32_t id = 0; id < tris.size(); ++id)
             if (mMesh.alive(id)) {
-                const double q = quality(tris[id]);
+                const Tri& t = tris[id];
+                const Vec3d &a = mP.positions[t[0]], &b = mP.positions[t[1]], &c = mP.positions[t[2]];
+                const double la = (b - c).lengthSqr(), lb = (c - a).lengthSqr(), lc = (a - b).lengthSqr();
+                const double longest2 = std::max({la * lb, lb * lc, lc * la});   // two longest sides
+                if ((b - a).cross(c - a).lengthSqr() >= s2 * longest2 && longest2 > 0.0) continue;
+                const double q = quality(t);
                 if (q < below) bad.emplace_back(q, tris[id]);
             }
         std::sort(bad.begin(), bad.end());
@@ -872,12 +961,6 @@ private:
         return {key(lo.x()), key(lo.y()), key(lo.z()), key(hi.x()), key(hi.y()), key(hi.z())};
     }
 
-    static std::uint64_t hashCell(std::int64_t i, std::int64_t j, std::int64_t k)
-    {
-        return (std::uint64_t(i + (1 << 20)) << 42) ^ (std::uint64_t(j + (1 << 20)) << 21) ^
-               std::uint64_t(k + (1 << 20));
-    }
-
     static std::int64_t span(const std::array<std::int64_t, 6>& c)
     {
         return (c[3] - c[0] + 1) * (c[4] - c[1] + 1) * (c[5] - c[2] + 1);
@@ -924,8 +1007,12 @@ private:
         }
         std::sort(mIds.begin(), mIds.end());
         mIds.erase(std::unique(mIds.begin(), mIds.end()), mIds.end());
-        for (std::uint32_t id : mIds)
-            if (mMesh.alive(id) && trianglesCross(mP.positions, t, mMesh.triangles()[id])) return true;
+        const TrianglePlane pt(mP.positions, t);
+        for (std::uint32_t id : mIds) {
+            if (!mMesh.alive(id)) continue;
+            const Tri& u = mMesh.triangles()[id];
+            if (trianglesCross(mP.positions, t, pt, u, TrianglePlane(mP.positions, u))) return true;
+        }
         return false;
     }
 

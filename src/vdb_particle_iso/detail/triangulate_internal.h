@@ -166,6 +166,10 @@ public:
         mTris.push_back(t);
         mAlive.push_back(1);
         for (int i = 0; i < 3; ++i) {
+            if (mIncident[t[i]].capacity() == 0) {   // one allocation for a typical fan
+                mIncident[t[i]].reserve(8);
+                mSectors[t[i]].reserve(8);
+            }
             mSectors[t[i]].push_back(sw ? (*sw)[i] : sector(t[i], t[(i + 1) % 3], t[(i + 2) % 3]));
             mIncident[t[i]].push_back(id);
         }
