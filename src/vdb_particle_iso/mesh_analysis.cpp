@@ -609,6 +609,11 @@ bool trianglesIntersect(const Vec3d a0[3], const std::uint32_t ia0[3], const Vec
 
     // Non-coplanar. Triangles on a common edge meet in that edge only.
     if (s == 2) return false;
+    // One shared vertex and the other two corners of A (or of B) strictly on one side of the
+    // other's plane: that triangle's piece below is the shared vertex alone, so the overlap
+    // computed below is exactly 0 (both intervals hold the same projected point) or both pieces
+    // are points; either way not an intersection. Decided here without the pieces.
+    if (s == 1 && (dA[1] * dA[2] > 0.0 || dB[1] * dB[2] > 0.0)) return false;
 
     // The pieces of each triangle in the other's plane: segments on the planes' common line.
     auto piece = [](const Vec3d t[3], const double d[3], Vec3d out[3]) {
