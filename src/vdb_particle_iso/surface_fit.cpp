@@ -113,7 +113,7 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
 
     // The angle each triangle must keep, and its normal before the fit.
     const double keep = settings.keepAngleDeg * M_PI / 180.0;
-    std::vector<double> floorAngle(nF);
+    std::vector<double> floorAngle(nF), floorSin2(nF);
     std::vector<Vec3d> normal0(nF);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nF, 1024),
                       [&](const tbb::blocked_range<std::size_t>& r) {
@@ -122,6 +122,11 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
             floorAngle[f] = std::min(keep, smallestAngle(mesh.vertices[t[0]], mesh.vertices[t[1]],
                                                          mesh.vertices[t[2]]));
             normal0[f] = triangleNormal(mesh, t);
+            // sin^2 of an angle 1e-6 (relative) above the floor: a triangle whose smallest angle
+            // has at least this sine is not worse than its floor (the margin dwarfs the
+            // rounding of both computations), decided without the three atan2.
+            const double s = std::sin(std::min(floorAngle[f] * (1.0 + 1e-6), M_PI / 3.0));
+            floorSin2[f] = s * s;
         }
     });
 
@@ -142,10 +147,13 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
                 if (want[t[0]] == accepted[t[0]] && want[t[1]] == accepted[t[1]]
                     && want[t[2]] == accepted[t[2]])
                     continue;   // unchanged since the last accepted state
-                const bool worse =
-                    smallestAngle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]])
-                        < floorAngle[f] - 1e-12 ||
-                    !(triangleNormal(mesh, t).dot(normal0[f]) > 0.0);
+                const Vec3d n = triangleNormal(mesh, t);
+                const Vec3d &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
+                const double la = (b - c).lengthSqr(), lb = (c - a).lengthSqr(), lc = (a - b).lengthSqr();
+                const double longest2 = std::max({la * lb, lb * lc, lc * la});   // two longest sides
+                const bool clear = longest2 > 0.0 && n.lengthSqr() >= floorSin2[f] * longest2;
+                const bool worse = (!clear && smallestAngle(a, b, c) < floorAngle[f] - 1e-12) ||
+                                   !(n.dot(normal0[f]) > 0.0);
                 if (!worse) continue;
                 for (std::uint32_t v : t) back[v] = 1;
                 any = true;
