@@ -239,15 +239,16 @@ TEST(ExtractContract, HyperboloidTwoOpenSheetsBorderOnTheFaces)
 }
 
 // Review of issue 4 (front as the default): at coarse levels of detail the hyperboloid's border
-// leaves the faces (a notch reaching 0.44 world units, 2.5 median edges, into the lower sheet at
-// scale 2; coverage max 3.8 voxels) and at scale 3 a triangle's smallest angle is 9.3 degrees.
-// Disabled until the front is fixed; the CLI repro: vdb_particle_iso samples/hyperboloid.vdb
-// --iso 0.0005 --scale 2 (or 3) --threads 1 --report r.json.
-TEST(ExtractContract, DISABLED_HyperboloidCoarseScalesBorderOnTheFaces)
+// left the faces (a notch reaching 0.44 world units, 2.5 median edges, into the lower sheet at
+// scale 2, 2 of 140 border vertices 0.10 off at scale 0.5) and at scale 3 a triangle's smallest
+// angle was 9.3 degrees (two face particles 0.6 sigma apart). Fixed by closing notches in the
+// hole repair and removing border vertices in the quality repair; the CLI repro:
+// vdb_particle_iso samples/hyperboloid.vdb --iso 0.0005 --scale 2 (or 3, 0.5) --report r.json.
+TEST(ExtractContract, HyperboloidCoarseScalesBorderOnTheFaces)
 {
     openvdb::initialize();
     const Volume volume = makeVolume(samples::hyperboloid(), "hyperboloid");
-    for (double scale : {2.0, 3.0}) {
+    for (double scale : {0.5, 2.0, 3.0}) {
         ExtractSettings s;
         s.isovalue = samples::kHyperboloidIso;
         s.particles.scale = scale;

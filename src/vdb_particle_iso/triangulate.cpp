@@ -113,6 +113,7 @@ void validate(const Particles& P, const TriangulationSettings& s)
 }
 
 TriangleMesh triangulateImpl(const Particles& P, const std::vector<std::uint8_t>& border,
+                             const std::vector<std::uint8_t>& onFace,
                              const TriangulationSettings& settings, TriangulationStats* statsOut)
 {
     TriangulationStats stats;
@@ -143,7 +144,7 @@ TriangleMesh triangulateImpl(const Particles& P, const std::vector<std::uint8_t>
 
     // Step 3: repair.
     t0 = std::chrono::steady_clock::now();
-    if (settings.repair) repairHoles(P, web, border, mesh, settings, stats);
+    if (settings.repair) repairHoles(P, web, border, onFace, mesh, settings, stats);
     stats.secondsRepair = seconds(t0);
 
     // Step 4: quality.
@@ -171,7 +172,7 @@ TriangleMesh triangulate(const Particles& P, const TriangulationSettings& settin
     validate(P, settings);
     std::vector<std::uint8_t> border(P.size(), 0);
     if (!P.onBoundary.empty()) border = P.onBoundary;
-    return triangulateImpl(P, border, settings, stats);
+    return triangulateImpl(P, border, {}, settings, stats);
 }
 
 TriangleMesh triangulate(const Particles& P, const Field& field,
@@ -179,22 +180,27 @@ TriangleMesh triangulate(const Particles& P, const Field& field,
 {
     validate(P, settings);
     const std::size_t n = P.size();
-    std::vector<std::uint8_t> border(n, 0);
+    // border: flagged, or the domain ends within half the radius along an axis; onFace: the
+    // domain ends within the radius (where the surface's border may run, see repairHoles).
+    std::vector<std::uint8_t> border(n, 0), onFace(n, 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, settings.grainSize),
                       [&](const tbb::blocked_range<std::size_t>& r) {
                           Field::Sampler sampler = field.sampler();
-                          for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                              bool b = !P.onBoundary.empty() && P.onBoundary[i];
-                              const double d = 0.5 * P.radius[i];
-                              for (int k = 0; k < 6 && !b; ++k) {
+                          const auto near = [&](std::size_t i, double d) {
+                              for (int k = 0; k < 6; ++k) {
                                   Vec3d x = P.positions[i];
                                   x[k / 2] += (k % 2 ? d : -d);
-                                  b = !sampler.inDomain(x);
+                                  if (!sampler.inDomain(x)) return true;
                               }
-                              border[i] = b ? 1 : 0;
+                              return false;
+                          };
+                          for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                              const bool b = !P.onBoundary.empty() && P.onBoundary[i];
+                              border[i] = b || near(i, 0.5 * P.radius[i]) ? 1 : 0;
+                              onFace[i] = border[i] || near(i, P.radius[i]) ? 1 : 0;
                           }
                       });
-    return triangulateImpl(P, border, settings, stats);
+    return triangulateImpl(P, border, onFace, settings, stats);
 }
 
 } // namespace vpi

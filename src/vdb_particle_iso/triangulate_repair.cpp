@@ -313,8 +313,10 @@ class HoleRepair
 {
 public:
     HoleRepair(const Particles& P, const Web& web, const std::vector<std::uint8_t>& border,
-               MeshBuilder& mesh, const TriangulationSettings& s, TriangulationStats& stats)
-        : mP(P), mWeb(web), mBorder(border), mMesh(mesh), mSettings(s), mStats(stats)
+               const std::vector<std::uint8_t>& onFace, MeshBuilder& mesh,
+               const TriangulationSettings& s, TriangulationStats& stats)
+        : mP(P), mWeb(web), mBorder(border), mOnFace(onFace), mMesh(mesh), mSettings(s),
+          mStats(stats)
     {
     }
 
@@ -689,7 +691,7 @@ private:
                 if (poly.front() == poly.back()) {
                     poly.pop_back();
                     fill(poly, false);
-                } else if (thinPocket(poly)) {
+                } else if (thinPocket(poly) || notch(poly)) {
                     fill(poly, true);
                 } else {
                     ++mStats.domainBoundaryLoops;   // a wide run: the border itself
@@ -718,6 +720,19 @@ private:
             if ((ap - ab * t).length() > 2.0 * mP.radius[poly[i]]) return false;
         }
         return true;
+    }
+
+    /// A pocket wider than a sliver is the surface's own border only where it runs along the
+    /// volume's faces: when the faces are known (mOnFace) and a vertex of the run lies farther
+    /// than its repulsion radius from them, the run is a notch the front cut into the sheet (at
+    /// a coarse packing the particles one or two rows in from the faces, whose stars were too
+    /// large for the front's size limit) and is closed like a pocket.
+    bool notch(const std::vector<std::uint32_t>& poly) const
+    {
+        if (mOnFace.empty()) return false;
+        for (std::size_t i = 1; i + 1 < poly.size(); ++i)
+            if (!mOnFace[poly[i]]) return true;
+        return false;
     }
 
     /// Triangulate the polygon (hole on its left) maximising the smallest angle. With
@@ -802,6 +817,7 @@ private:
     const Particles& mP;
     const Web& mWeb;
     const std::vector<std::uint8_t>& mBorder;   // per particle: on the volume's boundary
+    const std::vector<std::uint8_t>& mOnFace;   // per particle: near the faces (or empty)
     MeshBuilder& mMesh;
     const TriangulationSettings& mSettings;
     TriangulationStats& mStats;
@@ -843,6 +859,14 @@ private:
 ///      its topology: V changes by -1, E by -k + (k - 3) = -3 (spokes out, diagonals in), F by
 ///      -k + (k - 2) = -2, so V - E + F by -1 + 3 - 2 = 0, and the component stays connected
 ///      through the border.
+///      A vertex on the volume's boundary is tried too when its triangles are one open fan
+///      whose two border edges lead to boundary particles l0 and lk (a sliver at the border
+///      between two face particles much closer to each other than to the row inside): its
+///      link chain l0 .. lk is filled with the new edge lk -> l0 as the border there (k - 1
+///      triangles for k; k = 1: the ear is removed and the edge across it becomes the border,
+///      if a triangle stays on its other side). V -1, E -(k + 1) + (k - 2) + 1 = -2, F -1:
+///      V - E + F unchanged, one border loop as before, and it still runs between boundary
+///      particles.
 ///   c. Budget. Removing vertices trades detail for angles, so beyond the triangles under
 ///      removeBelowDeg (which are always worked on: the contract allows none) the triangles
 ///      under qualityTargetDeg are worked on, worst first, only while more than
@@ -1106,14 +1130,17 @@ private:
         return false;
     }
 
-    /// The link of interior vertex v in counter-clockwise order (the border of its fan), or
-    /// empty when v is on the volume's boundary or its triangles are not one closed fan.
-    std::vector<std::uint32_t> link(std::uint32_t v) const
+    /// The link of vertex v in counter-clockwise order: for an interior vertex the border of its
+    /// fan (one closed fan); for a vertex on the volume's boundary whose triangles are one open
+    /// fan (v, l0, l1), ..., (v, l(k-1), lk) between two boundary particles l0 and lk, the chain
+    /// l0 .. lk, and @a open is set (removing v then makes lk -> l0 the border there: it stays on
+    /// the faces). Empty otherwise.
+    std::vector<std::uint32_t> link(std::uint32_t v, bool& open) const
     {
         std::vector<std::uint32_t> poly;
-        if (mBorder[v]) return poly;
+        open = false;
         const auto& inc = mMesh.incident(v);
-        if (inc.size() < 3) return poly;
+        if (inc.empty() || (!mBorder[v] && inc.size() < 3)) return poly;
         std::unordered_map<std::uint32_t, std::uint32_t> next;   // a -> b for triangles (v, a, b)
         for (std::uint32_t id : inc) {
             const Tri& t = mMesh.triangles()[id];
@@ -1122,27 +1149,52 @@ private:
         }
         const Tri& t0 = mMesh.triangles()[inc.front()];
         const int i0 = t0[0] == v ? 0 : (t0[1] == v ? 1 : 2);
-        const std::uint32_t start = t0[(i0 + 1) % 3];
+        std::uint32_t start = t0[(i0 + 1) % 3];
+        if (mBorder[v]) {
+            // The chain's start is the one link vertex that follows no other.
+            std::unordered_set<std::uint32_t> targets;
+            for (const auto& ab : next) targets.insert(ab.second);
+            std::size_t starts = 0;
+            for (const auto& ab : next)
+                if (!targets.count(ab.first)) {
+                    ++starts;
+                    start = ab.first;
+                }
+            if (starts != 1) return {};
+            open = true;
+        }
         std::uint32_t x = start;
         do {
             poly.push_back(x);
             auto it = next.find(x);
-            if (it == next.end() || poly.size() > inc.size()) return {};
+            if (it == next.end()) {
+                if (!open) return {};
+                break;   // the chain's end
+            }
+            if (poly.size() > inc.size()) return {};
             x = it->second;
         } while (x != start);
-        if (poly.size() != inc.size()) return {};
+        if (poly.size() != inc.size() + (open ? 1 : 0)) return {};
+        if (open && !(mBorder[poly.front()] && mBorder[poly.back()])) return {};
         return poly;
     }
 
     /// Max-min-angle triangulation of the closed polygon @a poly (hole on its left, i.e. the
-    /// link of a removed vertex) under the rules of the hole fill; score -1 when none.
-    double bestFill(const std::vector<std::uint32_t>& poly, std::vector<Tri>& out) const
+    /// link of a removed vertex) under the rules of the hole fill; score -1 when none. With
+    /// @a open the closing side poly[m-1] -> poly[0] is a new edge (the link of a vertex on the
+    /// volume's boundary); two vertices then need no triangle (score pi) if the edge between
+    /// them keeps a triangle on its other side.
+    double bestFill(const std::vector<std::uint32_t>& poly, bool open, std::vector<Tri>& out) const
     {
         const std::size_t m = poly.size();
         out.clear();
+        if (open && m == 2) return mMesh.edgeFree(poly[1], poly[0]) ? -1.0 : kPi;
         if (m < 3 || m > mSettings.maxHoleVertices) return -1.0;
+        if (open && mMesh.edgeExists(poly[0], poly[m - 1])) return -1.0;
         // Diagonals must be new edges; the polygon's sides (closing side included) exist.
-        auto side = [m](std::size_t x, std::size_t y) { return y == x + 1 || (x == 0 && y == m - 1); };
+        auto side = [m, open](std::size_t x, std::size_t y) {
+            return y == x + 1 || (!open && x == 0 && y == m - 1);
+        };
         const auto scoreOf = [&](std::size_t i, std::size_t k, std::size_t j) {
             const Tri t{poly[i], poly[k], poly[j]};
             if ((!side(i, k) && mMesh.edgeExists(t[0], t[1])) ||
@@ -1155,11 +1207,12 @@ private:
         return maxMinAngleFill(poly, scoreOf, out);
     }
 
-    /// The smallest angle of the best re-triangulation of interior vertex v's link (with v
-    /// removed) when it beats the smallest angle of v's fan, else -1. The mesh is unchanged.
+    /// The smallest angle of the best re-triangulation of vertex v's link (with v removed) when
+    /// it beats the smallest angle of v's fan, else -1. The mesh is unchanged.
     double removalScore(std::uint32_t v)
     {
-        const std::vector<std::uint32_t> poly = link(v);
+        bool open = false;
+        const std::vector<std::uint32_t> poly = link(v, open);
         if (poly.empty()) return -1.0;
         const std::vector<std::uint32_t> inc = mMesh.incident(v);
         std::vector<Tri> old;
@@ -1170,26 +1223,28 @@ private:
         }
         for (std::uint32_t id : inc) mMesh.remove(id);
         std::vector<Tri> fill;
-        const double q = bestFill(poly, fill);
+        const double q = bestFill(poly, open, fill);
         for (const Tri& t : old) add(t);   // restored under new ids
         return q > oldQ + kAngleEps ? q : -1.0;
     }
 
-    /// Removes interior vertex v and fills its link, if the fill passes every rule; else the
-    /// mesh is left as it was. @a underTarget is updated by the change in the number of
-    /// triangles under @a target.
-    bool remove(std::uint32_t v, double target, std::size_t& underTarget)
+    /// Removes vertex v and fills its link, if the fill passes every rule; else the mesh is left
+    /// as it was. @a underTarget is updated by the change in the number of triangles under
+    /// @a target.
+    bool remove(std::uint32_t v, double target, std::size_t& underTarget, std::size_t& live)
     {
-        const std::vector<std::uint32_t> poly = link(v);
+        bool open = false;
+        const std::vector<std::uint32_t> poly = link(v, open);
         if (poly.empty()) return false;
         const std::vector<std::uint32_t> inc = mMesh.incident(v);
         std::vector<Tri> old;
         for (std::uint32_t id : inc) old.push_back(mMesh.triangles()[id]);
         for (std::uint32_t id : inc) mMesh.remove(id);
         std::vector<Tri> fill;
-        if (bestFill(poly, fill) >= 0.0 && addChecked(fill)) {
+        if (bestFill(poly, open, fill) >= 0.0 && addChecked(fill)) {
             for (const Tri& t : old) underTarget -= quality(t) < target;
             for (const Tri& t : fill) underTarget += quality(t) < target;
+            live = live + fill.size() - old.size();   // k triangles become k - 2 (k - 1: open)
             return true;
         }
         for (const Tri& t : old) add(t);
@@ -1216,9 +1271,8 @@ private:
             std::sort(order.begin(), order.end());   // best fill first
             for (const auto& o : order) {
                 if (o.first > 0.0) break;   // no fill beats the fan
-                if (remove(t[std::size_t(o.second)], target, under)) {
+                if (remove(t[std::size_t(o.second)], target, under, live)) {
                     ++removed;
-                    live -= 2;   // a fan of k triangles becomes a fill of k - 2
                     break;
                 }
             }
@@ -1241,10 +1295,10 @@ private:
 } // namespace
 
 void repairHoles(const Particles& P, const Web& web, const std::vector<std::uint8_t>& border,
-                 MeshBuilder& mesh, const TriangulationSettings& settings,
-                 TriangulationStats& stats)
+                 const std::vector<std::uint8_t>& onFace, MeshBuilder& mesh,
+                 const TriangulationSettings& settings, TriangulationStats& stats)
 {
-    HoleRepair(P, web, border, mesh, settings, stats).run();
+    HoleRepair(P, web, border, onFace, mesh, settings, stats).run();
 }
 
 void repairQuality(const Particles& P, const std::vector<std::uint8_t>& border, MeshBuilder& mesh,

@@ -247,9 +247,12 @@ void consensusPass(const Particles& P, const Web& web, const std::vector<Frame>&
                    TriangulationStats& stats);
 
 /// Step 3 (triangulate_repair.cpp): uncover, close holes and pockets, remove crossings.
+/// @a onFace, per particle (or empty when the volume's faces are unknown): 1 when the
+/// particle lies within its repulsion radius of the volume's faces, where the surface's border
+/// may run; a wide pocket with a vertex off the faces is a notch and is closed.
 void repairHoles(const Particles& P, const Web& web, const std::vector<std::uint8_t>& border,
-                 MeshBuilder& mesh, const TriangulationSettings& settings,
-                 TriangulationStats& stats);
+                 const std::vector<std::uint8_t>& onFace, MeshBuilder& mesh,
+                 const TriangulationSettings& settings, TriangulationStats& stats);
 
 /// Step 4 (triangulate_repair.cpp): flips and vertex removal for the triangle quality.
 void repairQuality(const Particles& P, const std::vector<std::uint8_t>& border, MeshBuilder& mesh,
