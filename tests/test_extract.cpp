@@ -264,6 +264,29 @@ TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
     checkBothMethods("twoSpheres", r, {{0, 0}, {0, 0}});
 }
 
+// Review of issue 4: at scale 2, two spheres under one voxel apart have 2.1-2.4% of their
+// triangles under 30 degrees (both methods). The cause is upstream of the triangulation: the
+// radius near the gap does not grow with the scale (apparently held near minDesiredRadius, 0.5
+// voxel: the curvature probe reaches across the gap). Radius 12, gap 0.6: mean sigma 0.56
+// within 1.5 of the gap at scale 2, 0.61 at scale 1, 2.44 far from it; 23 of the 135 particles
+// by the gap are closer than 1.2 sigma to a neighbor (none at scale 1). Flips cannot mend that
+// packing; the quality repair removes 29 of 291 (radius 8) and 35 of 354 (radius 12, its cap
+// of 10%) particles, more than the 8% checkContract allows, and still leaves 2.1% and 2.4%
+// under 30 degrees. Disabled until the particle system grades the radius there; the CLI
+// repro: a twoSpheres(12, 0.6) level set, --scale 2 --report r.json.
+TEST(ExtractContract, DISABLED_TwoSpheresUnderOneVoxelApartScale2)
+{
+    openvdb::initialize();
+    for (double radius : {8.0, 12.0}) {
+        const Volume volume = makeVolume(samples::twoSpheres(radius, 0.6), "two_spheres");
+        ExtractSettings s;
+        s.particles.scale = 2.0;
+        const ExtractResult r = extractIsosurface(volume, s);
+        checkContract("twoSpheres radius " + std::to_string(radius) + " scale 2", r,
+                      {{0, 0}, {0, 0}});
+    }
+}
+
 TEST(ExtractContract, Genus2)
 {
     const ExtractResult r = extract(samples::genus2(), "genus2");
