@@ -264,16 +264,17 @@ TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
     checkBothMethods("twoSpheres", r, {{0, 0}, {0, 0}});
 }
 
-// Review of issue 4: at scale 2, two spheres under one voxel apart have 2.1-2.4% of their
+// Review of issue 4: at scale 2, two spheres under one voxel apart had 2.1-2.4% of their
 // triangles under 30 degrees (both methods). The cause is upstream of the triangulation: the
 // radius near the gap does not grow with the scale (apparently held near minDesiredRadius, 0.5
 // voxel: the curvature probe reaches across the gap). Radius 12, gap 0.6: mean sigma 0.56
 // within 1.5 of the gap at scale 2, 0.61 at scale 1, 2.44 far from it; 23 of the 135 particles
 // by the gap are closer than 1.2 sigma to a neighbor (none at scale 1). Flips cannot mend that
-// packing; the quality repair removes 29 of 291 (radius 8) and 35 of 354 (radius 12, its cap
-// of 10%) particles, more than the 8% checkContract allows, and still leaves 2.1% and 2.4%
-// under 30 degrees. Disabled until the particle system grades the radius there; the CLI
-// repro: a twoSpheres(12, 0.6) level set, --scale 2 --report r.json.
+// packing; the quality repair (its budget removals now chosen by how many bad triangles they
+// take out) reaches 98.3% and 98.4% >= 30 degrees, but only by removing 28 of 291 (radius 8)
+// and 34 of 354 (radius 12) particles, more than the 8% checkContract allows. Disabled until
+// the particle system grades the radius by the gap; the CLI repro: a twoSpheres(12, 0.6) level
+// set, --scale 2 --report r.json --stats s.json (removed_vertices).
 TEST(ExtractContract, DISABLED_TwoSpheresUnderOneVoxelApartScale2)
 {
     openvdb::initialize();

@@ -49,6 +49,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <tuple>
 #include <unordered_map>
 #include <unordered_set>
 #include <utility>
@@ -872,7 +873,11 @@ private:
 ///      under qualityTargetDeg are worked on, worst first, only while more than
 ///      maxFractionUnderTarget of all triangles are under it; and no more than
 ///      maxRemovedFraction of the particles are ever removed (on a badly packed input the
-///      worst triangles get the removals, the rest keeps its vertices).
+///      worst triangles get the removals, the rest keeps its vertices). Since these removals
+///      are spent on the count, the vertex removed for a triangle is the one whose removal
+///      takes the most triangles out of those under qualityTargetDeg (then the best fill), and
+///      none that takes out none (two spheres under a voxel apart at scale 2, a crowded band
+///      by the gap: 35 removals left 2.4% under 30 degrees this way, 34 now leave 1.6%).
 /// Rounds of flipping and removal alternate until a round changes nothing (at most 8). Every
 /// step is sequential over a list sorted by (angle, vertex ids): the result does not depend on
 /// the thread count.
@@ -1208,9 +1213,11 @@ private:
     }
 
     /// The smallest angle of the best re-triangulation of vertex v's link (with v removed) when
-    /// it beats the smallest angle of v's fan, else -1. The mesh is unchanged.
-    double removalScore(std::uint32_t v)
+    /// it beats the smallest angle of v's fan, else -1; @a gain: how many fewer triangles under
+    /// @a target the fill has than the fan. The mesh is unchanged.
+    double removalScore(std::uint32_t v, double target, int& gain)
     {
+        gain = 0;
         bool open = false;
         const std::vector<std::uint32_t> poly = link(v, open);
         if (poly.empty()) return -1.0;
@@ -1225,6 +1232,8 @@ private:
         std::vector<Tri> fill;
         const double q = bestFill(poly, open, fill);
         for (const Tri& t : old) add(t);   // restored under new ids
+        for (const Tri& t : old) gain += quality(t) < target;
+        for (const Tri& t : fill) gain -= quality(t) < target;
         return q > oldQ + kAngleEps ? q : -1.0;
     }
 
@@ -1266,12 +1275,18 @@ private:
             const std::int64_t found = find(bad);
             if (found < 0) continue;
             const Tri t = mMesh.triangles()[std::size_t(found)];
-            std::array<std::pair<double, int>, 3> order;
-            for (int i = 0; i < 3; ++i) order[std::size_t(i)] = {-removalScore(t[i]), i};
-            std::sort(order.begin(), order.end());   // best fill first
-            for (const auto& o : order) {
-                if (o.first > 0.0) break;   // no fill beats the fan
-                if (remove(t[std::size_t(o.second)], target, under, live)) {
+            // Best fill first; in the budget pass the largest gain first (see c. above).
+            std::array<std::tuple<int, double, int>, 3> order;
+            for (int i = 0; i < 3; ++i) {
+                int gain = 0;
+                const double q = removalScore(t[i], target, gain);
+                order[std::size_t(i)] = {budget ? -gain : 0, -q, i};
+            }
+            std::sort(order.begin(), order.end());
+            for (const auto& [negGain, negQ, i] : order) {
+                if (negQ > 0.0) continue;               // no fill beats the fan
+                if (budget && negGain >= 0) continue;   // takes no triangle out of the count
+                if (remove(t[std::size_t(i)], target, under, live)) {
                     ++removed;
                     break;
                 }
