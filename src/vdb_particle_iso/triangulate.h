@@ -36,10 +36,11 @@
 // The output is identical (byte for byte) for any number of threads.
 //
 // Method (details in triangulate.cpp), TriangulationSettings::method: the paper's front (the
-// default: an edge list advanced pivot by pivot, per block of particles in TBB tasks, the seams
-// stitched in a fixed order) or the paper's per-pivot ring and star built for every particle at
-// once, a triangle accepted when the stars of its vertices agree; then, for both, a
-// deterministic local repair closes what is left open and mends the triangle quality.
+// default: an edge list advanced pivot by pivot, per VDB leaf of a point grid of the particles
+// in TBB tasks, the seams stitched in a fixed order) or the paper's per-pivot ring and star
+// built for every particle at once, a triangle accepted when the stars of its vertices agree;
+// then, for both, a deterministic local repair closes what is left open and mends the triangle
+// quality.
 //
 // Throws vpi::Error (Input) when the arrays of @a particles disagree in length, a normal is not
 // finite or zero, or the web names a particle id out of range; vpi::Error (Settings) for a
@@ -70,9 +71,10 @@ struct TriangulationSettings
     /// Which primary pass proposes the triangles (see TriangulationMethod); the paper's front
     /// by default.
     TriangulationMethod method = TriangulationMethod::Front;
-    /// Front method: edge of the cubic blocks of particles that advance their fronts in one
-    /// task, in units of the median repulsion radius (16: a VDB leaf of 8^3 bins of 2 sigma).
-    /// Must be > 0.
+    /// Front method: a block of particles that advance their fronts in one task is one VDB
+    /// leaf (8^3 bins) of a PointDataGrid of the particles (vpi::Bins) whose bins are
+    /// frontBlockSize / 8 median repulsion radii, so a leaf spans frontBlockSize median radii
+    /// (16: bins of 2 sigma). Must be > 0.
     double frontBlockSize = 16.0;
     /// false: the primary pass alone, without the hole and quality repairs (steps 3-4): for
     /// tests and comparisons only, the guarantees below do not hold then.
@@ -114,7 +116,7 @@ struct TriangulationStats
     TriangulationMethod method = TriangulationMethod::Front;   ///< the primary pass that ran
     std::size_t starTriangles = 0;       ///< triangles proposed by all stars (with repeats);
                                          ///< front method: by all blocks' fronts
-    std::size_t frontBlocks = 0;         ///< front method: blocks (tasks)
+    std::size_t frontBlocks = 0;         ///< front method: blocks (point-grid leaves, tasks)
     std::size_t frontSeeds = 0;          ///< front method: edge lists begun
     std::size_t frontTriangles = 0;      ///< front method: accepted, inside one block
     std::size_t frontSeamTriangles = 0;  ///< front method: accepted, across blocks (stitch)

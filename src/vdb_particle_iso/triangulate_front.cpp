@@ -1,7 +1,8 @@
 // triangulate_front.cpp — steps 1-2 of the front method (TriangulationMethod::Front).
 //
 // Front (class FrontBlock, function frontPass): the paper's own algorithm, per block of
-// particles (cubes of frontBlockSize median radii, one TBB task each, in a fixed order): from a
+// particles (one VDB leaf of a PointDataGrid of the particles, vpi::Bins, spanning
+// frontBlockSize median radii; one TBB task each, in the grid's leaf order): from a
 // seed particle and its nearest neighbor, pivots advance an edge list, each one sorting its
 // neighbors by angle into a ring between the edges to and from it, dropping ring vertices by
 // the paper's rule and triangulating the ring as a star whose outer edges replace the pivot's
@@ -9,6 +10,7 @@
 // new one begun from an unused particle. The seams between blocks are stitched in a fixed order
 // (see frontPass).
 #include "vdb_particle_iso/detail/triangulate_internal.h"
+#include "vdb_particle_iso/neighbor_web.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -54,10 +56,12 @@ namespace {
 /// spikes u->v->u (both sides of an edge triangulated) are cancelled. Particles are "used" once
 /// in a ring and "done" once on no loop. The next pivot is the successor b (counter-clockwise
 /// along the list). Edges between two onBoundary particles are the boundary kind: a node
-/// between two of them is never a pivot, so they stay in the list until the rest of it is
-/// gone. A loop on which every node failed since the last change is freed (its edges are left
-/// to the hole repair), and a new list is begun from the next unused owned particle in id
-/// order.
+/// between two of them is a pivot only to close its notch (p, a, b) alone (its free sector
+/// under pi, empty, no angle under 30 degrees: a particle within the border tolerance of the
+/// face but one row in), so they stay in the list until the rest of it is gone. A loop on
+/// which every node failed since the last change is freed (its edges are left to the hole
+/// repair), and a new list is begun from the next unused owned particle, walking
+/// the block's points in the point grid's order (frontPass).
 class FrontBlock
 {
 public:
@@ -92,6 +96,7 @@ public:
         for (std::uint32_t g : owned) {
             const std::uint32_t k = local(g);
             mOwned[k] = 1;
+            mSeedOrder.push_back(k);
             for (std::uint32_t q : web[g]) mWeb[k].push_back(local(q));
         }
         mMesh = std::make_unique<MeshBuilder>(mLP, mFrames);
@@ -103,8 +108,8 @@ public:
     {
         const auto m = std::uint32_t(mGlobal.size());
         mBudget = 64 * std::size_t(m) + 1024;
-        for (std::uint32_t s = 0; s < m; ++s) {
-            if (!mOwned[s] || mUsed[s] || mBorder[s]) continue;
+        for (std::uint32_t s : mSeedOrder) {   // the leaf's points, in the point grid's order
+            if (mUsed[s] || mBorder[s]) continue;
             std::uint32_t t = s;
             for (std::uint32_t q : mWeb[s])
                 if (!mUsed[q]) { t = q; break; }   // nearest unused neighbor
@@ -277,8 +282,13 @@ private:
         const int A = mNodes[n].prev, B = mNodes[n].next;
         const std::uint32_t a = mNodes[A].v, b = mNodes[B].v;
         if (!mOwned[p]) return false;
-        if (mBorder[p] && mBorder[a] && mBorder[b]) return false;   // boundary edges: last
+        // Boundary edges: last. Only a notch between them is closed: p's free sector under
+        // pi (p lies inward of the chord a-b: a particle flagged within the border tolerance
+        // of the face but one row in) and nothing in it; then (p, a, b) alone, if no sliver.
+        const bool notch = mBorder[p] && mBorder[a] && mBorder[b];
+        if (notch && !(quality(p, a, b) >= kPi / 6.0)) return false;
         const auto [ta, W] = wedge(n);
+        if (notch && !(W < kPi)) return false;
         std::vector<std::pair<double, std::uint32_t>> cands;
         for (std::uint32_t q : mWeb[p]) {   // nearest first: ties in angle keep the nearer
             if (q == a || q == b || q == p) continue;
@@ -287,6 +297,7 @@ private:
             if (mUsed[q] && facing(q, p) < 0) continue;   // done, or its front faces away
             cands.emplace_back(phi, q);
         }
+        if (notch && !cands.empty()) return false;
         std::stable_sort(cands.begin(), cands.end(),
                          [](const auto& x, const auto& y) { return x.first < y.first; });
         std::vector<std::uint32_t> ring{a};
@@ -464,6 +475,7 @@ private:
     Particles mLP;                         // the local particles
     std::vector<Frame> mFrames;
     std::vector<std::uint8_t> mBorder, mOwned, mUsed;
+    std::vector<std::uint32_t> mSeedOrder;   // owned particles (local ids) in the leaf's order
     Web mWeb;                              // owned particles only, local ids
     std::unique_ptr<MeshBuilder> mMesh;
     std::vector<Node> mNodes;
@@ -476,8 +488,10 @@ private:
 
 } // namespace
 
-/// Step 1-2 of the front method: blocks of frontBlockSize median radii (the spirit of a VDB
-/// leaf of the particle bins), one TBB task each, then the seams stitched in a fixed order.
+/// Step 1-2 of the front method: one block per VDB leaf of a PointDataGrid of the particles
+/// (vpi::Bins, the particle system's bin lattice; a leaf is 8^3 bins of frontBlockSize / 8
+/// median radii, so it spans frontBlockSize median radii), one TBB task each, the seeds taken
+/// by walking the leaf's points; then the seams stitched in a fixed order.
 /// Triangles whose three vertices belong to the block that made them are taken first (blocks
 /// own disjoint particles, so they cannot conflict); the seam triangles (vertices in several
 /// blocks, proposed by each block touching them) follow, those proposed by more than one block
@@ -491,23 +505,17 @@ void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& fra
     if (n == 0) return;
     std::vector<double> r = P.radius;
     std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(n / 2), r.end());
-    const double edge = settings.frontBlockSize * r[n / 2];
-    using Key = std::array<std::int64_t, 3>;
-    std::vector<std::pair<Key, std::uint32_t>> keyed(n);
-    for (std::uint32_t i = 0; i < n; ++i) {
-        Key k;
-        for (int a = 0; a < 3; ++a) k[std::size_t(a)] = std::int64_t(std::floor(P.positions[i][a] / edge));
-        keyed[i] = {k, i};
-    }
-    std::sort(keyed.begin(), keyed.end());
+    Bins bins;
+    bins.build(P.positions, settings.frontBlockSize * r[n / 2] / 8.0);
     std::vector<std::vector<std::uint32_t>> blocks;
     std::vector<std::uint32_t> blockOf(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        if (i == 0 || keyed[i].first != keyed[i - 1].first) blocks.emplace_back();
-        blocks.back().push_back(keyed[i].second);
-        blockOf[keyed[i].second] = std::uint32_t(blocks.size() - 1);
+    for (std::size_t leaf = 0; leaf < bins.leafCount(); ++leaf) {
+        std::size_t count = 0;
+        const std::uint32_t* ids = bins.leafIds(leaf, count);
+        if (count == 0) continue;
+        blocks.emplace_back(ids, ids + count);
+        for (std::uint32_t i : blocks.back()) blockOf[i] = std::uint32_t(blocks.size() - 1);
     }
-    for (auto& b : blocks) std::sort(b.begin(), b.end());
     std::vector<std::vector<Tri>> blockTris(blocks.size());
     std::vector<std::size_t> blockSeeds(blocks.size(), 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks.size(), 1),
