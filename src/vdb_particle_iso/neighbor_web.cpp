@@ -229,6 +229,38 @@ void Bins::renumber(const std::vector<std::uint32_t>& oldToNew,
     m.positions.swap(pos);
 }
 
+void Bins::adoptBinOrder(std::vector<std::uint32_t>& newToOld)
+{
+    Impl& m = *mImpl;
+    constexpr std::uint32_t none = ~0u;
+    using Range = tbb::blocked_range<std::size_t>;
+    const std::size_t n = m.positions.size();
+    // build() has no tombstones and no children yet: ids is the bins' order of the binned ones.
+    newToOld.assign(m.ids.begin(), m.ids.end());
+    if (newToOld.size() < n)
+        for (std::size_t i = 0; i < n; ++i)
+            if (m.leafOf[i] == none) newToOld.push_back(std::uint32_t(i));
+    const std::size_t idIndex = m.descriptor->find("id");
+    tbb::parallel_for(Range(0, m.leaves.size()), [&](const Range& r) {
+        for (std::size_t l = r.begin(); l != r.end(); ++l) {
+            openvdb::points::AttributeWriteHandle<std::int32_t, openvdb::points::NullCodec>
+                id(m.leaves[l]->attributeArray(idIndex));
+            const std::size_t first = m.leafStart[l], count = m.leafStart[l + 1] - first;
+            for (std::size_t k = 0; k < count; ++k) {
+                m.ids[first + k] = std::uint32_t(first + k);
+                id.set(openvdb::Index(k), std::int32_t(first + k));
+            }
+        }
+    });
+    m.taskIds = m.ids;
+    std::vector<Vec3d>& pos = m.positionsScratch;
+    pos.resize(n);
+    tbb::parallel_for(Range(0, n), [&](const Range& r) {
+        for (std::size_t k = r.begin(); k != r.end(); ++k) pos[k] = m.positions[newToOld[k]];
+    });
+    m.positions.swap(pos);
+}
+
 std::size_t Bins::churn() const { return mImpl->churn; }
 
 double Bins::binSize() const { return mImpl->binSize; }

@@ -79,6 +79,12 @@ public:
     /// next build() (they are in their parents' lists already).
     void renumber(const std::vector<std::uint32_t>& oldToNew,
                   const std::vector<std::pair<std::uint32_t, std::uint32_t>>& children);
+    /// Right after build(): renumber the particles in the bins' own order — leaf by leaf (tree
+    /// order), voxel by voxel, increasing old index within a voxel — then the particles left out
+    /// of the bins (non-finite positions) in increasing old index. Fills @a newToOld (new index
+    /// -> old index) and moves the bins to the new numbers (ids, "id", positions()): a leaf's
+    /// particles get consecutive numbers, so their state and their neighbours' is near in memory.
+    void adoptBinOrder(std::vector<std::uint32_t>& newToOld);
     /// Particles renumbered in or out since the last build (for the rebuild policy).
     std::size_t churn() const;
     /// Memory of the point grid, for the statistics.

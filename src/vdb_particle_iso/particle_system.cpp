@@ -31,8 +31,10 @@ double since(Clock::time_point t0)
     return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// The simulation state, struct of arrays indexed by the particle's current slot. Slots are
-/// kept in increasing order of the stable id (children get new ids, appended in parent order).
+/// The simulation state, struct of arrays indexed by the particle's current slot. Slots follow
+/// the bins' spatial order (System::adoptBinOrder after every bin rebuild); between rebuilds
+/// births and deaths keep the survivors' order and append the children in their parents' order.
+/// The stable id (children get new ids) is what the hashed draws use.
 struct State
 {
     std::vector<Vec3d> pos, grad, normal, force, curvaturePos;
@@ -77,6 +79,21 @@ struct State
             tasks.run([&v, &keep, first] {
                 for (std::size_t j = first; j < keep.size(); ++j) v[j] = v[keep[j]];
                 v.resize(keep.size());
+            });
+        });
+        tasks.wait();
+    }
+
+    /// Particle @a newToOld[k] to slot k, for every per-particle array (not the webs); @a spare
+    /// is scratch (its arrays are swapped in). One task per array.
+    void permute(const std::vector<std::uint32_t>& newToOld, State& spare)
+    {
+        tbb::task_group tasks;
+        arrays(*this, spare, [&](auto& v, auto& tmp) {
+            tasks.run([&v, &tmp, &newToOld] {
+                tmp.resize(newToOld.size());
+                for (std::size_t k = 0; k < newToOld.size(); ++k) tmp[k] = v[newToOld[k]];
+                v.swap(tmp);
             });
         });
         tasks.wait();
@@ -142,6 +159,7 @@ private:
     void population(std::uint64_t iteration);
     std::size_t applyFates(std::uint64_t iteration);   // st.fate applied; births + deaths
     void updateBins(bool force);
+    void adoptBinOrder();   // after every Bins::build: slots in the bins' order
     void webAndForces(bool forcesToo);
     void motion();
 
@@ -173,10 +191,12 @@ private:
     std::vector<double> mSigmaScratch;              // updateBins: the median radius
     std::vector<std::uint8_t> mCandidate;           // population: death candidates
     std::vector<double> mDraw;                      // population: their draws
-    std::vector<std::uint32_t> mRemap;              // applyFates: old slot -> new slot
+    std::vector<std::uint32_t> mRemap;              // applyFates, adoptBinOrder: old -> new slot
     std::vector<std::uint32_t> mKeep;               // applyFates: old slots of the survivors
     std::vector<std::uint32_t> mParentOf;           // applyFates: old slot of each child's parent
     std::vector<std::pair<std::uint32_t, std::uint32_t>> mChildren;   // (old parent, new child)
+    std::vector<std::uint32_t> mNewToOld;           // adoptBinOrder: new slot -> old slot
+    State mSpare;                                   // adoptBinOrder: the arrays' scratch
     mutable tbb::enumerable_thread_specific<WebScratch> mScratch;   // per-thread web scratch
     // Per-thread samplers, kept between tasks (their cache changes no result, field.h): a task
     // does not pay for new accessors and a cold cache.
@@ -297,11 +317,43 @@ void System::updateBins(bool force)
         mBins.churn() * 5 > n) {
         // 25% headroom so that slowly growing radii do not force a rebuild every iteration.
         mBins.build(st.pos, 1.25 * wanted);
+        adoptBinOrder();
         cutPieces();
         mDrift = 0.0;
         ++mStats.binRebuilds;
     }
     mStats.secondsBins += since(t0);
+}
+
+void System::adoptBinOrder()
+{
+    // Slots renumbered in the bins' order: a task's particles are consecutive slots and their
+    // neighbours are near them, so the web update, the forces and the motion read nearby memory
+    // instead of slots scattered by birth order. Every per-particle value moves with its
+    // particle (the stable id too), the lists keep their order with the new numbers.
+    State& st = mState;
+    std::vector<std::uint32_t>& newToOld = mNewToOld;
+    mBins.adoptBinOrder(newToOld);
+    const std::size_t n = newToOld.size();
+    bool identity = true;
+    for (std::size_t k = 0; k < n && identity; ++k) identity = newToOld[k] == k;
+    if (identity) return;
+    std::vector<std::uint32_t>& oldToNew = mRemap;
+    oldToNew.resize(n);
+    for (std::size_t k = 0; k < n; ++k) oldToNew[newToOld[k]] = std::uint32_t(k);
+    st.permute(newToOld, mSpare);
+    NeighborWeb& web = st.nextWeb;   // spare: its lists are written before they are read
+    web.resizeUninitialized(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t k = r.begin(); k != r.end(); ++k) {
+            const std::uint32_t* src = st.web.list(newToOld[k]);
+            std::uint32_t* dst = web.list(k);
+            const int c = st.web.count[newToOld[k]];
+            for (int a = 0; a < c; ++a) dst[a] = oldToNew[src[a]];
+            web.count[k] = std::uint8_t(c);
+        }
+    });
+    std::swap(st.web, st.nextWeb);
 }
 
 void System::webAndForces(bool forcesToo)
@@ -461,8 +513,7 @@ std::size_t System::applyFates(std::uint64_t iteration)
     }
     if (deaths == 0 && births == 0) return 0;
 
-    // Survivors keep their order (slot = id order), children are appended in their parents'
-    // order with new ids. The survivors move down in place, the arrays in parallel
+    // Survivors keep their order, children are appended in their parents' order with new ids. The survivors move down in place, the arrays in parallel
     // (State::compact).
     Field::Sampler& sampler = mSamplers.local();   // its cache changes no result (field.h)
     std::vector<std::uint32_t>& remap = mRemap;
@@ -693,8 +744,9 @@ Particles System::output()
     const std::size_t n = st.size();
     Particles out;
     if (n == 0) return out;
-    // The final web, from the final positions.
-    updateBins(false);
+    // The final web, from the final positions; the bins rebuilt there, so the particles come out
+    // in the bins' spatial order (leaf by leaf, bin by bin).
+    updateBins(true);
     webAndForces(false);
     out.positions = st.pos;
     out.normals = st.normal;
