@@ -350,9 +350,23 @@ void addFromBins(std::uint32_t i, const WebInput& in, const Bins& bins, WebScrat
 int select(std::uint32_t i, const WebInput& in, WebScratch& s, std::uint32_t* out)
 {
     auto& c = s.candidates;
-    std::sort(c.begin(), c.end(), [](const WebScratch::Candidate& a, const WebScratch::Candidate& b) {
+    const auto less = [](const WebScratch::Candidate& a, const WebScratch::Candidate& b) {
         return a.d2 < b.d2 || (a.d2 == b.d2 && a.id < b.id);
-    });
+    };
+    // updateNeighbors puts the old neighbors first, in their old order (by last iteration's
+    // distances, so nearly sorted), the newcomers (mostly at the far end) after them: an
+    // insertion sort does little more than one pass. The order is total (equal keys are the
+    // same id at the same distance, merged below), so any sort gives the same result.
+    if (c.size() > 64) {
+        std::sort(c.begin(), c.end(), less);
+    } else {
+        for (std::size_t k = 1; k < c.size(); ++k) {
+            const WebScratch::Candidate x = c[k];
+            std::size_t m = k;
+            for (; m > 0 && less(x, c[m - 1]); --m) c[m] = c[m - 1];
+            c[m] = x;
+        }
+    }
     int n = 0;
     for (std::size_t k = 0; k < c.size() && n < kMaxNeighbors;) {
         const std::uint32_t j = c[k].id;
@@ -386,23 +400,28 @@ int updateNeighbors(std::uint32_t i, const WebInput& in, const NeighborWeb& old,
     }
     // Each id is tested once and enters the candidates at most once (the duplicates the sort
     // used to merge had the same distance, computed the same way, so the result is unchanged).
-    // candidate = -1: seen as a newcomer out of range or on another sheet.
+    // candidate = -1: an old neighbor on another sheet, or a newcomer out of range or on
+    // another sheet.
     const std::uint32_t* mine = old.list(i);
     const int n = old.count[i];
-    // The neighbors' lists are scattered over memory (particles are numbered by age, not by
-    // place): ask for all of them before the first is read. A prefetch changes no result.
+    // The neighbors' lists may lie anywhere in memory (children are numbered after the rest
+    // until the next bin rebuild): ask for all of them before the first is read. A prefetch
+    // changes no result.
     for (int a = 0; a < n; ++a) prefetch(old.list(mine[a]));
+    // The old neighbors first, in their order (select() relies on it for speed only): every one
+    // on i's sheet is a candidate, marked old.
     for (int a = 0; a < n; ++a) {
         const std::uint32_t j = mine[a];
         WebScratch::Seen& e = s.seen[j];
-        if (e.stamp == s.stamp && e.candidate >= 0) {
-            s.candidates[std::size_t(e.candidate)].old = true;
-        } else if (j != i && sameSheet(in, i, j)) {
+        if (j != i && sameSheet(in, i, j)) {
             e = {s.stamp, std::int32_t(s.candidates.size())};
             s.candidates.push_back({(in.positions[i] - in.positions[j]).lengthSqr(), j, true});
         } else {
             e = {s.stamp, -1};
         }
+    }
+    for (int a = 0; a < n; ++a) {
+        const std::uint32_t j = mine[a];
         // Particles that came into range: the neighbors' neighbors.
         const std::uint32_t* theirs = old.list(j);
         for (int b = 0, m = old.count[j]; b < m; ++b) {
