@@ -5,6 +5,8 @@
 // installed).
 //
 //   bench_particles --benchmark_counters_tabular=true
+// BM_Model_Fixed150 stops after 150 iterations: nearly the same work (particle-steps) however
+// the particles are numbered, so it compares the speed of two versions better than BM_Model200.
 #include "vdb_particle_iso/particle_system.h"
 #include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/seeding.h"
@@ -30,13 +32,13 @@ Input prepare(openvdb::FloatGrid::Ptr grid)
     return in;
 }
 
-void runOn(benchmark::State& state, const Input& in)
+void runOn(benchmark::State& state, const Input& in, const vpi::ParticleSettings& settings = {})
 {
     vpi::ParticleStats stats;
     std::uint64_t steps = 0;
     double seconds = 0.0;
     for (auto _ : state) {
-        vpi::Particles p = vpi::runParticleSystem(*in.field, in.seeds, {}, &stats);
+        vpi::Particles p = vpi::runParticleSystem(*in.field, in.seeds, settings, &stats);
         benchmark::DoNotOptimize(p.positions.data());
         steps += stats.particleSteps;
         seconds += stats.secondsTotal;
@@ -68,14 +70,30 @@ void BM_Torus(benchmark::State& state)
 }
 BENCHMARK(BM_Torus)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
-void BM_Model200(benchmark::State& state)
+const Input& model200(benchmark::State& state)
 {
     static const Input in = prepare(vpi::samples::modelAvailable() ? vpi::samples::model(200.0)
                                                                    : vpi::samples::sphere(100.0));
     state.SetLabel(vpi::samples::modelAvailable() ? "bunny, 200 voxels" : "sphere, 200 voxels");
-    runOn(state, in);
+    return in;
+}
+
+void BM_Model200(benchmark::State& state)
+{
+    runOn(state, model200(state));
 }
 BENCHMARK(BM_Model200)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+// The same level set for a fixed 150 iterations: the time to equilibrium swings by up to 40% with
+// nothing but the particles' numbering (the last ~150 iterations wait for a few jittering
+// particles), so the per-step rate of a fixed amount of work is the steadier measure of speed.
+void BM_Model_Fixed150(benchmark::State& state)
+{
+    vpi::ParticleSettings settings;
+    settings.maxIterations = 150;
+    runOn(state, model200(state), settings);
+}
+BENCHMARK(BM_Model_Fixed150)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 } // namespace
 
