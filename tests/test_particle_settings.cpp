@@ -66,6 +66,9 @@ TEST(ParticleSettings, RefusesOtherNonsense)
     s.delta = 1.5;
     EXPECT_NE(refusal(s).find("delta"), std::string::npos);
     s = {};
+    s.maxRadiusRatio = 0.9;
+    EXPECT_NE(refusal(s).find("maxRadiusRatio"), std::string::npos);
+    s = {};
     s.threads = -2;
     EXPECT_NE(refusal(s).find("--threads"), std::string::npos);
     s = {};

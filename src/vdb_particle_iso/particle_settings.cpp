@@ -47,6 +47,7 @@ void ParticleSettings::validate() const
     positive("delta", delta);
     nonNegative("nu", nu);
     if (delta >= 1.0) refuse("delta", delta, "must be below 1");
+    if (!(maxRadiusRatio >= 1.0)) refuse("maxRadiusRatio", maxRadiusRatio, "must be at least 1");
     nonNegative("phiStart", phiStart);
     nonNegative("phiIncrement", phiIncrement);
     if (phiStart + phiIncrement <= 0.0)

@@ -57,6 +57,17 @@ struct ParticleSettings
     /// particles by 600 iterations, the 200-voxel one 16k -> 101k); with 0.5 the population stays
     /// flat (7.8k) and churn falls below 1% per iteration.
     double gamma = 0.5;
+    /// Largest repulsion radius, as a multiple of the particle's desired radius: sigma <=
+    /// maxRadiusRatio * sigma-hat. In W&H a particle whose radius outgrows its desired radius
+    /// splits; ours split only near equilibrium and not at all once the population has settled
+    /// (populationSettle), and without this cap a few particles grew to 8x their desired radius
+    /// on the 200-voxel bunny: each sat alone in a hole ~45 voxels across that it kept open
+    /// (its neighbours' energy with it balanced) and wandered ~4 voxels per iteration, holding
+    /// the RMS displacement above positionTolerance for ~130 iterations after everything else
+    /// had settled (231 iterations in all; with the cap 141) and leaving the worst triangles
+    /// (min angle 24.9 deg; with the cap 32.2). 1.5: just above the death band's upper end,
+    /// 1 / delta = 1.43, so a particle the size its neighbours expect is never held back.
+    double maxRadiusRatio = 1.5;
     /// Fission energy test (W&H): a particle with sigma > sigma-hat splits only when its energy
     /// exceeds nu * E-hat. Our value: half the desired energy.
     double nu = 0.5;

@@ -413,10 +413,11 @@ void System::motion()
     }
     // Every particle reads and writes only its own state here: forces were all computed before.
     forEachLeaf([&](std::uint32_t i, Field::Sampler& sampler, WebScratch&) {
-        // Adjust the repulsion radius (W&H eq. 10, in voxel units).
+        // Adjust the repulsion radius (W&H eq. 10, in voxel units), at most maxRadiusRatio times
+        // the desired radius (the fission W&H would do stands in for it; particle_settings.h).
         const double s0 = st.sigma[i];
-        const double s1 = vox * adaptRadius(s0 / vox, st.energy[i], st.dEnergy[i] * vox, mS,
-                                            mSigmaCap / vox);
+        const double cap = std::min(mSigmaCap, mS.maxRadiusRatio * st.sigmaHat[i]);
+        const double s1 = vox * adaptRadius(s0 / vox, st.energy[i], st.dEnergy[i] * vox, mS, cap / vox);
         st.sigma[i] = s1;
         st.dSigma[i] = std::abs(s1 - s0) / s0;
 

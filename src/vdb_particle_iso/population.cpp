@@ -13,7 +13,8 @@ double adaptRadius(double sigma, double energy, double dEdSigma, const ParticleS
     const double eHat = s.desiredEnergy * s.alpha;
     const double rate = -s.rho * (energy - eHat) / (dEdSigma + s.beta);   // W&H eq. 10
     const double next = sigma + s.radiusStep * rate;
-    return std::clamp(next, 0.05 * s.minDesiredRadius, sigmaMax);
+    const double lowest = 0.05 * s.minDesiredRadius;
+    return std::clamp(next, lowest, std::max(lowest, sigmaMax));
 }
 
 double relaxDesiredRadius(double sigmaHat, double target, double minimum, double dt)
