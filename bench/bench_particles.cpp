@@ -5,7 +5,7 @@
 // installed).
 //
 //   bench_particles --benchmark_counters_tabular=true
-// BM_Model_Fixed150 stops after 150 iterations: nearly the same work (particle-steps) however
+// BM_Model_Fixed100 stops after 100 iterations: nearly the same work (particle-steps) however
 // the particles are numbered, so it compares the speed of two versions better than BM_Model200.
 #include "vdb_particle_iso/particle_system.h"
 #include "vdb_particle_iso/samples.h"
@@ -84,16 +84,16 @@ void BM_Model200(benchmark::State& state)
 }
 BENCHMARK(BM_Model200)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
-// The same level set for a fixed 150 iterations: the time to equilibrium swings by up to 40% with
-// nothing but the particles' numbering (the last ~150 iterations wait for a few jittering
-// particles), so the per-step rate of a fixed amount of work is the steadier measure of speed.
-void BM_Model_Fixed150(benchmark::State& state)
+// The same level set for a fixed 100 iterations (it reaches equilibrium at ~140): the time to
+// equilibrium moves with anything that changes the particles (their numbering, a tie-break), so
+// the per-step rate of a fixed amount of work is the steadier measure for comparing versions.
+void BM_Model_Fixed100(benchmark::State& state)
 {
     vpi::ParticleSettings settings;
-    settings.maxIterations = 150;
+    settings.maxIterations = 100;
     runOn(state, model200(state), settings);
 }
-BENCHMARK(BM_Model_Fixed150)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_Model_Fixed100)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 } // namespace
 
