@@ -7,6 +7,7 @@
 
 #include <openvdb/math/Vec3.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -27,6 +28,19 @@ inline double smallestAngle(const openvdb::math::Vec3d& a, const openvdb::math::
         if (angle < m) m = angle;
     }
     return m;
+}
+
+/// True when the smallest angle of triangle (a, b, c) has a sine of at least sqrt(@a sin2):
+/// that sine is twice the area, |@a cross| with cross = (b - a) x (c - a), over the product of
+/// the two longest sides. A cheap pre-check before smallestAngle's three atan2; false for a
+/// degenerate triangle.
+inline bool smallestAngleSineAtLeast(const openvdb::math::Vec3d& a, const openvdb::math::Vec3d& b,
+                                     const openvdb::math::Vec3d& c,
+                                     const openvdb::math::Vec3d& cross, double sin2)
+{
+    const double la = (b - c).lengthSqr(), lb = (c - a).lengthSqr(), lc = (a - b).lengthSqr();
+    const double longest2 = std::max({la * lb, lb * lc, lc * la});   // the two longest sides
+    return longest2 > 0.0 && cross.lengthSqr() >= sin2 * longest2;
 }
 
 struct TriangleMesh

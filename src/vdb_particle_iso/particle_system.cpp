@@ -514,8 +514,8 @@ std::size_t System::applyFates(std::uint64_t iteration)
     }
     if (deaths == 0 && births == 0) return 0;
 
-    // Survivors keep their order, children are appended in their parents' order with new ids. The survivors move down in place, the arrays in parallel
-    // (State::compact).
+    // Survivors keep their order, children are appended in their parents' order with new ids.
+    // The survivors move down in place, the arrays in parallel (State::compact).
     Field::Sampler& sampler = mSamplers.local();   // its cache changes no result (field.h)
     std::vector<std::uint32_t>& remap = mRemap;
     std::vector<std::uint32_t>& keep = mKeep;

@@ -149,9 +149,7 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
                     continue;   // unchanged since the last accepted state
                 const Vec3d n = triangleNormal(mesh, t);
                 const Vec3d &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
-                const double la = (b - c).lengthSqr(), lb = (c - a).lengthSqr(), lc = (a - b).lengthSqr();
-                const double longest2 = std::max({la * lb, lb * lc, lc * la});   // two longest sides
-                const bool clear = longest2 > 0.0 && n.lengthSqr() >= floorSin2[f] * longest2;
+                const bool clear = smallestAngleSineAtLeast(a, b, c, n, floorSin2[f]);
                 const bool worse = (!clear && smallestAngle(a, b, c) < floorAngle[f] - 1e-12) ||
                                    !(n.dot(normal0[f]) > 0.0);
                 if (!worse) continue;

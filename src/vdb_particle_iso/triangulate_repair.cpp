@@ -40,6 +40,7 @@
 //      in the vertex array, unreferenced (TriangulationStats::removedVertices).
 //
 #include "vdb_particle_iso/detail/triangulate_internal.h"
+#include "vdb_particle_iso/mesh.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -932,9 +933,7 @@ private:
             if (mMesh.alive(id)) {
                 const Tri& t = tris[id];
                 const Vec3d &a = mP.positions[t[0]], &b = mP.positions[t[1]], &c = mP.positions[t[2]];
-                const double la = (b - c).lengthSqr(), lb = (c - a).lengthSqr(), lc = (a - b).lengthSqr();
-                const double longest2 = std::max({la * lb, lb * lc, lc * la});   // two longest sides
-                if ((b - a).cross(c - a).lengthSqr() >= s2 * longest2 && longest2 > 0.0) continue;
+                if (smallestAngleSineAtLeast(a, b, c, (b - a).cross(c - a), s2)) continue;
                 const double q = quality(t);
                 if (q < below) bad.emplace_back(q, tris[id]);
             }
