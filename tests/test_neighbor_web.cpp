@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <algorithm>
 #include <random>
 #include <vector>
@@ -45,6 +47,29 @@ TEST(NeighborWeb, BinsHoldEveryParticleOnce)
     EXPECT_FALSE(bins.stale(s.pos));
     s.pos[3][0] += 1.3;
     EXPECT_TRUE(bins.stale(s.pos));
+}
+
+TEST(NeighborWeb, BinsCanNumberTheParticlesInTheirOwnOrder)
+{
+    Sheets s;
+    s.pos[5] = openvdb::math::Vec3d(std::numeric_limits<double>::quiet_NaN());   // left out of the bins
+    vpi::Bins bins;
+    std::vector<std::uint32_t> newToOld;
+    bins.build(s.pos, 1.2, &newToOld);
+    ASSERT_EQ(newToOld.size(), s.pos.size());
+    EXPECT_EQ(newToOld.back(), 5u);   // the unbinned one last
+    std::vector<int> seen(s.pos.size(), 0);
+    for (std::uint32_t old : newToOld) ++seen[old];
+    for (int c : seen) EXPECT_EQ(c, 1);
+    // The leaves list the new numbers 0, 1, 2, ... in order; positions() follows them.
+    std::uint32_t next = 0;
+    for (std::size_t l = 0; l < bins.leafCount(); ++l) {
+        std::size_t n;
+        const std::uint32_t* ids = bins.leafIds(l, n);
+        for (std::size_t k = 0; k < n; ++k) EXPECT_EQ(ids[k], next++);
+    }
+    EXPECT_EQ(next, s.pos.size() - 1);
+    for (std::size_t k = 0; k + 1 < s.pos.size(); ++k) EXPECT_EQ(bins.positions()[k], s.pos[newToOld[k]]);
 }
 
 TEST(NeighborWeb, SearchKeepsSheetsApartAndSortsByDistance)

@@ -59,7 +59,8 @@ Bins::~Bins() = default;
 Bins::Bins(Bins&&) noexcept = default;
 Bins& Bins::operator=(Bins&&) noexcept = default;
 
-void Bins::build(const std::vector<Vec3d>& positions, double binSize)
+void Bins::build(const std::vector<Vec3d>& positions, double binSize,
+                 std::vector<std::uint32_t>* binOrder)
 {
     // The PointDataGrid that openvdb::points::createPointDataGrid makes from a PointIndexGrid
     // (the same bins, cell-centered as its PointPartitioner has them, points with a non-finite
@@ -142,6 +143,13 @@ void Bins::build(const std::vector<Vec3d>& positions, double binSize)
         std::uint32_t& slot = m.voxelCursor[m.leafOf[i] * kVoxels + PointDataLeaf::coordToOffset(m.binOf[i])];
         m.ids[m.leafStart[m.touchToTree[m.leafOf[i]]] + slot++] = std::uint32_t(i);
     }
+    // With binOrder, slot k of the bins is particle k from now on.
+    if (binOrder) {
+        binOrder->assign(m.ids.begin(), m.ids.end());
+        if (binOrder->size() < n)
+            for (std::size_t i = 0; i < n; ++i)
+                if (m.leafOf[i] == none) binOrder->push_back(std::uint32_t(i));
+    }
     std::vector<std::uint32_t> treeToTouch(m.leaves.size());
     for (std::size_t c = 0; c < touched.size(); ++c) treeToTouch[m.touchToTree[c]] = std::uint32_t(c);
 
@@ -167,13 +175,24 @@ void Bins::build(const std::vector<Vec3d>& positions, double binSize)
                     const std::uint32_t i = m.ids[first + k];
                     P.set(openvdb::Index(k), openvdb::Vec3f(xform.worldToIndex(positions[i]) -
                                                             m.binOf[i].asVec3d()));
-                    id.set(openvdb::Index(k), std::int32_t(i));
+                    id.set(openvdb::Index(k), std::int32_t(binOrder ? first + k : i));
                 }
             }
         });
+    if (binOrder) {
+        const std::vector<std::uint32_t>& newToOld = *binOrder;
+        m.positions.resize(n);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                if (k < m.ids.size()) m.ids[k] = std::uint32_t(k);
+                m.positions[k] = positions[newToOld[k]];
+            }
+        });
+    } else {
+        m.positions = positions;
+    }
     m.taskIds = m.ids;
     m.taskStart = m.leafStart;
-    m.positions = positions;
     m.churn = 0;
 }
 
@@ -226,38 +245,6 @@ void Bins::renumber(const std::vector<std::uint32_t>& oldToNew,
             if (oldToNew[i] != dead) pos[oldToNew[i]] = m.positions[i];
     });
     for (const auto& pc : children) pos[pc.second] = m.positions[pc.first];
-    m.positions.swap(pos);
-}
-
-void Bins::adoptBinOrder(std::vector<std::uint32_t>& newToOld)
-{
-    Impl& m = *mImpl;
-    constexpr std::uint32_t none = ~0u;
-    using Range = tbb::blocked_range<std::size_t>;
-    const std::size_t n = m.positions.size();
-    // build() has no tombstones and no children yet: ids is the bins' order of the binned ones.
-    newToOld.assign(m.ids.begin(), m.ids.end());
-    if (newToOld.size() < n)
-        for (std::size_t i = 0; i < n; ++i)
-            if (m.leafOf[i] == none) newToOld.push_back(std::uint32_t(i));
-    const std::size_t idIndex = m.descriptor->find("id");
-    tbb::parallel_for(Range(0, m.leaves.size()), [&](const Range& r) {
-        for (std::size_t l = r.begin(); l != r.end(); ++l) {
-            openvdb::points::AttributeWriteHandle<std::int32_t, openvdb::points::NullCodec>
-                id(m.leaves[l]->attributeArray(idIndex));
-            const std::size_t first = m.leafStart[l], count = m.leafStart[l + 1] - first;
-            for (std::size_t k = 0; k < count; ++k) {
-                m.ids[first + k] = std::uint32_t(first + k);
-                id.set(openvdb::Index(k), std::int32_t(first + k));
-            }
-        }
-    });
-    m.taskIds = m.ids;
-    std::vector<Vec3d>& pos = m.positionsScratch;
-    pos.resize(n);
-    tbb::parallel_for(Range(0, n), [&](const Range& r) {
-        for (std::size_t k = r.begin(); k != r.end(); ++k) pos[k] = m.positions[newToOld[k]];
-    });
     m.positions.swap(pos);
 }
 

@@ -58,8 +58,14 @@ public:
     Bins(Bins&&) noexcept;
     Bins& operator=(Bins&&) noexcept;
 
-    /// (Re)build from world positions with bins of @a binSize world units.
-    void build(const std::vector<openvdb::math::Vec3d>& positions, double binSize);
+    /// (Re)build from world positions with bins of @a binSize world units. The particles keep
+    /// their indices, or with @a binOrder they are renumbered in the bins' own order — leaf by
+    /// leaf (tree order), voxel by voxel, increasing old index within a voxel — then the
+    /// particles left out of the bins (non-finite positions) in increasing old index, and
+    /// @a binOrder is filled with new index -> old index: a leaf's particles get consecutive
+    /// numbers, so their state and their neighbours' is near in memory.
+    void build(const std::vector<openvdb::math::Vec3d>& positions, double binSize,
+               std::vector<std::uint32_t>* binOrder = nullptr);
 
     double binSize() const;
     /// Number of VDB leaves of the point grid (the parallel work units).
@@ -79,12 +85,6 @@ public:
     /// next build() (they are in their parents' lists already).
     void renumber(const std::vector<std::uint32_t>& oldToNew,
                   const std::vector<std::pair<std::uint32_t, std::uint32_t>>& children);
-    /// Right after build(): renumber the particles in the bins' own order — leaf by leaf (tree
-    /// order), voxel by voxel, increasing old index within a voxel — then the particles left out
-    /// of the bins (non-finite positions) in increasing old index. Fills @a newToOld (new index
-    /// -> old index) and moves the bins to the new numbers (ids, "id", positions()): a leaf's
-    /// particles get consecutive numbers, so their state and their neighbours' is near in memory.
-    void adoptBinOrder(std::vector<std::uint32_t>& newToOld);
     /// Particles renumbered in or out since the last build (for the rebuild policy).
     std::size_t churn() const;
     /// Memory of the point grid, for the statistics.

@@ -32,7 +32,7 @@ double since(Clock::time_point t0)
 }
 
 /// The simulation state, struct of arrays indexed by the particle's current slot. Slots follow
-/// the bins' spatial order (System::adoptBinOrder after every bin rebuild); between rebuilds
+/// the bins' spatial order (renumbered by Bins::build after every rebuild); between rebuilds
 /// births and deaths keep the survivors' order and append the children in their parents' order.
 /// The stable id (children get new ids) is what the hashed draws use.
 struct State
@@ -108,6 +108,25 @@ bool percentile90Below(std::size_t n, std::uint64_t below, double limit)
     if (n == 0) return 0.0 < limit;
     const std::size_t k = std::min(n - 1, std::size_t(0.9 * double(n)));
     return below > k;
+}
+
+/// New slot j of @a to gets the list of old slot @a source[j] of @a from (j < @a count), its
+/// entries renumbered by @a oldToNew, those that died (~0u) left out. In parallel: each slot
+/// writes its own list.
+void renumberLists(const NeighborWeb& from, const std::vector<std::uint32_t>& source,
+                   std::size_t count, const std::vector<std::uint32_t>& oldToNew, NeighborWeb& to)
+{
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t j = r.begin(); j != r.end(); ++j) {
+            const std::uint32_t i = source[j];
+            const std::uint32_t* src = from.list(i);
+            std::uint32_t* dst = to.list(j);
+            int c = 0;
+            for (int k = 0; k < from.count[i]; ++k)
+                if (oldToNew[src[k]] != ~0u) dst[c++] = oldToNew[src[k]];
+            to.count[j] = std::uint8_t(c);
+        }
+    });
 }
 
 Vec3d outwardNormal(const Vec3d& g, double outsideSign)
@@ -195,7 +214,7 @@ private:
     std::vector<std::uint32_t> mKeep;               // applyFates: old slots of the survivors
     std::vector<std::uint32_t> mParentOf;           // applyFates: old slot of each child's parent
     std::vector<std::pair<std::uint32_t, std::uint32_t>> mChildren;   // (old parent, new child)
-    std::vector<std::uint32_t> mNewToOld;           // adoptBinOrder: new slot -> old slot
+    std::vector<std::uint32_t> mNewToOld;           // Bins::build's order: new slot -> old slot
     State mSpare;                                   // adoptBinOrder: the arrays' scratch
     mutable tbb::enumerable_thread_specific<WebScratch> mScratch;   // per-thread web scratch
     // Per-thread samplers, kept between tasks (their cache changes no result, field.h): a task
@@ -316,7 +335,7 @@ void System::updateBins(bool force)
     if (force || wanted > current || wanted < 0.5 * current || mDrift > 0.25 * current ||
         mBins.churn() * 5 > n) {
         // 25% headroom so that slowly growing radii do not force a rebuild every iteration.
-        mBins.build(st.pos, 1.25 * wanted);
+        mBins.build(st.pos, 1.25 * wanted, &mNewToOld);
         adoptBinOrder();
         cutPieces();
         mDrift = 0.0;
@@ -332,8 +351,7 @@ void System::adoptBinOrder()
     // instead of slots scattered by birth order. Every per-particle value moves with its
     // particle (the stable id too), the lists keep their order with the new numbers.
     State& st = mState;
-    std::vector<std::uint32_t>& newToOld = mNewToOld;
-    mBins.adoptBinOrder(newToOld);
+    const std::vector<std::uint32_t>& newToOld = mNewToOld;   // from Bins::build
     const std::size_t n = newToOld.size();
     bool identity = true;
     for (std::size_t k = 0; k < n && identity; ++k) identity = newToOld[k] == k;
@@ -344,15 +362,7 @@ void System::adoptBinOrder()
     st.permute(newToOld, mSpare);
     NeighborWeb& web = st.nextWeb;   // spare: its lists are written before they are read
     web.resizeUninitialized(n);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t k = r.begin(); k != r.end(); ++k) {
-            const std::uint32_t* src = st.web.list(newToOld[k]);
-            std::uint32_t* dst = web.list(k);
-            const int c = st.web.count[newToOld[k]];
-            for (int a = 0; a < c; ++a) dst[a] = oldToNew[src[a]];
-            web.count[k] = std::uint8_t(c);
-        }
-    });
+    renumberLists(st.web, newToOld, n, oldToNew, web);
     std::swap(st.web, st.nextWeb);
 }
 
@@ -578,17 +588,7 @@ std::size_t System::applyFates(std::uint64_t iteration)
     // of the spare web are reused without clearing them.
     NeighborWeb web = std::move(st.nextWeb);
     web.resizeUninitialized(m);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, survivors), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t j = r.begin(); j != r.end(); ++j) {   // each survivor writes its own list
-            const std::uint32_t i = keep[j];
-            const std::uint32_t* src = st.web.list(i);
-            std::uint32_t* dst = web.list(j);
-            int c = 0;
-            for (int k = 0; k < st.web.count[i]; ++k)
-                if (remap[src[k]] != ~0u) dst[c++] = remap[src[k]];
-            web.count[j] = std::uint8_t(c);
-        }
-    });
+    renumberLists(st.web, keep, survivors, remap, web);
     const std::size_t firstChild = m - births;
     for (std::size_t c = 0; c < births; ++c) {
         const std::uint32_t child = std::uint32_t(firstChild + c);
