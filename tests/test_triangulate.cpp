@@ -2,10 +2,12 @@
 // (tests/particle_fixtures.h), judged by mesh_analysis.h.
 #include "particle_fixtures.h"
 
+#include "vdb_particle_iso/detail/triangulate_internal.h"
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/volume.h"
 #include "vdb_particle_iso/mesh_analysis.h"
+#include "vdb_particle_iso/neighbor_web.h"
 #include "vdb_particle_iso/triangulate.h"
 
 #include <gtest/gtest.h>
@@ -601,4 +603,30 @@ TEST(TriangulateFront, RejectsABadBlockSize)
     TriangulationSettings s = withMethod(TriangulationMethod::Front);
     s.frontBlockSize = 0.0;
     EXPECT_THROW(triangulate(cached("sphere"), s), Error);
+}
+
+// The front's blocks are the leaves of vpi::Bins (detail::leafBlocks finds them by a sort,
+// without building the point grid): the same particles in the same order, leaves in the
+// grid's tree order, on points around the origin (negative coordinates, several root
+// nodes) at several bin sizes.
+TEST(TriangulateFront, LeafBlocksAreTheLeavesOfTheBins)
+{
+    std::mt19937 rng(7);
+    for (double binSize : {0.37, 1.0, 3.0}) {
+        std::uniform_real_distribution<double> u(-5000.0 * binSize, 3000.0 * binSize);
+        std::normal_distribution<double> g(0.0, 20.0 * binSize);
+        std::vector<Vec3d> X;
+        for (int i = 0; i < 3000; ++i) X.emplace_back(u(rng), u(rng), u(rng));
+        for (int i = 0; i < 3000; ++i) X.emplace_back(g(rng), g(rng), g(rng));   // shared voxels
+        for (int i = 0; i < 50; ++i) X.push_back(X[std::size_t(i) * 7]);          // duplicates
+        Bins bins;
+        bins.build(X, binSize);
+        std::vector<std::vector<std::uint32_t>> expected;
+        for (std::size_t leaf = 0; leaf < bins.leafCount(); ++leaf) {
+            std::size_t count = 0;
+            const std::uint32_t* ids = bins.leafIds(leaf, count);
+            if (count) expected.emplace_back(ids, ids + count);
+        }
+        EXPECT_EQ(expected, detail::leafBlocks(X, binSize)) << "bin size " << binSize;
+    }
 }

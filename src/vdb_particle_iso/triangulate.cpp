@@ -186,18 +186,23 @@ TriangleMesh triangulate(const Particles& P, const Field& field,
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, settings.grainSize),
                       [&](const tbb::blocked_range<std::size_t>& r) {
                           Field::Sampler sampler = field.sampler();
-                          const auto near = [&](std::size_t i, double d) {
-                              for (int k = 0; k < 6; ++k) {
-                                  Vec3d x = P.positions[i];
-                                  x[k / 2] += (k % 2 ? d : -d);
-                                  if (!sampler.inDomain(x)) return true;
-                              }
-                              return false;
+                          const auto outside = [&](std::size_t i, int k, double d) {
+                              Vec3d x = P.positions[i];
+                              x[k / 2] += (k % 2 ? d : -d);
+                              return !sampler.inDomain(x);
                           };
                           for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                              const bool b = !P.onBoundary.empty() && P.onBoundary[i];
-                              border[i] = b || near(i, 0.5 * P.radius[i]) ? 1 : 0;
-                              onFace[i] = border[i] || near(i, P.radius[i]) ? 1 : 0;
+                              bool b = !P.onBoundary.empty() && P.onBoundary[i];
+                              bool f = b;
+                              // Both distances along one direction after the other: the two
+                              // probes often share a cell, which the sampler keeps.
+                              const double half = 0.5 * P.radius[i], full = P.radius[i];
+                              for (int k = 0; k < 6 && !b; ++k) {
+                                  b = outside(i, k, half);
+                                  f = f || b || outside(i, k, full);
+                              }
+                              border[i] = b ? 1 : 0;
+                              onFace[i] = b || f ? 1 : 0;
                           }
                       });
     return triangulateImpl(P, border, onFace, settings, stats);

@@ -10,14 +10,17 @@
 // new one begun from an unused particle. The seams between blocks are stitched in a fixed order
 // (see frontPass).
 #include "vdb_particle_iso/detail/triangulate_internal.h"
-#include "vdb_particle_iso/neighbor_web.h"
+
+#include <openvdb/math/Transform.h>
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <utility>
@@ -62,20 +65,57 @@ namespace {
 /// which every node failed since the last change is freed (its edges are left to the hole
 /// repair), and a new list is begun from the next unused owned particle, walking
 /// the block's points in the point grid's order (frontPass).
+///
+/// One FrontBlock serves a thread's blocks one after the other (reset() keeps its allocations);
+/// a block's result depends on that block alone.
 class FrontBlock
 {
 public:
     FrontBlock(const Particles& P, const Web& web, const std::vector<Frame>& frames,
-               const std::vector<std::uint8_t>& border, const std::vector<std::uint32_t>& owned,
-               double maxCircumradiusFactor)
-        : mFactor(maxCircumradiusFactor)
+               const std::vector<std::uint8_t>& border, double maxCircumradiusFactor)
+        : mP(P), mWebAll(web), mFramesAll(frames), mBorderAll(border),
+          mFactor(maxCircumradiusFactor), mMesh(std::make_unique<MeshBuilder>(mLP, mFrames))
     {
+    }
+
+    /// Runs the advance over the particles @a owned (the block); returns the triangles (global
+    /// ids, in order of creation) with their sectors (MeshBuilder::sector, the same values the
+    /// whole mesh computes) in @a sectors, and counts the lists begun in @a seeds.
+    std::vector<Tri> run(const std::vector<std::uint32_t>& owned, std::size_t& seeds,
+                         std::vector<MeshBuilder::Sectors>& sectors)
+    {
+        reset(owned);
+        return advance(seeds, sectors);
+    }
+
+private:
+    /// The block's local state for the particles @a owned, from scratch (the vectors keep
+    /// their capacity).
+    void reset(const std::vector<std::uint32_t>& owned)
+    {
+        const Particles& P = mP;
+        const Web& web = mWebAll;
         // Local set: the owned particles and their web neighbors, by global id.
-        mGlobal = owned;
-        for (std::uint32_t i : owned) mGlobal.insert(mGlobal.end(), web[i].begin(), web[i].end());
+        // Each particle once (a stamp per global id), then sorted.
+        if (mLocalStamp.size() != P.size()) {
+            mLocalStamp.assign(P.size(), 0);
+            mLocalOf.resize(P.size());
+            mSetStamp = 0;
+        }
+        ++mSetStamp;
+        mGlobal.clear();
+        const auto include = [&](std::uint32_t g) {
+            if (mLocalStamp[g] == mSetStamp) return;
+            mLocalStamp[g] = mSetStamp;
+            mGlobal.push_back(g);
+        };
+        for (std::uint32_t i : owned) {
+            include(i);
+            for (std::uint32_t q : web[i]) include(q);
+        }
         std::sort(mGlobal.begin(), mGlobal.end());
-        mGlobal.erase(std::unique(mGlobal.begin(), mGlobal.end()), mGlobal.end());
         const std::size_t m = mGlobal.size();
+        for (std::size_t k = 0; k < m; ++k) mLocalOf[mGlobal[k]] = std::uint32_t(k);
         mLP.positions.resize(m);
         mLP.normals.resize(m);
         mLP.radius.resize(m);
@@ -83,15 +123,32 @@ public:
         mBorder.resize(m);
         mOwned.assign(m, 0);
         mUsed.assign(m, 0);
+        for (auto& l : mNodesOf) l.clear();
         mNodesOf.resize(m);
+        for (auto& l : mWeb) l.clear();
         mWeb.resize(m);
+        for (auto& l : mWebAngle) l.clear();
+        mWebAngle.resize(m);
+        mFrom.resize(m);
+        mFromStamp.assign(m, 0);
+        mTo.resize(m);
+        mToStamp.assign(m, 0);
+        mStamp = 0;
+        mPairStamp = 0;
+        mPairs.clear();
+        mSeedOrder.clear();
+        mNodes.clear();
+        mPending.clear();
+        mVersion = 1;
+        mNext = -1;
+        mBudget = 0;
         for (std::size_t k = 0; k < m; ++k) {
             const std::uint32_t g = mGlobal[k];
             mLP.positions[k] = P.positions[g];
             mLP.normals[k] = P.normals[g];
             mLP.radius[k] = P.radius[g];
-            mFrames[k] = frames[g];
-            mBorder[k] = border[g];
+            mFrames[k] = mFramesAll[g];
+            mBorder[k] = mBorderAll[g];
         }
         for (std::uint32_t g : owned) {
             const std::uint32_t k = local(g);
@@ -99,12 +156,11 @@ public:
             mSeedOrder.push_back(k);
             for (std::uint32_t q : web[g]) mWeb[k].push_back(local(q));
         }
-        mMesh = std::make_unique<MeshBuilder>(mLP, mFrames);
+        mMesh->clear();
     }
 
-    /// Runs the advance; returns the triangles (global ids, in order of creation) and counts
-    /// the lists begun in @a seeds.
-    std::vector<Tri> run(std::size_t& seeds)
+    /// The advance over the block set up by reset() (see run()).
+    std::vector<Tri> advance(std::size_t& seeds, std::vector<MeshBuilder::Sectors>& sectors)
     {
         const auto m = std::uint32_t(mGlobal.size());
         mBudget = 64 * std::size_t(m) + 1024;
@@ -138,28 +194,35 @@ public:
             again = mVersion != before;
         }
         std::vector<Tri> out;
-        for (const Tri& t : mMesh->compacted())
+        sectors.clear();
+        const std::vector<Tri>& tris = mMesh->triangles();
+        for (std::uint32_t id = 0; id < tris.size(); ++id) {
+            if (!mMesh->alive(id)) continue;
+            const Tri& t = tris[id];
             out.push_back({mGlobal[t[0]], mGlobal[t[1]], mGlobal[t[2]]});
+            sectors.push_back(mMesh->sectorsOf(id));
+        }
         return out;
     }
 
-private:
     struct Node
     {
         std::uint32_t v;
         int prev, next;
         bool alive;
         std::uint64_t failedAt;
+        // angle(v, prev's particle), angle(v, next's particle), valid while anglesKnown
+        // (link() clears it): wedge() without atan2.
+        bool anglesKnown;
+        double toPrev, toNext;
     };
 
-    std::uint32_t local(std::uint32_t g) const
-    {
-        return std::uint32_t(std::lower_bound(mGlobal.begin(), mGlobal.end(), g) - mGlobal.begin());
-    }
+    /// Local id of global id @a g (a particle of the block's local set).
+    std::uint32_t local(std::uint32_t g) const { return mLocalOf[g]; }
 
     int newNode(std::uint32_t v)
     {
-        mNodes.push_back({v, -1, -1, true, 0});
+        mNodes.push_back({v, -1, -1, true, 0, false, 0.0, 0.0});
         const int id = int(mNodes.size()) - 1;
         mNodesOf[v].push_back(id);
         return id;
@@ -177,36 +240,82 @@ private:
     {
         mNodes[a].next = b;
         mNodes[b].prev = a;
+        mNodes[a].anglesKnown = mNodes[b].anglesKnown = false;
     }
 
     static double wrap(double x)
     {
-        x = std::fmod(x, kTwoPi);
+        // x is a difference of atan2 values (|x| <= 2 pi): fmod is exact, the identity below
+        // 2 pi, so it is needed only at 2 pi itself.
+        if (!(std::abs(x) < kTwoPi)) x = std::fmod(x, kTwoPi);
         return x < 0.0 ? x + kTwoPi : x;
     }
 
     /// Free sector of node n: start angle (towards its predecessor) and width in (0, 2 pi].
-    std::pair<double, double> wedge(int n) const
+    std::pair<double, double> wedge(int n)
     {
-        const Node& x = mNodes[n];
+        Node& x = mNodes[n];
         const std::uint32_t a = mNodes[x.prev].v, b = mNodes[x.next].v;
-        const double ta = mMesh->angle(x.v, a);
+        if (!x.anglesKnown) {
+            x.toPrev = mMesh->angle(x.v, a);
+            x.toNext = a == b ? x.toPrev : mMesh->angle(x.v, b);
+            x.anglesKnown = true;
+        }
+        const double ta = x.toPrev;
         if (a == b) return {ta, kTwoPi};
-        double w = wrap(mMesh->angle(x.v, b) - ta);
+        double w = wrap(x.toNext - ta);
         if (w <= 0.0) w = kTwoPi;
         return {ta, w};
     }
 
     /// The live node of particle q whose free sector holds the direction to p, or -1.
-    int facing(std::uint32_t q, std::uint32_t p) const
+    int facing(std::uint32_t q, std::uint32_t p)
     {
-        const double t = mMesh->angle(q, p);
+        const double t = angleTo(q, p);
         for (int n : mNodesOf[q]) {
             const auto [s, w] = wedge(n);
             const double d = wrap(t - s);
             if (d > kAngleEps && d < w - kAngleEps) return n;
         }
         return -1;
+    }
+
+    /// Stores @a value for particle @a q in a per-pivot cache.
+    void remember(std::vector<double>& cache, std::vector<std::uint32_t>& stamp, std::uint32_t q,
+                  double value)
+    {
+        cache[q] = value;
+        stamp[q] = mStamp;
+    }
+
+    /// angle(p, q) for the pivot p of the current step, cached for the step.
+    double angleFrom(std::uint32_t p, std::uint32_t q)
+    {
+        if (mFromStamp[q] != mStamp) remember(mFrom, mFromStamp, q, mMesh->angle(p, q));
+        return mFrom[q];
+    }
+
+    /// angle(q, p) for the pivot p of the current step, cached for the step.
+    double angleTo(std::uint32_t q, std::uint32_t p)
+    {
+        if (mToStamp[q] != mStamp) remember(mTo, mToStamp, q, mMesh->angle(q, p));
+        return mTo[q];
+    }
+
+    /// angle(x, y) (MeshBuilder::angle), through the caches of the step (the pairs without
+    /// the pivot, the few between ring vertices, in a short list).
+    double angleAt(std::uint32_t x, std::uint32_t y)
+    {
+        if (x == mPivot) return angleFrom(x, y);
+        if (y == mPivot) return angleTo(x, y);
+        if (mPairStamp != mStamp) {
+            mPairs.clear();
+            mPairStamp = mStamp;
+        }
+        for (const PairAngle& e : mPairs)
+            if (e.x == x && e.y == y) return e.angle;
+        mPairs.push_back({x, y, mMesh->angle(x, y)});
+        return mPairs.back().angle;
     }
 
     double quality(std::uint32_t a, std::uint32_t b, std::uint32_t c) const
@@ -226,7 +335,7 @@ private:
     }
 
     /// The paper's dropping rule over the interior of @a ring (pivot p), to a fixed point.
-    void dropRing(std::uint32_t p, std::vector<std::uint32_t>& ring) const
+    void dropRing(std::uint32_t p, std::vector<std::uint32_t>& ring)
     {
         const Frame& f = mFrames[p];
         auto xy = [&](std::uint32_t q) {
@@ -238,23 +347,35 @@ private:
             return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
         };
         const std::array<double, 2> o{0.0, 0.0};
-        for (bool changed = true; changed;) {
-            changed = false;
-            for (std::size_t i = 1; i + 1 < ring.size(); ++i) {
-                const std::uint32_t u = ring[i - 1], v = ring[i], w = ring[i + 1];
-                if (u == w) continue;
-                const auto U = xy(u), V = xy(v), W = xy(w);
-                // v inside (p, u, w), or the quad not convex: v must be kept.
-                if (!(orient(o, U, V) > 0.0 && orient(U, V, W) > 0.0 && orient(V, W, o) > 0.0 &&
-                      orient(W, o, U) > 0.0))
-                    continue;
-                const double with = std::min(quality(p, u, v), quality(p, v, w));
-                const double without = std::min(quality(p, u, w), quality(u, v, w));
-                if (without > with + kAngleEps) {
-                    ring.erase(ring.begin() + std::ptrdiff_t(i));
-                    changed = true;
-                    break;
-                }
+        // quality(p, ring[j], ring[j + 1]), computed once (-1: not yet).
+        std::vector<double>& fan = mFanQuality;
+        fan.assign(ring.size() - 1, -1.0);
+        const auto fanQuality = [&](std::size_t j) {
+            if (fan[j] < 0.0) fan[j] = quality(p, ring[j], ring[j + 1]);
+            return fan[j];
+        };
+        // One sweep that steps back after a drop: the rule at i reads ring[i - 1 .. i + 1]
+        // only, so after ring[i] is dropped the places before i - 1 answer as they did (keep),
+        // and the sweep meets what a restart from the beginning would meet, in the same order.
+        for (std::size_t i = 1; i + 1 < ring.size();) {
+            const std::uint32_t u = ring[i - 1], v = ring[i], w = ring[i + 1];
+            const auto U = xy(u), V = xy(v), W = xy(w);
+            // v inside (p, u, w), or the quad not convex: v must be kept.
+            if (u == w || !(orient(o, U, V) > 0.0 && orient(U, V, W) > 0.0 &&
+                            orient(V, W, o) > 0.0 && orient(W, o, U) > 0.0)) {
+                ++i;
+                continue;
+            }
+            const double with = std::min(fanQuality(i - 1), fanQuality(i));
+            const double joined = quality(p, u, w);
+            const double without = std::min(joined, quality(u, v, w));
+            if (without > with + kAngleEps) {
+                ring.erase(ring.begin() + std::ptrdiff_t(i));
+                fan.erase(fan.begin() + std::ptrdiff_t(i));
+                fan[i - 1] = joined;
+                i = std::max<std::size_t>(1, i - 1);
+            } else {
+                ++i;
             }
         }
     }
@@ -289,24 +410,49 @@ private:
         if (notch && !(quality(p, a, b) >= kPi / 6.0)) return false;
         const auto [ta, W] = wedge(n);
         if (notch && !(W < kPi)) return false;
-        std::vector<std::pair<double, std::uint32_t>> cands;
-        for (std::uint32_t q : mWeb[p]) {   // nearest first: ties in angle keep the nearer
+        // The angles around p met in this step are cached (angleFrom, angleTo; p's angles to
+        // its web neighbours for good, in mWebAngle): each is the same atan2 of the same
+        // numbers, so the answers are those without the cache.
+        ++mStamp;
+        mPivot = p;
+        remember(mFrom, mFromStamp, a, mNodes[n].toPrev);
+        remember(mFrom, mFromStamp, b, mNodes[n].toNext);
+        const std::vector<std::uint32_t>& around = mWeb[p];
+        std::vector<double>& aroundAngle = mWebAngle[p];
+        if (aroundAngle.size() != around.size()) {
+            aroundAngle.resize(around.size());
+            for (std::size_t j = 0; j < around.size(); ++j)
+                aroundAngle[j] = mMesh->angle(p, around[j]);
+        }
+        auto& cands = mCands;
+        cands.clear();
+        for (std::size_t j = 0; j < around.size(); ++j) {   // nearest first: ties in angle
+            const std::uint32_t q = around[j];                 // keep the nearer
             if (q == a || q == b || q == p) continue;
-            const double phi = wrap(mMesh->angle(p, q) - ta);
+            remember(mFrom, mFromStamp, q, aroundAngle[j]);
+            const double phi = wrap(aroundAngle[j] - ta);
             if (!(phi > kAngleEps && phi < W - kAngleEps)) continue;
             if (mUsed[q] && facing(q, p) < 0) continue;   // done, or its front faces away
             cands.emplace_back(phi, q);
         }
         if (notch && !cands.empty()) return false;
-        std::stable_sort(cands.begin(), cands.end(),
-                         [](const auto& x, const auto& y) { return x.first < y.first; });
-        std::vector<std::uint32_t> ring{a};
+        // By angle, stable (an insertion sort: the few candidates of a ring, no allocation).
+        for (std::size_t i = 1; i < cands.size(); ++i) {
+            const auto c = cands[i];
+            std::size_t j = i;
+            for (; j > 0 && c.first < cands[j - 1].first; --j) cands[j] = cands[j - 1];
+            cands[j] = c;
+        }
+        auto& ring = mRing;
+        ring.assign(1, a);
         for (const auto& c : cands) ring.push_back(c.second);
         ring.push_back(b);
         dropRing(p, ring);
 
         const double maxR = mFactor * mLP.radius[p];
-        const std::vector<std::uint32_t> full = ring;
+        auto& full = mFull;
+        full = ring;
+        const auto angleOf = [this](std::uint32_t x, std::uint32_t y) { return angleAt(x, y); };
         bool partial = false;   // only a fan over the start of the ring (see below)
         // Adds the fan (p, r0, r1), (p, r1, r2), ... up to the first triangle that does not fit;
         // returns how many were added. The size limit keeps stars from bridging gaps. At the
@@ -320,7 +466,7 @@ private:
                 const bool closing = r.size() == 2 && mBorder[a] && mBorder[b] &&
                                      quality(p, a, b) >= kPi / 6.0;
                 if (!facesOutward(mLP, t) || (!closing && circumradius(t) > maxR) ||
-                    !mMesh->canAdd(t, &sw))
+                    !mMesh->canAddWith(t, angleOf, &sw))
                     break;
                 mMesh->add(t, &sw);
             }
@@ -372,9 +518,11 @@ private:
         }
 
         // The star's outer edges replace a -> p -> b.
-        std::vector<std::pair<int, int>> swaps;   // (old node, new node) of particles on a front
+        auto& swaps = mSwaps;   // (old node, new node) of particles on a front
+        swaps.clear();
         // A partial fan keeps p: a -> r1 -> ... -> rk -> p -> b.
-        std::vector<int> touched{A, B};
+        auto& touched = mTouched;
+        touched.assign({A, B});
         if (partial) touched.push_back(n);
         else deleteNode(n);
         int prevNode = A;
@@ -396,7 +544,8 @@ private:
             touched.push_back(o);
             touched.push_back(on);
         }
-        cancelSpikes(touched);
+        mQueue = touched;
+        cancelSpikes(mQueue);
         ++mVersion;
         // Continue at the successor (or wherever the list is still alive).
         mNext = -1;
@@ -410,7 +559,7 @@ private:
     }
 
     /// Removes spikes u -> v -> u (both sides of the edge are triangulated) and empty loops.
-    void cancelSpikes(std::vector<int> queue)
+    void cancelSpikes(std::vector<int>& queue)
     {
         while (!queue.empty()) {
             const int m = queue.back();
@@ -470,17 +619,45 @@ private:
         mPending.clear();
     }
 
+    const Particles& mP;                   // all particles, their web, frames, border flags
+    const Web& mWebAll;
+    const std::vector<Frame>& mFramesAll;
+    const std::vector<std::uint8_t>& mBorderAll;
     double mFactor;
     std::vector<std::uint32_t> mGlobal;   // local id -> global id (sorted)
+    std::vector<std::uint32_t> mLocalOf;  // global id -> local id, for the local set: those
+    std::vector<std::uint32_t> mLocalStamp;   // whose stamp is mSetStamp
+    std::uint32_t mSetStamp = 0;
     Particles mLP;                         // the local particles
     std::vector<Frame> mFrames;
     std::vector<std::uint8_t> mBorder, mOwned, mUsed;
     std::vector<std::uint32_t> mSeedOrder;   // owned particles (local ids) in the leaf's order
     Web mWeb;                              // owned particles only, local ids
-    std::unique_ptr<MeshBuilder> mMesh;
+    std::unique_ptr<MeshBuilder> mMesh;    // on mLP and mFrames
     std::vector<Node> mNodes;
     std::vector<std::vector<int>> mNodesOf;
     std::vector<int> mPending;
+    // Angle caches (see pivot): p's angles to its web neighbours (owned particles, filled at
+    // p's first pivot step), and per step angle(pivot, q), angle(q, pivot) (valid when the
+    // stamp of q is mStamp).
+    std::vector<std::vector<double>> mWebAngle;
+    std::vector<double> mFrom, mTo;
+    std::vector<std::uint32_t> mFromStamp, mToStamp;
+    std::uint32_t mStamp = 0;
+    std::uint32_t mPivot = 0;
+    struct PairAngle
+    {
+        std::uint32_t x, y;
+        double angle;
+    };
+    std::vector<PairAngle> mPairs;   // angle(x, y) of this step (mPairStamp == mStamp)
+    std::uint32_t mPairStamp = 0;
+    // Scratch of pivot(), kept to save allocations.
+    std::vector<std::pair<double, std::uint32_t>> mCands;
+    std::vector<std::uint32_t> mRing, mFull;
+    std::vector<double> mFanQuality;
+    std::vector<std::pair<int, int>> mSwaps;
+    std::vector<int> mTouched, mQueue;
     std::uint64_t mVersion = 1;
     int mNext = -1;
     std::size_t mBudget = 0;
@@ -488,10 +665,59 @@ private:
 
 } // namespace
 
+std::vector<std::vector<std::uint32_t>> leafBlocks(const std::vector<Vec3d>& X, double binSize)
+{
+    // The bin of a point as vpi::Bins has it (cell-centered, the same transform), then the
+    // order of the point grid's tree: the root's table (leaf origins & ~4095, lexicographic),
+    // the offsets in the two internal nodes (5 and 4 bits per axis), the voxel in the leaf
+    // (3 bits per axis), the index.
+    const openvdb::math::Transform::Ptr xform =
+        openvdb::math::Transform::createLinearTransform(binSize);
+    struct Key
+    {
+        std::int32_t root[3];
+        std::uint64_t sub;   // internal offsets and voxel: the leaf is sub >> 9
+        std::uint32_t id;
+        bool operator<(const Key& o) const
+        {
+            if (root[0] != o.root[0]) return root[0] < o.root[0];
+            if (root[1] != o.root[1]) return root[1] < o.root[1];
+            if (root[2] != o.root[2]) return root[2] < o.root[2];
+            return sub != o.sub ? sub < o.sub : id < o.id;
+        }
+    };
+    std::vector<Key> keys;
+    keys.reserve(X.size());
+    for (std::size_t i = 0; i < X.size(); ++i) {
+        const Vec3d& p = X[i];
+        if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))) continue;
+        const openvdb::Coord c = xform->worldToIndexCellCentered(p);
+        Key k{{c[0] & ~4095, c[1] & ~4095, c[2] & ~4095}, 0, std::uint32_t(i)};
+        for (int a = 0; a < 3; ++a) {
+            const auto u = std::uint64_t(std::uint32_t(c[a]));
+            k.sub |= ((u >> 7) & 31u) << (31 - 5 * a);   // upper internal node: bits 21..35
+            k.sub |= ((u >> 3) & 15u) << (17 - 4 * a);   // lower internal node: bits 9..20
+            k.sub |= (u & 7u) << (6 - 3 * a);            // voxel: bits 0..8
+        }
+        keys.push_back(k);
+    }
+    std::sort(keys.begin(), keys.end());
+    std::vector<std::vector<std::uint32_t>> blocks;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+        const Key& k = keys[i];
+        if (i == 0 || std::memcmp(k.root, keys[i - 1].root, sizeof k.root) != 0 ||
+            (k.sub >> 9) != (keys[i - 1].sub >> 9))
+            blocks.emplace_back();
+        blocks.back().push_back(k.id);
+    }
+    return blocks;
+}
+
 /// Step 1-2 of the front method: one block per VDB leaf of a PointDataGrid of the particles
 /// (vpi::Bins, the particle system's bin lattice; a leaf is 8^3 bins of frontBlockSize / 8
-/// median radii, so it spans frontBlockSize median radii), one TBB task each, the seeds taken
-/// by walking the leaf's points; then the seams stitched in a fixed order.
+/// median radii, so it spans frontBlockSize median radii; leafBlocks finds the leaves without
+/// building the grid), one TBB task each, the seeds taken by walking the leaf's points; then
+/// the seams stitched in a fixed order. The stitch reuses the sectors the blocks computed.
 /// Triangles whose three vertices belong to the block that made them are taken first (blocks
 /// own disjoint particles, so they cannot conflict); the seam triangles (vertices in several
 /// blocks, proposed by each block touching them) follow, those proposed by more than one block
@@ -505,36 +731,43 @@ void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& fra
     if (n == 0) return;
     std::vector<double> r = P.radius;
     std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(n / 2), r.end());
-    Bins bins;
-    bins.build(P.positions, settings.frontBlockSize * r[n / 2] / 8.0);
-    std::vector<std::vector<std::uint32_t>> blocks;
+    const std::vector<std::vector<std::uint32_t>> blocks =
+        leafBlocks(P.positions, settings.frontBlockSize * r[n / 2] / 8.0);
     std::vector<std::uint32_t> blockOf(n);
-    for (std::size_t leaf = 0; leaf < bins.leafCount(); ++leaf) {
-        std::size_t count = 0;
-        const std::uint32_t* ids = bins.leafIds(leaf, count);
-        if (count == 0) continue;
-        blocks.emplace_back(ids, ids + count);
-        for (std::uint32_t i : blocks.back()) blockOf[i] = std::uint32_t(blocks.size() - 1);
-    }
+    for (std::size_t b = 0; b < blocks.size(); ++b)
+        for (std::uint32_t i : blocks[b]) blockOf[i] = std::uint32_t(b);
     std::vector<std::vector<Tri>> blockTris(blocks.size());
+    std::vector<std::vector<MeshBuilder::Sectors>> blockSectors(blocks.size());
     std::vector<std::size_t> blockSeeds(blocks.size(), 0);
+    tbb::enumerable_thread_specific<std::unique_ptr<FrontBlock>> workers;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks.size(), 1),
                       [&](const tbb::blocked_range<std::size_t>& range) {
-                          for (std::size_t b = range.begin(); b != range.end(); ++b) {
-                              FrontBlock fb(P, web, frames, border, blocks[b],
-                                            settings.maxCircumradiusFactor);
-                              blockTris[b] = fb.run(blockSeeds[b]);
-                          }
+                          std::unique_ptr<FrontBlock>& fb = workers.local();
+                          if (!fb)
+                              fb = std::make_unique<FrontBlock>(P, web, frames, border,
+                                                                settings.maxCircumradiusFactor);
+                          for (std::size_t b = range.begin(); b != range.end(); ++b)
+                              blockTris[b] = fb->run(blocks[b], blockSeeds[b], blockSectors[b]);
                       });
     stats.frontBlocks = blocks.size();
-    std::vector<Tri> seam;
+    // Seam triangles with the sectors their block computed (the same from every block), each
+    // rotated with its triangle.
+    struct Seam
+    {
+        Tri t;
+        MeshBuilder::Sectors sw;
+        bool operator<(const Seam& o) const { return t < o.t; }
+    };
+    std::vector<Seam> seam;
     for (std::size_t b = 0; b < blocks.size(); ++b) {
         stats.frontSeeds += blockSeeds[b];
         stats.starTriangles += blockTris[b].size();
-        for (Tri t : blockTris[b]) {
+        for (std::size_t k = 0; k < blockTris[b].size(); ++k) {
+            Tri t = blockTris[b][k];
             if (blockOf[t[0]] == b && blockOf[t[1]] == b && blockOf[t[2]] == b) {
-                MeshBuilder::Sectors sw;
-                if (mesh.canAdd(t, &sw)) {
+                // The block computed t's sectors from the same positions and frames.
+                const MeshBuilder::Sectors& sw = blockSectors[b][k];
+                if (mesh.canAddKnown(t, sw)) {
                     mesh.add(t, &sw);
                     ++stats.frontTriangles;
                 } else {
@@ -542,30 +775,41 @@ void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& fra
                 }
                 continue;
             }
-            while (t[0] > t[1] || t[0] > t[2]) t = {t[1], t[2], t[0]};
-            seam.push_back(t);
+            MeshBuilder::Sectors sw = blockSectors[b][k];
+            while (t[0] > t[1] || t[0] > t[2]) {
+                t = {t[1], t[2], t[0]};
+                sw = {sw[1], sw[2], sw[0]};
+            }
+            seam.push_back({t, sw});
         }
     }
     std::sort(seam.begin(), seam.end());
-    std::vector<Candidate> cands;
+    struct SeamCandidate
+    {
+        Candidate c;
+        MeshBuilder::Sectors sw;
+    };
+    std::vector<SeamCandidate> cands;
     for (std::size_t i = 0; i < seam.size();) {
         std::size_t j = i + 1;
-        while (j < seam.size() && seam[j] == seam[i]) ++j;
-        const Tri& t = seam[i];
-        cands.push_back({t, std::uint8_t(std::min<std::size_t>(j - i, 3)),
-                         minAngle(P.positions[t[0]], P.positions[t[1]], P.positions[t[2]])});
+        while (j < seam.size() && seam[j].t == seam[i].t) ++j;
+        const Tri& t = seam[i].t;
+        cands.push_back({{t, std::uint8_t(std::min<std::size_t>(j - i, 3)),
+                          minAngle(P.positions[t[0]], P.positions[t[1]], P.positions[t[2]])},
+                         seam[i].sw});
         i = j;
     }
-    std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
+    std::sort(cands.begin(), cands.end(), [](const SeamCandidate& x, const SeamCandidate& y) {
+        const Candidate &a = x.c, &b = y.c;
         if (a.votes != b.votes) return a.votes > b.votes;
         if (a.quality != b.quality) return a.quality > b.quality;
         return a.t < b.t;
     });
     stats.candidates = cands.size();
-    for (const Candidate& c : cands) {
-        MeshBuilder::Sectors sw;
-        if (facesOutward(P, c.t) && mesh.canAdd(c.t, &sw)) {
-            mesh.add(c.t, &sw);
+    for (const SeamCandidate& sc : cands) {
+        const Candidate& c = sc.c;
+        if (facesOutward(P, c.t) && mesh.canAddKnown(c.t, sc.sw)) {
+            mesh.add(c.t, &sc.sw);
             ++stats.frontSeamTriangles;
         } else {
             ++stats.rejected;

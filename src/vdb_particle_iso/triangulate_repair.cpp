@@ -160,46 +160,49 @@ struct TrianglePlane
     }
 };
 
-/// The vertices of @a Q that are not vertices of @a P lie on one side of P's plane @a pl, each
-/// at least sqrt(m2) from it.
-bool offPlane(const std::vector<Vec3d>& X, const TrianglePlane& pl, const Tri& P, const Tri& Q,
-              double m2)
-{
-    if (!pl.usable) return false;
-    int side = 0;
-    for (std::uint32_t v : Q) {
-        if (v == P[0] || v == P[1] || v == P[2]) continue;
-        const double d = pl.n.dot(X[v] - pl.a);   // |n| times the signed distance
-        if (!(d * d >= m2 * pl.n2)) return false;
-        const int sd = d > 0.0 ? 1 : -1;
-        if (side != 0 && sd != side) return false;
-        side = sd;
-    }
-    return true;
-}
-
-/// Which edges of the pair (A, B) can make trianglesCross true: bit 0 the edges of A (tested
-/// against B), bit 1 those of B (against A). A's edges cannot hit B when A's other vertices lie
-/// on one side of B's plane, at least m = 1e-4 of the pair's longest edge L from it (Möller's
-/// plane rejection) — in exact arithmetic and in the floating point of segmentHitsTriangle
-/// alike: with K = |e1| |e2| and sin(alpha) = |e1 x e2| / K >= 0.1 for B, the computed triple
-/// products of the test carry errors under 2e-15 (|s| + |d|) K, so
+/// Which edges of the pair (A, B) can make trianglesCross true: bit i (0-2) edge (A[i], A[i+1])
+/// tested against B, bit 3 + i edge (B[i], B[i+1]) against A. An edge cannot hit the other
+/// triangle T when each of its ends is a vertex of T or lies at least m = 1e-4 of the pair's
+/// longest edge L from T's plane, the ends off the plane on one side (Möller's plane rejection,
+/// edge by edge) — in exact arithmetic and in the floating point of segmentHitsTriangle alike:
+/// with K = |e1| |e2| and sin(alpha) = |e1 x e2| / K >= 0.1 for T, the computed triple products
+/// of the test carry errors under 2e-15 (|s| + |d|) K, so
 ///   - an edge with both ends off the plane on one side has its exact parameter t outside
 ///     [0, 1] by more than m / |d|, and t's sign and its comparison with 1 come out right
 ///     (m sin(alpha) >= 1e-5 L dwarfs 2e-15 (|s| + |d|) for any |s| < 1e9 L; when the det
 ///     guard passes, det's sign is exact);
 ///   - an edge from the shared vertex p (skipP) has s = p - a equal to 0, e1 or e2 exactly, so
-///     the computed t is 0 or at most 2e-15 |e2| K / (m K sin(alpha)) = 2e-10, under the 1e-9
+///     the computed t is 0 or at most 2e-10 |e2| K / (m K sin(alpha)) = 2e-10, under the 1e-9
 ///     that skipP asks for.
 /// So dropping those edges leaves trianglesCross's answer unchanged: the crossing searches find
-/// exactly the pairs they found without the test.
+/// exactly the pairs they found without the test. @a sharedA, @a sharedB: bit i set when A[i]
+/// (B[i]) is a vertex of the other triangle.
 int crossingCandidates(const std::vector<Vec3d>& X, const Tri& A, const TrianglePlane& pa,
-                       const Tri& B, const TrianglePlane& pb)
+                       const Tri& B, const TrianglePlane& pb, unsigned sharedA, unsigned sharedB)
 {
     const double m2 = 1e-8 * std::max(pa.longest2, pb.longest2);
-    int which = 3;
-    if (offPlane(X, pb, B, A, m2)) which &= ~1;
-    if (offPlane(X, pa, A, B, m2)) which &= ~2;
+    int which = 0;
+    for (int k = 0; k < 2; ++k) {
+        const Tri& S = k ? B : A;
+        const unsigned sharedS = k ? sharedB : sharedA;   // bit i: S[i] is a vertex of T
+        const TrianglePlane& pl = k ? pa : pb;
+        int side[3];   // 0: a vertex of T; +1, -1: off T's plane on that side; 2: near it
+        for (int i = 0; i < 3; ++i) {
+            if (sharedS & (1u << i)) {
+                side[i] = 0;
+            } else if (!pl.usable) {
+                side[i] = 2;
+            } else {
+                const double d = pl.n.dot(X[S[i]] - pl.a);   // |n| times the signed distance
+                side[i] = d * d >= m2 * pl.n2 ? (d > 0.0 ? 1 : -1) : 2;
+            }
+        }
+        for (int i = 0; i < 3; ++i) {
+            const int s0 = side[i], s1 = side[(i + 1) % 3];
+            const bool rejected = s0 != 2 && s1 != 2 && (s0 == 0 || s1 == 0 || s0 == s1);
+            if (!rejected) which |= 1 << (3 * k + i);
+        }
+    }
     return which;
 }
 
@@ -211,16 +214,23 @@ bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const TrianglePla
 {
     int shared = 0;
     std::uint32_t sv = 0;
-    for (std::uint32_t a : A)
-        for (std::uint32_t b : B)
-            if (a == b) { ++shared; sv = a; }
+    unsigned sharedA = 0, sharedB = 0;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            if (A[i] == B[j]) {
+                ++shared;
+                sv = A[i];
+                sharedA |= 1u << i;
+                sharedB |= 1u << j;
+            }
     if (shared >= 2) return false;
-    const int which = crossingCandidates(X, A, pa, B, pb);
+    const int which = crossingCandidates(X, A, pa, B, pb, sharedA, sharedB);
+    if (which == 0) return false;
     for (int k = 0; k < 2; ++k) {
-        if (!(which & (1 << k))) continue;
         const Tri& S = k ? B : A;
         const Tri& T = k ? A : B;
         for (int i = 0; i < 3; ++i) {
+            if (!(which & (1 << (3 * k + i)))) continue;
             std::uint32_t p = S[i], q = S[(i + 1) % 3];
             if (shared && q == sv) std::swap(p, q);   // the shared vertex first
             if (segmentHitsTriangle(X[p], X[q], X[T[0]], X[T[1]], X[T[2]], shared && p == sv))
@@ -249,7 +259,11 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
         std::uint32_t tri;
         bool operator<(const Entry& o) const { return cell != o.cell ? cell < o.cell : tri < o.tri; }
     };
-    std::vector<Vec3d> blo(tris.size()), bhi(tris.size());
+    struct Box
+    {
+        Vec3d lo, hi;
+    };
+    std::vector<Box> box(tris.size());   // lo and hi side by side: read together below
     std::vector<std::array<std::int64_t, 3>> clo(tris.size());   // cell of the box's low corner
     std::vector<TrianglePlane> plane(tris.size());
     std::vector<std::vector<Entry>> parts((tris.size() + 4095) / 4096);
@@ -263,8 +277,7 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
                     lo = openvdb::math::minComponent(lo, X[tris[i][k]]);
                     hi = openvdb::math::maxComponent(hi, X[tris[i][k]]);
                 }
-                blo[i] = lo;
-                bhi[i] = hi;
+                box[i] = {lo, hi};
                 plane[i] = TrianglePlane(X, tris[i]);
                 const std::int64_t x0 = key(lo.x()), x1 = key(hi.x()), y0 = key(lo.y()),
                                    y1 = key(hi.y()), z0 = key(lo.z()), z1 = key(hi.z());
@@ -294,8 +307,9 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
                     // Boxes must overlap; the pair is tested only in the cell holding the
                     // low corner of the overlap, so each pair once (floor is monotone: that
                     // cell is the larger of the two boxes' low cells on each axis).
-                    if (blo[a].x() > bhi[b].x() || blo[b].x() > bhi[a].x() || blo[a].y() > bhi[b].y() ||
-                        blo[b].y() > bhi[a].y() || blo[a].z() > bhi[b].z() || blo[b].z() > bhi[a].z())
+                    const Box &A = box[a], &B = box[b];
+                    if (A.lo.x() > B.hi.x() || B.lo.x() > A.hi.x() || A.lo.y() > B.hi.y() ||
+                        B.lo.y() > A.hi.y() || A.lo.z() > B.hi.z() || B.lo.z() > A.hi.z())
                         continue;
                     const std::uint64_t h = hashCell(std::max(clo[a][0], clo[b][0]), std::max(clo[a][1], clo[b][1]),
                                                      std::max(clo[a][2], clo[b][2]));

@@ -62,10 +62,10 @@ inline double minAngle(const Vec3d& a, const Vec3d& b, const Vec3d& c)
     const double area2 = (b - a).cross(c - a).length();   // twice the area
     if (!(area2 > 0.0)) return 0.0;
     // Angle opposite side s0: |s1||s2| sin = 2 area, |s1||s2| cos = (s1^2 + s2^2 - s0^2) / 2.
-    double best = kPi;
-    const double sides[3][3] = {{la, lb, lc}, {lb, lc, la}, {lc, la, lb}};
-    for (const auto& s : sides) best = std::min(best, std::atan2(area2, (s[1] + s[2] - s[0]) * 0.5));
-    return best;
+    // atan2(area2, x) does not increase with x (area2 > 0), so the smallest of the three angles
+    // is the one with the largest x (opposite the shortest side): one atan2, the same value.
+    const double x = std::max({lb + lc - la, lc + la - lb, la + lb - lc}) * 0.5;
+    return std::min(kPi, std::atan2(area2, x));
 }
 
 /// Winding normal of triangle @a t (not normalised): (b - a) x (c - a).
@@ -98,6 +98,19 @@ public:
     {
     }
 
+    /// Removes every triangle and sizes the mesh for the particles' current count (the
+    /// Particles and frames given to the constructor may have been refilled); keeps the
+    /// allocations.
+    void clear()
+    {
+        mTris.clear();
+        mAlive.clear();
+        for (auto& s : mSectors) s.clear();
+        for (auto& i : mIncident) i.clear();
+        mSectors.resize(mP.size());
+        mIncident.resize(mP.size());
+    }
+
     void reserve(std::size_t triangles)
     {
         mTris.reserve(triangles);
@@ -114,7 +127,13 @@ public:
     /// Sector (start, width) of triangle (a, b, c) at a; width <= 0 when not CCW about a.
     std::pair<double, double> sector(std::uint32_t a, std::uint32_t b, std::uint32_t c) const
     {
-        const double tb = angle(a, b), tc = angle(a, c);
+        return sectorFromAngles(angle(a, b), angle(a, c));
+    }
+
+    /// The sector of sector() from the two angles at its corner, tb = angle(a, b) and
+    /// tc = angle(a, c) (for callers that know them already).
+    static std::pair<double, double> sectorFromAngles(double tb, double tc)
+    {
         double w = tc - tb;
         if (w <= -kPi) w += kTwoPi;
         if (w > kPi) w -= kTwoPi;
@@ -125,7 +144,9 @@ public:
     {
         for (const auto& sw : mSectors[a]) {
             double d = s - sw.first;   // start of the new sector relative to the old one
-            d = std::fmod(d, kTwoPi);
+            // Both starts are atan2 values, so |d| <= 2 pi and fmod (exact, the identity below
+            // 2 pi) is needed only at 2 pi itself.
+            if (!(std::abs(d) < kTwoPi)) d = std::fmod(d, kTwoPi);
             if (d < 0.0) d += kTwoPi;
             // Open arcs [0, sw.second] and [d, d + w] on the circle.
             if (d < sw.second - kAngleEps) return false;
@@ -147,17 +168,38 @@ public:
     /// sectors at its corners are in @a sw (for add()).
     bool canAdd(const Tri& t, Sectors* swOut = nullptr) const
     {
-        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) return false;
-        for (int i = 0; i < 3; ++i)
-            if (!edgeFree(t[i], t[(i + 1) % 3])) return false;
+        return canAddWith(t, [this](std::uint32_t a, std::uint32_t b) { return angle(a, b); },
+                          swOut);
+    }
+
+    /// canAdd() with the angles taken from @a angleOf(a, b), which must return angle(a, b)
+    /// (a caller's cache of them): the same answer and sectors, fewer atan2.
+    template<class AngleOf>
+    bool canAddWith(const Tri& t, AngleOf&& angleOf, Sectors* swOut = nullptr) const
+    {
+        return canAddBy(t, [&](int i) {
+            return sectorFromAngles(angleOf(t[i], t[(i + 1) % 3]), angleOf(t[i], t[(i + 2) % 3]));
+        }, swOut);
+    }
+
+    /// canAdd() for a triangle whose sectors @a sw are known (computed by sector(), on the same
+    /// positions and frames, e.g. by another MeshBuilder).
+    bool canAddKnown(const Tri& t, const Sectors& sw) const
+    {
+        return canAddBy(t, [&](int i) { return sw[i]; }, nullptr);
+    }
+
+    /// The sectors at the corners of live triangle @a id, as add() stored them.
+    Sectors sectorsOf(std::uint32_t id) const
+    {
         Sectors sw;
+        const Tri& t = mTris[id];
         for (int i = 0; i < 3; ++i) {
-            sw[i] = sector(t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
-            if (!(sw[i].second > kAngleEps) || sw[i].second >= kPi - kAngleEps) return false;
-            if (!sectorFree(t[i], sw[i].first, sw[i].second)) return false;
+            const auto& inc = mIncident[t[i]];
+            const auto k = std::find(inc.begin(), inc.end(), id) - inc.begin();
+            sw[i] = mSectors[t[i]][std::size_t(k)];
         }
-        if (swOut) *swOut = sw;
-        return true;
+        return sw;
     }
 
     void add(const Tri& t, const Sectors* sw = nullptr)
@@ -227,6 +269,24 @@ public:
     }
 
 private:
+    /// The rules of canAdd(), the sector at corner i from @a sectorAt(i) (asked only when the
+    /// cheaper rules before it passed).
+    template<class SectorAt>
+    bool canAddBy(const Tri& t, SectorAt&& sectorAt, Sectors* swOut) const
+    {
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) return false;
+        for (int i = 0; i < 3; ++i)
+            if (!edgeFree(t[i], t[(i + 1) % 3])) return false;
+        Sectors sw;
+        for (int i = 0; i < 3; ++i) {
+            sw[i] = sectorAt(i);
+            if (!(sw[i].second > kAngleEps) || sw[i].second >= kPi - kAngleEps) return false;
+            if (!sectorFree(t[i], sw[i].first, sw[i].second)) return false;
+        }
+        if (swOut) *swOut = sw;
+        return true;
+    }
+
     const Particles& mP;
     const std::vector<Frame>& mFrames;
     std::vector<Tri> mTris;
@@ -234,6 +294,12 @@ private:
     std::vector<std::vector<std::pair<double, double>>> mSectors;   // per vertex, aligned with
     std::vector<std::vector<std::uint32_t>> mIncident;              // its incident triangles
 };
+
+/// The particles at world positions @a X by VDB leaf of vpi::Bins built with bins of
+/// @a binSize: the same blocks in the same order (leaves in the point grid's tree order; within
+/// a leaf voxel by voxel, increasing index within a voxel; non-finite positions left out),
+/// found by one sort instead of building the point grid (triangulate_front.cpp).
+std::vector<std::vector<std::uint32_t>> leafBlocks(const std::vector<Vec3d>& X, double binSize);
 
 /// Step 1-2 of the front method (triangulate_front.cpp): the blocks' fronts, then the seams.
 void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& frames,
