@@ -260,12 +260,14 @@ void checkHyperboloidAtScales(std::initializer_list<double> scales)
 
 TEST(ExtractContract, HyperboloidCoarseScalesBorderOnTheFaces) { checkHyperboloidAtScales({0.5, 2.0}); }
 
-// Scale 3 (165 particles, 222 triangles) passed with the fixes above on the particles of
-// 061d3d0, but not on those of the spatially ordered slots and the radius cap that followed
-// (particle_system.cpp): 4 components instead of 2, 2 non-manifold vertices, min angle 15.3
-// degrees, 9% under 30; without the cap 2 components but 2.2% under 30. The coarse front is
-// still fragile there: disabled until it is not.
-TEST(ExtractContract, DISABLED_HyperboloidScale3) { checkHyperboloidAtScales({3.0}); }
+// Scale 3 failed on the particles of 1d362e2 (165 particles: 4 components instead of 2, 2
+// non-manifold vertices, min angle 15.3 degrees, 9% under 30). The cause was upstream: by the
+// neck the curvature estimate falls far under the minimum radius (the probes' normals turn by
+// nearly 90 degrees) and, unclamped, dominated the harmonic smoothing of the target, whose
+// ragged result the particles never settled to (600 iterations of births and deaths). With the
+// target clamped to the minimum and graded (particle_system.cpp, ParticleSettings::
+// targetGradation): ~70 particles, 2 components, none under 30 degrees.
+TEST(ExtractContract, HyperboloidScale3) { checkHyperboloidAtScales({3.0}); }
 
 TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
 {
@@ -274,17 +276,17 @@ TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
 }
 
 // Review of issue 4: at scale 2, two spheres under one voxel apart had 2.1-2.4% of their
-// triangles under 30 degrees (both methods). The cause is upstream of the triangulation: the
-// radius near the gap does not grow with the scale (apparently held near minDesiredRadius, 0.5
-// voxel: the curvature probe reaches across the gap). Radius 12, gap 0.6: mean sigma 0.56
-// within 1.5 of the gap at scale 2, 0.61 at scale 1, 2.44 far from it; 23 of the 135 particles
-// by the gap are closer than 1.2 sigma to a neighbor (none at scale 1). Flips cannot mend that
-// packing; the quality repair (its budget removals now chosen by how many bad triangles they
-// take out) reaches 98.3% and 98.4% >= 30 degrees, but only by removing 28 of 291 (radius 8)
-// and 34 of 354 (radius 12) particles, more than the 8% checkContract allows. Disabled until
-// the particle system grades the radius by the gap; the CLI repro: a twoSpheres(12, 0.6) level
+// triangles under 30 degrees (both methods), and passed the rest only by the quality repair
+// removing 28 of 291 (radius 8) and 34 of 354 (radius 12) particles, more than the 8%
+// checkContract allows. The cause was upstream of the triangulation: by the gap the curvature
+// probes reach across it and the estimate falls to 0.02-0.2 voxel; unclamped, it dominated the
+// harmonic smoothing of the target over the spheres around, whose ragged desired radii
+// (neighbours up to 2x apart) the particles kept splitting and dying to follow until the
+// iteration cap. Fixed by clamping the estimate to the minimum radius before the smoothing and
+// grading the target (particle_system.cpp, ParticleSettings::targetGradation): ~126 and ~190
+// particles, none removed, none under 30 degrees. The CLI repro: a twoSpheres(12, 0.6) level
 // set, --scale 2 --report r.json --stats s.json (removed_vertices).
-TEST(ExtractContract, DISABLED_TwoSpheresUnderOneVoxelApartScale2)
+TEST(ExtractContract, TwoSpheresUnderOneVoxelApartScale2)
 {
     openvdb::initialize();
     for (double radius : {8.0, 12.0}) {

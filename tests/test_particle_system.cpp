@@ -162,6 +162,35 @@ TEST(ParticleSystem, DoublingTheScaleQuartersTheCount)
     EXPECT_LT(ratio, 6.0);
 }
 
+// Two spheres 0.3 voxel apart: by the gap the curvature probes read the other sphere's field and
+// the estimate falls far under the minimum radius at every scale (a kink), while scale * c grows
+// away from it. Before the estimate was clamped to the minimum, the harmonic smoothing
+// dragged radii of the whole of each sphere down by ragged amounts at scale 3 (neighbouring
+// desired radii up to 1.9x apart, 600 iterations of splitting and dying, 260 particles against
+// 46 with a 6-voxel gap) and the mesh had 5% of its triangles under 30 degrees. Clamped to the
+// minimum radius and graded (ParticleSettings::targetGradation), the gap costs a few particles
+// and neighbouring sigma-hats stay within 1.5x.
+TEST(ParticleSystem, DesiredRadiusGradedAroundAGapKink)
+{
+    vpi::ParticleSettings s;
+    s.scale = 3.0;
+    const Outcome kink = run(vpi::samples::twoSpheres(8.0, 0.3), 0.0, s);
+    const Outcome apart = run(vpi::samples::twoSpheres(8.0, 6.0), 0.0, s);
+    const vpi::Particles& p = kink.particles;
+    // Web neighbours closer than twice the larger repulsion radius (the mesh's edges).
+    double worst = 1.0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+        for (std::uint32_t j : p.neighbors[i]) {
+            if ((p.positions[i] - p.positions[j]).length() > 2.0 * std::max(p.radius[i], p.radius[j]))
+                continue;
+            worst = std::max(worst, p.desiredRadius[j] / p.desiredRadius[i]);
+        }
+    std::cout << "  gap 0.3: " << p.size() << " particles, largest neighbouring sigma-hat ratio "
+              << worst << "; gap 6: " << apart.particles.size() << " particles\n";
+    EXPECT_LT(worst, 1.5);
+    EXPECT_LT(double(p.size()), 1.5 * double(apart.particles.size()));
+}
+
 TEST(ParticleSystem, BitIdenticalForOneAndTwoThreads)
 {
     auto once = [](int threads) {

@@ -82,6 +82,19 @@ struct ParticleSettings
     /// neighbours kept splitting and dying (100-voxel bunny: 30k births, 57k deaths in 600
     /// iterations for 7.8k particles). The harmonic mean keeps small radii (fine detail). 0: off.
     int targetSmoothing = 4;
+    /// Gradation of the smoothed target, the sizing-field rule of meshers: target_i <= target_j
+    /// + targetGradation * |x_i - x_j| (voxels) for web neighbours j, by gradationPasses Jacobi
+    /// passes (one web hop each). Near a kink (two spheres under a voxel apart, the
+    /// hyperboloid's neck) the estimate is the minimum radius at every scale while scale * c
+    /// around it grows with the scale, a jump the harmonic smoothing alone grades too little at
+    /// the coarsest scales. Contract sweep (11 inputs, scales 0.5-4): without the gradation two
+    /// spheres 0.3 voxel apart (fog) at scale 4 had 3 components and a 0-degree triangle and
+    /// the hyperboloid at scale 3 kept 99.0% >= 30 degrees only by 2 repair removals; with 0.2
+    /// every input passes but the hydrogen ring at scale 4, which loses its genus either way
+    /// (and did before). 0.2, 0.3 and 0.5 passed scales 0.5-3 alike. Cost: on the smooth torus
+    /// one pass (+1.3% instructions), on the small bunny ~6 (+6%). 0: off.
+    double targetGradation = 0.2;
+    int gradationPasses = 8;
     /// Births and deaths stop once births + deaths stayed at most populationTolerance * count
     /// for this many consecutive iterations; the positions and radii then relax without the
     /// churn that otherwise keeps the particles creeping. 0: never stop (W&H). Every run()

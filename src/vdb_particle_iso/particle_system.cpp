@@ -197,6 +197,7 @@ private:
     double mDrift = 0.0;            // largest |pos - mBins.positions()|
     std::vector<double> mTarget;    // smoothed curvature radius (voxels), 0 where none yet
     std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
+    std::vector<std::uint8_t> mGradeChanged, mGradeChangedNext;   // gradation: changed by a pass
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
     bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
     // The tasks of forEachLeaf: pieces of the bins' leaves (cutPieces()).
@@ -394,16 +395,26 @@ void System::motion()
     const double stepLimit = std::min(mS.maxStep, mS.stability / std::max(mPhi, 1e-12));
     const double outside = mField.outsideSign();
     // Target of sigma-hat: the curvature radius, smoothed over the web (harmonic mean of the
-    // particle's and its neighbours' radii, settings.targetSmoothing passes). Each pass reads
-    // the previous pass only: deterministic at any thread count.
-    if (mS.targetSmoothing > 0) {
+    // particle's and its neighbours' radii, settings.targetSmoothing passes), then graded
+    // (settings.targetGradation). Each pass reads the previous pass only: deterministic at any
+    // thread count. A radius under the minimum enters as the minimum (sigma-hat never goes
+    // below it either). Where the probes' normals turn by nearly 90 degrees (a gap under a
+    // voxel wide, the hyperboloid's neck, the hydrogen lobes' tips) the estimate falls to
+    // 0.02-0.2 voxel; unclamped, its inverse outweighed a dozen neighbours' and dragged the
+    // means of everything within the smoothing's reach down by ragged amounts (neighbouring
+    // targets up to 2x apart), and the particles there kept splitting and dying to the
+    // iteration cap at every scale above 1 (twoSpheres(8, 0.3) at scale 3: 260 particles,
+    // 5% of the triangles under 30 degrees; clamped 59, none).
+    const bool targeted = mS.targetSmoothing > 0 || mS.targetGradation > 0.0;
+    if (targeted) {
         std::vector<double>& inv = mSmoothA;   // reused buffers: this runs every iteration
         std::vector<double>& next = mSmoothB;
         inv.resize(st.size());
         next.resize(st.size());
         mTarget.resize(st.size());
+        const double minimum = mS.minDesiredRadius;
         forEachSlot([&](std::size_t i) {
-            inv[i] = st.curvature[i] > 0.0 ? 1.0 / st.curvature[i] : 0.0;
+            inv[i] = st.curvature[i] > 0.0 ? 1.0 / std::max(st.curvature[i], minimum) : 0.0;
         });
         for (int pass = 0; pass < mS.targetSmoothing; ++pass) {
             forEachSlot([&](std::size_t i) {
@@ -419,7 +430,46 @@ void System::motion()
             });
             inv.swap(next);
         }
-        forEachSlot([&](std::size_t i) { mTarget[i] = inv[i] > 0.0 ? 1.0 / inv[i] : st.curvature[i]; });
+        forEachSlot([&](std::size_t i) { mTarget[i] = inv[i] > 0.0 ? 1.0 / inv[i] : 0.0; });
+        // Gradation, the sizing-field rule of meshers: target_i <= target_j + g |x_i - x_j|
+        // (voxels) for the web neighbours j, so that radii grow by at most g per unit of
+        // distance away from a kink's minimum, which a hexagonal packing can follow (at the
+        // ~2 sigma of neighbours, a ratio of about 1 + 2g). One web hop per pass; after the
+        // first, only particles with a neighbour changed by the last pass can change (the rest
+        // already meet the same bounds), and the passes stop when one changes nothing (on
+        // smooth shapes the first: the torus never binds).
+        const double g = mS.targetGradation;
+        const double g2 = g * g / (vox * vox);   // (g / voxel)^2: distances are world units
+        std::vector<double>& graded = next;
+        std::vector<std::uint8_t>& changed = mGradeChanged;
+        std::vector<std::uint8_t>& changedNext = mGradeChangedNext;
+        changed.resize(st.size());
+        changedNext.resize(st.size());
+        for (int pass = 0; g > 0.0 && pass < mS.gradationPasses; ++pass) {
+            const std::uint64_t count = countSlots([&](std::size_t i) {
+                double r = mTarget[i];
+                const std::uint32_t* list = st.web.list(i);
+                const int n = st.web.count[i];
+                bool stale = pass == 0;
+                for (int k = 0; k < n && !stale; ++k) stale = changed[list[k]] != 0;
+                if (stale && r > 0.0) {
+                    for (int k = 0; k < n; ++k) {
+                        const std::uint32_t j = list[k];
+                        // r > target_j + g d, compared squared: the root only when it binds.
+                        const double slack = r - mTarget[j];
+                        if (!(mTarget[j] > 0.0) || !(slack > 0.0)) continue;
+                        const double gd2 = (st.pos[i] - st.pos[j]).lengthSqr() * g2;
+                        if (slack * slack > gd2) r = mTarget[j] + std::sqrt(gd2);
+                    }
+                }
+                graded[i] = r;
+                changedNext[i] = r != mTarget[i] ? 1 : 0;
+                return changedNext[i];
+            });
+            mTarget.swap(graded);
+            changed.swap(changedNext);
+            if (count == 0) break;
+        }
     }
     // Every particle reads and writes only its own state here: forces were all computed before.
     forEachLeaf([&](std::uint32_t i, Field::Sampler& sampler, WebScratch&) {
@@ -470,7 +520,7 @@ void System::motion()
         }
         const double h0 = st.sigmaHat[i];
         const double target =
-            mS.targetSmoothing > 0 && mTarget[i] > 0.0 ? mTarget[i] : st.curvature[i];
+            targeted && mTarget[i] > 0.0 ? mTarget[i] : st.curvature[i];
         const double h1 = relaxDesiredRadius(h0, target * vox, mS.minDesiredRadius * vox,
                                              mS.radiusStep);
         st.sigmaHat[i] = h1;
