@@ -7,13 +7,6 @@ namespace vpi {
 
 using openvdb::Vec3d;
 
-Vec3d surfaceVelocity(const Vec3d& P, double F, const Vec3d& g, double phi)
-{
-    const double g2 = g.dot(g);
-    if (!(g2 > 0.0)) return Vec3d(0.0);
-    return P - g * ((g.dot(P) + phi * F) / g2);
-}
-
 namespace {
 
 // Cash-Karp coefficients (Numerical Recipes, 2nd ed., eq. 16.2.6 and table).
@@ -48,7 +41,12 @@ struct Evaluator
     void velocity(const Vec3d& x, double F, const Vec3d& g, double h, Vec3d& v)
     {
         v = surfaceVelocity(req.force, F, g, req.phi);
-        if (!fog) return;
+        if (fog) blockAtFaces(x, F, g, h, v);
+    }
+
+    /// Fog volumes: @a v (the velocity at x) kept in the domain within the trial step h.
+    void blockAtFaces(const Vec3d& x, double F, const Vec3d& g, double h, Vec3d& v)
+    {
         // At a face of the domain the particle must move in the face plane. Block the axis
         // whose component leaves the domain (the one leaving by most first) and project P and
         // grad F into the remaining axes before the velocity equation, so the motion still
@@ -165,7 +163,11 @@ StepResult cashKarpStep(Field::Sampler& sampler, const StepRequest& req)
         out.speed = move / h;
         out.accepted = true;
         out.onBoundary = eval.zeroed;
-        const double grow = err > 0.0 ? 0.9 * std::pow(req.tolerance / err, 0.2) : 5.0;
+        // 0.9 (tol/err)^(1/5), at most 5: from tol/err = (5/0.9)^5 = 5292 on the cap applies,
+        // so above 6000 (pow's last bits aside) the pow need not be taken; near equilibrium the
+        // error is tiny and that is most steps. The same result either way.
+        const double ratio = err > 0.0 ? req.tolerance / err : 6001.0;
+        const double grow = ratio > 6000.0 ? 5.0 : 0.9 * std::pow(ratio, 0.2);
         out.nextStep = std::min(req.stepLimit, h * std::clamp(grow, 0.2, 5.0));
         return out;
     }

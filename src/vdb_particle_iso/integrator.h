@@ -26,9 +26,15 @@
 
 namespace vpi {
 
-/// The velocity equation above; returns 0 where the gradient vanishes.
-openvdb::Vec3d surfaceVelocity(const openvdb::Vec3d& P, double F, const openvdb::Vec3d& gradient,
-                               double phi);
+/// The velocity equation above; returns 0 where the gradient vanishes. Inline: the Cash-Karp
+/// step evaluates it at every stage.
+inline openvdb::Vec3d surfaceVelocity(const openvdb::Vec3d& P, double F, const openvdb::Vec3d& g,
+                                      double phi)
+{
+    const double g2 = g.dot(g);
+    if (!(g2 > 0.0)) return openvdb::Vec3d(0.0);
+    return P - g * ((g.dot(P) + phi * F) / g2);
+}
 
 struct StepRequest
 {
