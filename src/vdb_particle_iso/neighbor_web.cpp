@@ -260,15 +260,34 @@ const std::uint32_t* Bins::leafIds(std::size_t leaf, std::size_t& count) const
     return mImpl->taskIds.data() + mImpl->taskStart[leaf];
 }
 
-void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out) const
+void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out, double reach) const
 {
     const Impl& m = *mImpl;
     if (!m.xform) return;
+    const Vec3d q = m.xform->worldToIndex(p);
     const openvdb::Coord c = m.xform->worldToIndexCellCentered(p);
-    auto acc = m.grid->getConstAccessor();
-    for (int dx = -rings; dx <= rings; ++dx)
-        for (int dy = -rings; dy <= rings; ++dy)
+    // Not registered with the tree (the tree does not change while the bins are searched).
+    openvdb::tree::ValueAccessor<const PointDataGrid::TreeType, false> acc(m.grid->constTree());
+    // Bin b holds the positions whose index coordinates round to b: the box [b - 1/2, b + 1/2]
+    // (bin units). gap(a, d): the box's distance from p along axis a, d bins away.
+    const double reachBins = reach / m.binSize * (1.0 + 1e-9);
+    const double reach2 = reachBins * reachBins;
+    auto gap = [&](int a, int d) {
+        const double g = std::abs(q[a] - double(c[a] + d)) - 0.5;
+        return g > 0.0 ? g * g : 0.0;
+    };
+    // The bins around p mostly lie in one or two leaves: the leaf's first slot (a hash lookup)
+    // is looked up again only when the leaf changes.
+    const PointDataLeaf* lastLeaf = nullptr;
+    std::size_t base = 0;
+    for (int dx = -rings; dx <= rings; ++dx) {
+        const double gx = gap(0, dx);
+        if (!(gx < reach2)) continue;
+        for (int dy = -rings; dy <= rings; ++dy) {
+            const double gxy = gx + gap(1, dy);
+            if (!(gxy < reach2)) continue;
             for (int dz = -rings; dz <= rings; ++dz) {
+                if (!(gxy + gap(2, dz) < reach2)) continue;
                 const openvdb::Coord b = c.offsetBy(dx, dy, dz);
                 const PointDataLeaf* leaf = acc.probeConstLeaf(b);
                 if (!leaf) continue;
@@ -276,10 +295,15 @@ void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out) co
                 const openvdb::Index end = openvdb::Index(leaf->getValue(offset));
                 const openvdb::Index begin = offset ? openvdb::Index(leaf->getValue(offset - 1)) : 0;
                 if (begin == end) continue;
-                const std::size_t base = m.leafStart[m.leafIndex.at(leaf)];
+                if (leaf != lastLeaf) {
+                    base = m.leafStart[m.leafIndex.at(leaf)];
+                    lastLeaf = leaf;
+                }
                 for (openvdb::Index k = begin; k < end; ++k)
                     if (m.ids[base + k] != ~0u) out.push_back(m.ids[base + k]);
             }
+        }
+    }
 }
 
 bool Bins::stale(const std::vector<Vec3d>& positions) const
@@ -322,10 +346,12 @@ void addFromBins(std::uint32_t i, const WebInput& in, const Bins& bins, WebScrat
 {
     // Rings of bins needed to cover range * sigma_max around i, plus the drift of both particles
     // since the bins were built (1 ring unless the bins were capped or are getting old).
+    // A neighbour j is within range * sigma_max of p_i now and within the drift of where it was
+    // binned: its bin's box is nearer to p_i than reach, the farther bins are left out.
     const double reach = in.range * in.sigmaMax + 2.0 * in.drift;
     const int rings = std::max(1, std::min(8, int(std::ceil(reach / bins.binSize() - 1e-9))));
     s.binHits.clear();
-    bins.gather(in.positions[i], rings, s.binHits);
+    bins.gather(in.positions[i], rings, s.binHits, reach);
     for (std::uint32_t j : s.binHits) {
         if (j == i || !sameSheet(in, i, j)) continue;
         const double d2 = (in.positions[i] - in.positions[j]).lengthSqr();

@@ -22,6 +22,7 @@
 #include <openvdb/math/Vec3.h>
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -72,8 +73,10 @@ public:
     std::size_t leafCount() const;
     /// Particle indices stored in leaf @a leaf, in the point grid's order.
     const std::uint32_t* leafIds(std::size_t leaf, std::size_t& count) const;
-    /// Append to @a out the indices of the particles in the (2 rings + 1)^3 bins around @a p.
-    void gather(const openvdb::math::Vec3d& p, int rings, std::vector<std::uint32_t>& out) const;
+    /// Append to @a out the indices of the particles in the (2 rings + 1)^3 bins around @a p,
+    /// leaving out the bins whose box lies @a reach or farther from @a p (world units).
+    void gather(const openvdb::math::Vec3d& p, int rings, std::vector<std::uint32_t>& out,
+                double reach = std::numeric_limits<double>::infinity()) const;
     /// True when some particle of @a positions lies in another bin than at build time (or the
     /// count changed).
     bool stale(const std::vector<openvdb::math::Vec3d>& positions) const;
