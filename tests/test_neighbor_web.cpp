@@ -44,9 +44,36 @@ TEST(NeighborWeb, BinsHoldEveryParticleOnce)
         for (std::size_t k = 0; k < n; ++k) ++seen[ids[k]];
     }
     for (int c : seen) EXPECT_EQ(c, 1);
-    EXPECT_FALSE(bins.stale(s.pos));
-    s.pos[3][0] += 1.3;
-    EXPECT_TRUE(bins.stale(s.pos));
+}
+
+TEST(NeighborWeb, GatherWithinReachKeepsEveryParticleInReach)
+{
+    // Random points, bins of 1.3: gathering 2 rings with a reach must leave out only particles
+    // farther than the reach, and must leave out some (the corner bins are farther).
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-4.0, 4.0);
+    std::vector<Vec3d> pos(600);
+    for (Vec3d& p : pos) p = Vec3d(u(rng), u(rng), u(rng));
+    vpi::Bins bins;
+    bins.build(pos, 1.3);
+    const double reach = 1.7;
+    std::size_t all = 0, kept = 0;
+    for (std::size_t q = 0; q < 40; ++q) {
+        const Vec3d p = pos[q] + Vec3d(0.31, -0.17, 0.05);
+        std::vector<std::uint32_t> every, near;
+        bins.gather(p, 2, every);
+        bins.gather(p, 2, near, reach);
+        all += every.size();
+        kept += near.size();
+        // The kept ones in the same order, and every one left out is beyond the reach.
+        std::size_t k = 0;
+        for (const std::uint32_t j : every) {
+            if (k < near.size() && near[k] == j) { ++k; continue; }
+            EXPECT_GE((pos[j] - p).length(), reach) << j;
+        }
+        EXPECT_EQ(k, near.size());
+    }
+    EXPECT_LT(kept, all);
 }
 
 TEST(NeighborWeb, BinsCanNumberTheParticlesInTheirOwnOrder)

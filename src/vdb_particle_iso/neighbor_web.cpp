@@ -306,17 +306,6 @@ void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out, do
     }
 }
 
-bool Bins::stale(const std::vector<Vec3d>& positions) const
-{
-    const Impl& m = *mImpl;
-    if (positions.size() != m.positions.size()) return true;
-    for (std::size_t i = 0; i < positions.size(); ++i)
-        if (m.xform->worldToIndexCellCentered(positions[i]) !=
-            m.xform->worldToIndexCellCentered(m.positions[i]))
-            return true;
-    return false;
-}
-
 const std::vector<Vec3d>& Bins::positions() const { return mImpl->positions; }
 
 namespace {

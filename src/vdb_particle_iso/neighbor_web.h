@@ -77,9 +77,6 @@ public:
     /// leaving out the bins whose box lies @a reach or farther from @a p (world units).
     void gather(const openvdb::math::Vec3d& p, int rings, std::vector<std::uint32_t>& out,
                 double reach = std::numeric_limits<double>::infinity()) const;
-    /// True when some particle of @a positions lies in another bin than at build time (or the
-    /// count changed).
-    bool stale(const std::vector<openvdb::math::Vec3d>& positions) const;
     /// The positions given to build(), renumbered by renumber() (a child has its parent's).
     const std::vector<openvdb::math::Vec3d>& positions() const;
     /// After births and deaths: @a oldToNew maps the old indices to the new (~0u: died);
