@@ -536,8 +536,13 @@ void System::motion()
         st.sigmaHat[i] = h1;
         st.dSigmaHat[i] = std::abs(h1 - h0) / h0;
     });
-    mStats.particleSteps += countSlots([&](std::size_t i) { return st.accepted[i]; });
-    mStats.rejectedSteps += countSlots([&](std::size_t i) { return st.rejected[i]; });
+    // Both counts in one pass: the accepted steps (at most one per particle, so under 2^32) in
+    // the low 32 bits, the rejected trials in the high ones.
+    const std::uint64_t steps = countSlots([&](std::size_t i) {
+        return std::uint64_t(st.accepted[i]) | (std::uint64_t(st.rejected[i]) << 32);
+    });
+    mStats.particleSteps += steps & 0xffffffffu;
+    mStats.rejectedSteps += steps >> 32;
     mStats.secondsMotion += since(t0);
 }
 
