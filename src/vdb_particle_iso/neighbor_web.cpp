@@ -395,17 +395,17 @@ int updateNeighbors(std::uint32_t i, const WebInput& in, const NeighborWeb& old,
 {
     s.candidates.clear();
     // The seen table has one entry per particle (ids are < old.size()).
-    if (s.seen.size() < old.size()) s.seen.resize(old.size(), WebScratch::Seen{0, -1});
+    if (s.seen.size() < old.size()) s.seen.resize(old.size(), 0);
     if (++s.stamp == 0) {   // wrapped: forget every entry
-        s.seen.assign(s.seen.size(), WebScratch::Seen{0, -1});
+        s.seen.assign(s.seen.size(), 0);
         s.stamp = 1;
     }
     // Each id is tested once and enters the candidates at most once (the duplicates the sort
     // used to merge had the same distance, computed the same way, so the result is unchanged).
-    // candidate = -1: an old neighbor on another sheet, or a newcomer out of range or on
-    // another sheet.
+    // i itself is marked seen first, so it is never a candidate.
     const std::uint32_t* mine = old.list(i);
     const int n = old.count[i];
+    s.seen[i] = s.stamp;
     // The neighbors' lists may lie anywhere in memory (children are numbered after the rest
     // until the next bin rebuild): ask for all of them before the first is read. A prefetch
     // changes no result.
@@ -414,13 +414,9 @@ int updateNeighbors(std::uint32_t i, const WebInput& in, const NeighborWeb& old,
     // on i's sheet is a candidate, marked old.
     for (int a = 0; a < n; ++a) {
         const std::uint32_t j = mine[a];
-        WebScratch::Seen& e = s.seen[j];
-        if (j != i && sameSheet(in, i, j)) {
-            e = {s.stamp, std::int32_t(s.candidates.size())};
+        s.seen[j] = s.stamp;
+        if (j != i && sameSheet(in, i, j))
             s.candidates.push_back({(in.positions[i] - in.positions[j]).lengthSqr(), j, true});
-        } else {
-            e = {s.stamp, -1};
-        }
     }
     for (int a = 0; a < n; ++a) {
         const std::uint32_t j = mine[a];
@@ -428,16 +424,11 @@ int updateNeighbors(std::uint32_t i, const WebInput& in, const NeighborWeb& old,
         const std::uint32_t* theirs = old.list(j);
         for (int b = 0, m = old.count[j]; b < m; ++b) {
             const std::uint32_t k = theirs[b];
-            if (k == i) continue;
-            WebScratch::Seen& f = s.seen[k];
-            if (f.stamp == s.stamp) continue;   // already a candidate, or already refused
+            std::uint32_t& f = s.seen[k];
+            if (f == s.stamp) continue;   // i, already a candidate, or already refused
+            f = s.stamp;
             const double d2 = (in.positions[i] - in.positions[k]).lengthSqr();
-            if (inWebRange(in, i, k, d2) && sameSheet(in, i, k)) {
-                f = {s.stamp, std::int32_t(s.candidates.size())};
-                s.candidates.push_back({d2, k, false});
-            } else {
-                f = {s.stamp, -1};
-            }
+            if (inWebRange(in, i, k, d2) && sameSheet(in, i, k)) s.candidates.push_back({d2, k, false});
         }
     }
     if (n < kSearchBelow) addFromBins(i, in, bins, s);

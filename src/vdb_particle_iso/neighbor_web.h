@@ -101,10 +101,9 @@ struct WebScratch
     struct Candidate { double d2; std::uint32_t id; bool old; };
     std::vector<Candidate> candidates;
     std::vector<std::uint32_t> binHits;
-    /// Particles already seen in this update, indexed by particle (entries valid for one
-    /// stamp): a neighbor shared by several old neighbors is tested and sorted once.
-    struct Seen { std::uint32_t stamp; std::int32_t candidate; };
-    std::vector<Seen> seen;
+    /// Particles already seen in this update, indexed by particle (seen[k] == stamp: seen in
+    /// the current update): a neighbor shared by several old neighbors is tested and sorted once.
+    std::vector<std::uint32_t> seen;
     std::uint32_t stamp = 0;
 };
 
