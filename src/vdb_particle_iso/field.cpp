@@ -5,6 +5,9 @@
 #include <openvdb/math/Stencils.h>
 #include <openvdb/tree/LeafManager.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <cmath>
 #include <sstream>
 
@@ -78,6 +81,31 @@ Field::Field(const Volume& volume, double isovalue)
                        type == m::TranslationMap::mapType();
     }
     mGradient = sampleGradients(*mGrid, mLevelSet);
+
+    // The corner rows (field.h): per gradient leaf, (value, gradient) of every voxel.
+    std::vector<const openvdb::Vec3STree::LeafNodeType*> leaves;
+    mGradient->tree().getNodes(leaves);
+    constexpr std::size_t kVoxels = openvdb::Vec3STree::LeafNodeType::SIZE;
+    mRows.resize(leaves.size() * kVoxels * 4);
+    mRowLeaf.reserve(leaves.size());
+    for (std::size_t l = 0; l < leaves.size(); ++l) mRowLeaf.emplace(leaves[l], l);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaves.size()),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+            auto values = mGrid->getConstAccessor();
+            for (std::size_t l = r.begin(); l != r.end(); ++l) {
+                const auto& leaf = *leaves[l];
+                float* rows = mRows.data() + l * kVoxels * 4;
+                const openvdb::FloatTree::LeafNodeType* vleaf = values.probeConstLeaf(leaf.origin());
+                const float tile = vleaf ? 0.f : values.getValue(leaf.origin());
+                for (openvdb::Index v = 0; v < kVoxels; ++v) {
+                    const openvdb::Vec3s& g = leaf.getValue(v);
+                    rows[4 * v] = vleaf ? vleaf->getValue(v) : tile;
+                    rows[4 * v + 1] = g[0];
+                    rows[4 * v + 2] = g[1];
+                    rows[4 * v + 3] = g[2];
+                }
+            }
+        });
 }
 
 openvdb::BBoxd Field::worldBounds() const
@@ -120,17 +148,16 @@ using Vec3SLeaf = openvdb::Vec3STree::LeafNodeType;
 /// Offset of corner k = dx + 2 dy + 4 dz from the cell's lower corner, inside an 8^3 leaf.
 constexpr openvdb::Index kCornerOffset[8] = {0, 64, 8, 72, 1, 65, 9, 73};
 
-/// row[1..3] = g, widened to double (exact).
-inline void setGradient(double* row, const openvdb::Vec3s& g)
+/// dst[0..3] = src[0..3], widened to double (exact).
+inline void setRow(double* dst, const float* src)
 {
-    row[1] = g[0];
 #if defined(__SSE2__)
-    // y and z: one 8-byte load, both widened at once (row + 2 is 16-byte aligned).
-    const __m128i yz = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(g.asPointer() + 1));
-    _mm_store_pd(row + 2, _mm_cvtps_pd(_mm_castsi128_ps(yz)));
+    // Two floats at a time (dst is 16-byte aligned).
+    const __m128 f = _mm_loadu_ps(src);
+    _mm_store_pd(dst, _mm_cvtps_pd(f));
+    _mm_store_pd(dst + 2, _mm_cvtps_pd(_mm_movehl_ps(f, f)));
 #else
-    row[2] = g[1];
-    row[3] = g[2];
+    for (int c = 0; c < 4; ++c) dst[c] = src[c];
 #endif
 }
 
@@ -148,78 +175,66 @@ inline Field::Vec3d Field::Sampler::toIndex(const Vec3d& xyz) const
     }
 }
 
-const Field::Sampler::Block& Field::Sampler::block(const openvdb::Coord& origin, bool withGradient)
+const Field::Sampler::Block& Field::Sampler::block(const openvdb::Coord& origin)
 {
     // (x + 3y + 9z) / 8 mod 16: the eight blocks around any cell get distinct slots.
     const unsigned slot = (unsigned(origin[0] >> 3) + 3u * unsigned(origin[1] >> 3) +
                            9u * unsigned(origin[2] >> 3)) & unsigned(kBlocks - 1);
     Block& b = mBlocks[slot];
-    if (!b.valid || b.origin != origin) {
-        b.origin = origin;
-        b.valid = true;
-        b.gradients = false;
-        if (const FloatLeaf* leaf = mValues.probeConstLeaf(origin)) {
-            b.values = leaf->buffer().data();
-            b.mask = &leaf->getValueMask();
-        } else {
-            // A tile or the background covers the whole block: one value, one state.
-            b.values = nullptr;
-            b.mask = nullptr;
-            b.tileOn = mValues.probeValue(origin, b.tileValue);
-        }
+    if (b.valid && b.origin == origin) return b;
+    b.origin = origin;
+    b.valid = true;
+    float tileValue = 0.f;
+    if (const FloatLeaf* leaf = mValues.probeConstLeaf(origin)) {
+        b.mask = &leaf->getValueMask();
+    } else {
+        // A tile or the background covers the whole block: one value, one state.
+        b.mask = nullptr;
+        b.tileOn = mValues.probeValue(origin, tileValue);
     }
-    if (withGradient && !b.gradients) {
-        b.gradients = true;
-        if (const Vec3SLeaf* leaf = mGradients.probeConstLeaf(origin)) {
-            b.grads = leaf->buffer().data();
-        } else {
-            b.grads = nullptr;
-            b.tileGrad = mGradients.getValue(origin);
-        }
+    if (const Vec3SLeaf* leaf = mGradients.probeConstLeaf(origin)) {
+        b.rows = mField->mRows.data() + mField->mRowLeaf.at(leaf) * (Vec3SLeaf::SIZE * 4);
+    } else {
+        // No gradient leaf, so no value leaf either (the gradient grid has the value grid's
+        // topology and more): one row for the block.
+        b.rows = nullptr;
+        const openvdb::Vec3s g = mGradients.getValue(origin);
+        b.tileRow[0] = tileValue;
+        b.tileRow[1] = g[0];
+        b.tileRow[2] = g[1];
+        b.tileRow[3] = g[2];
     }
     return b;
 }
 
-void Field::Sampler::loadCell(const openvdb::Coord& c, unsigned need)
+void Field::Sampler::loadCell(const openvdb::Coord& c)
 {
-    const bool sameCell = mLoaded != 0 && c == mCell;
-    if (!sameCell) mLoaded = 0;
-    const bool needValues = (need & kValues) && !(mLoaded & kValues);
-    const bool needGradients = (need & kGradients) && !(mLoaded & kGradients);
+    const bool fog = !mField->mLevelSet;   // the active states are needed for the domain test
     // The cache hit, inline; block() fills a slot on a miss.
-    auto blockOf = [this, needGradients](const openvdb::Coord& origin) -> const Block& {
+    auto blockOf = [this](const openvdb::Coord& origin) -> const Block& {
         const Block& b = mBlocks[(unsigned(origin[0] >> 3) + 3u * unsigned(origin[1] >> 3) +
                                   9u * unsigned(origin[2] >> 3)) & unsigned(kBlocks - 1)];
-        if (b.valid && b.origin == origin && (b.gradients || !needGradients)) return b;
-        return block(origin, needGradients);
+        if (b.valid && b.origin == origin) return b;
+        return block(origin);
     };
     const unsigned lx = unsigned(c[0]) & 7u, ly = unsigned(c[1]) & 7u, lz = unsigned(c[2]) & 7u;
     if (lx != 7u && ly != 7u && lz != 7u) {
         // All eight corners in one 8^3 block.
         const Block& b = blockOf(openvdb::Coord(c[0] & ~7, c[1] & ~7, c[2] & ~7));
         const openvdb::Index base = FloatLeaf::coordToOffset(c);
-        if (needValues) {
-            if (b.values) {
-                unsigned active = 0;
-                for (int k = 0; k < 8; ++k) {
-                    const openvdb::Index o = base + kCornerOffset[k];
-                    mC[k][0] = b.values[o];
-                    active |= unsigned(b.mask->isOn(o)) << k;
-                }
-                mActive = active;
-            } else {
-                for (auto& x : mC) x[0] = b.tileValue;
-                mActive = b.tileOn ? 0xffu : 0u;
-            }
+        if (b.rows) {
+            for (int k = 0; k < 8; ++k) setRow(mC[k], b.rows + 4 * (base + kCornerOffset[k]));
+        } else {
+            for (auto& x : mC) setRow(x, b.tileRow);
         }
-        if (needGradients) {
-            if (b.grads) {
-                for (int k = 0; k < 8; ++k) {
-                    setGradient(mC[k], b.grads[base + kCornerOffset[k]]);
-                }
+        if (fog) {
+            unsigned active = 0;
+            if (b.mask) {
+                for (int k = 0; k < 8; ++k) active |= unsigned(b.mask->isOn(base + kCornerOffset[k])) << k;
             } else {
-                for (auto& x : mC) setGradient(x, b.tileGrad);
+                active = b.tileOn ? 0xffu : 0u;
             }
+            mActive = active;
         }
     } else {
         // The cell straddles block faces (its lower corner is at 7 along some axis): its corners
@@ -245,23 +260,13 @@ void Field::Sampler::loadCell(const openvdb::Coord& c, unsigned need)
             const int dx = k & 1, dy = (k >> 1) & 1, dz = k >> 2;
             const Block& b = *blk[qx[dx] | qy[dy] | qz[dz]];
             const openvdb::Index o = xo[dx] | yo[dy] | zo[dz];
-            if (needValues) {
-                if (b.values) {
-                    mC[k][0] = b.values[o];
-                    active |= unsigned(b.mask->isOn(o)) << k;
-                } else {
-                    mC[k][0] = b.tileValue;
-                    active |= unsigned(b.tileOn) << k;
-                }
-            }
-            if (needGradients) {
-                setGradient(mC[k], b.grads ? b.grads[o] : b.tileGrad);
-            }
+            setRow(mC[k], b.rows ? b.rows + 4 * o : b.tileRow);
+            if (fog) active |= unsigned(b.mask ? b.mask->isOn(o) : b.tileOn) << k;
         }
-        if (needValues) mActive = active;
+        if (fog) mActive = active;
     }
     mCell = c;
-    mLoaded |= need;
+    mLoaded = true;
 }
 
 template<bool WithValue, bool WithGradient>
@@ -270,10 +275,7 @@ bool Field::Sampler::eval(const Vec3d& xyz, double* F, Vec3d* gradient)
     const Vec3d p = toIndex(xyz);
     const openvdb::Coord i0(floorToInt(p[0]), floorToInt(p[1]), floorToInt(p[2]));
     const double t[3] = {p[0] - i0[0], p[1] - i0[1], p[2] - i0[2]};
-    // Values (and active states) are needed for F, and for the domain test of a fog volume.
-    const unsigned need = (WithValue || !mField->mLevelSet ? kValues : 0u) |
-                          (WithGradient ? kGradients : 0u);
-    if ((mLoaded & need) != need || i0 != mCell) loadCell(i0, need);
+    if (!mLoaded || i0 != mCell) loadCell(i0);
 
     // Corner k = dx + 2 dy + 4 dz has weight (wx[dx] * wy[dy]) * wz[dz]. The sums below are
     // acc = (value, gx, gy, gz) = the sum over k of w[k] * corner, in the order of k, from 0.

@@ -19,6 +19,9 @@
 
 #include <openvdb/openvdb.h>
 
+#include <unordered_map>
+#include <vector>
+
 namespace vpi {
 
 class Field
@@ -74,26 +77,24 @@ public:
         bool eval(const Vec3d& xyz, double* F, Vec3d* gradient);
         /// Index-space position of @a xyz (the grid's map, inlined for the scale+translate maps).
         Vec3d toIndex(const Vec3d& xyz) const;
-        /// Fill the corner cache for the cell with lower corner @a c with what @a need asks for
-        /// (kValues: values and active states, kGradients: gradients).
-        void loadCell(const openvdb::Coord& c, unsigned need);
-        static constexpr unsigned kValues = 1u, kGradients = 2u;
+        /// Fill the corner cache for the cell with lower corner @a c: the four numbers of every
+        /// corner, and for a fog volume the corners' active states.
+        void loadCell(const openvdb::Coord& c);
 
-        /// What the sampler knows of one 8^3 block of the grids: the leaf's buffer and mask, or
-        /// the tile (or background) value and state that covers the whole block.
+        /// What the sampler knows of one 8^3 block of the grids: the block's corner rows
+        /// (Field::mRows) and value mask, or the tile (or background) row and state that covers
+        /// the whole block.
         struct Block
         {
             openvdb::Coord origin{0};
-            bool valid = false, gradients = false;
-            const float* values = nullptr;                          // null: a tile
-            const openvdb::util::NodeMask<3>* mask = nullptr;
-            float tileValue = 0.f;
+            bool valid = false;
+            const float* rows = nullptr;                            // null: a tile
+            const openvdb::util::NodeMask<3>* mask = nullptr;       // null: a tile
             bool tileOn = false;
-            const openvdb::Vec3s* grads = nullptr;                  // null: a tile
-            openvdb::Vec3s tileGrad{0.f};
+            alignas(16) float tileRow[4] = {0.f, 0.f, 0.f, 0.f};
         };
         /// The block of @a origin (a multiple of 8), from a small direct-mapped cache.
-        const Block& block(const openvdb::Coord& origin, bool withGradient);
+        const Block& block(const openvdb::Coord& origin);
 
         const Field* mField;
         openvdb::FloatGrid::ConstAccessor mValues;
@@ -101,10 +102,10 @@ public:
         // Index map: 0 generic (virtual call), 1 p = xyz * invScale, 2 p = (xyz - t) * invScale.
         int mMapKind = 0;
         Vec3d mInvScale{1.0}, mTranslation{0.0};
-        // The last cell: lower corner, what is loaded (kValues | kGradients bits).
+        // The last cell: lower corner, whether it is loaded.
         openvdb::Coord mCell{0};
-        unsigned mLoaded = 0;
-        unsigned mActive = 0;                 // bit k: corner k is an active voxel
+        bool mLoaded = false;
+        unsigned mActive = 0;                 // bit k: corner k is an active voxel (fog volumes)
         // Corner k: value, then the gradient's x, y, z, widened to double when the cell is loaded
         // (exact: every float is a double), so that the interpolation of the several samples
         // that fall in one cell converts them once; one 32-byte row: the interpolation sums the
@@ -119,6 +120,13 @@ public:
 private:
     openvdb::FloatGrid::ConstPtr mGrid;
     openvdb::Vec3SGrid::Ptr mGradient;
+    // The samplers' corner rows: for every leaf of the gradient grid (a superset of the value
+    // grid's leaves), voxel by voxel, (value, gx, gy, gz) as floats — the value grid's value
+    // there (its leaf's or its tile's) and the gradient leaf's vector, the very numbers a sampler
+    // read from the two grids before, in one 16-byte row: a cell's eight corners are eight
+    // loads. Leaf l's rows start at mRows[l * 512 * 4]; mRowLeaf maps its gradient leaf to l.
+    std::vector<float> mRows;
+    std::unordered_map<const openvdb::Vec3STree::LeafNodeType*, std::size_t> mRowLeaf;
     double mIso;
     bool mLevelSet;
     double mVoxelLength;
