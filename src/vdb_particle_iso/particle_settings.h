@@ -130,7 +130,11 @@ struct ParticleSettings
     /// Equilibrium (paper, section 5): for quietIterations consecutive iterations, births plus
     /// deaths at most populationTolerance * count, the RMS displacement below positionTolerance
     /// voxels, and the 90th percentile over the particles of the relative change of sigma and of
-    /// sigma-hat below radiusTolerance.
+    /// sigma-hat below radiusTolerance. A radius under one voxel has its change taken relative to
+    /// one voxel instead: W&H eq. 10 moves sigma by the same absolute amount for the same energy
+    /// noise whatever its size, so sub-voxel particles (torus at scale 0.5: sigma ~0.5 voxel)
+    /// kept a relative change of 0.6% per iteration from 0.005-voxel jitter and ran into the
+    /// iteration cap (600 iterations, 5 s; with the floor 23 iterations, 0.2 s).
     double populationTolerance = 0.01;
     double positionTolerance = 0.02;
     double radiusTolerance = 5e-3;

@@ -489,7 +489,7 @@ void System::motion()
         const double cap = std::min(mSigmaCap, mS.maxRadiusRatio * st.sigmaHat[i]);
         const double s1 = vox * adaptRadius(s0 / vox, st.energy[i], st.dEnergy[i] * vox, mS, cap / vox);
         st.sigma[i] = s1;
-        st.dSigma[i] = std::abs(s1 - s0) / s0;
+        st.dSigma[i] = std::abs(s1 - s0) / std::max(s0, vox);   // relative; absolute under a voxel
 
         // Velocity and position: one Cash-Karp step (paper, section 5).
         StepRequest req;
@@ -534,7 +534,7 @@ void System::motion()
         const double h1 = relaxDesiredRadius(h0, target * vox, mS.minDesiredRadius * vox,
                                              mS.radiusStep);
         st.sigmaHat[i] = h1;
-        st.dSigmaHat[i] = std::abs(h1 - h0) / h0;
+        st.dSigmaHat[i] = std::abs(h1 - h0) / std::max(h0, vox);
     });
     // Both counts in one pass: the accepted steps (at most one per particle, so under 2^32) in
     // the low 32 bits, the rejected trials in the high ones.
