@@ -212,7 +212,6 @@ private:
     std::vector<std::uint8_t> mCandidate;           // population: death candidates
     std::vector<double> mDraw;                      // population: their draws
     std::vector<std::uint32_t> mRemap;              // applyFates, adoptBinOrder: old -> new slot
-    std::vector<double> mTerms;                     // webAndForces: E_ij, laid out as the web
     std::vector<std::uint32_t> mKeep;               // applyFates: old slots of the survivors
     std::vector<std::uint32_t> mParentOf;           // applyFates: old slot of each child's parent
     std::vector<std::pair<std::uint32_t, std::uint32_t>> mChildren;   // (old parent, new child)
@@ -374,26 +373,17 @@ void System::webAndForces(bool forcesToo)
     State& st = mState;
     const double sigmaMax = *std::max_element(st.sigma.begin(), st.sigma.end());
     const WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), sigmaMax, mS.webRange, mDrift};
-    // Two passes (repulsion.h): the new list of every particle with its energy terms E_ij, then
-    // the forces, which take E_ji from j's terms: about half the exponentials, the same bits.
-    if (forcesToo) mTerms.resize(st.size() * kMaxNeighbors);
     forEachLeaf([&](std::uint32_t i, Field::Sampler&, WebScratch& scratch) {
         std::uint32_t* list = st.nextWeb.list(i);
         const int count = updateNeighbors(i, in, st.web, mBins, scratch, list);
         st.nextWeb.count[i] = std::uint8_t(count);
         if (!forcesToo) return;
-        const Repulsion r = repulsionEnergy(i, st.pos.data(), st.sigma.data(), list, count, mS.alpha,
-                                            mTerms.data() + std::size_t(i) * kMaxNeighbors);
+        const Repulsion r = computeRepulsion(i, st.pos.data(), st.sigma.data(), list, count, mS.alpha);
+        st.force[i] = r.force;
         st.energy[i] = r.energy;
         st.dEnergy[i] = r.dEnergy;
     });
     std::swap(st.web, st.nextWeb);
-    if (forcesToo) {
-        const RepulsionTerms terms{st.web.ids.data(), st.web.count.data(), mTerms.data(), kMaxNeighbors};
-        forEachSlot([&](std::size_t i) {
-            st.force[i] = repulsionForce(std::uint32_t(i), st.pos.data(), st.sigma.data(), mS.alpha, terms);
-        });
-    }
     mStats.secondsWebForces += since(t0);
 }
 

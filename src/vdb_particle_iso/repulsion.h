@@ -8,12 +8,6 @@
 // r_ij = p_i - p_j (pointing away from j, so P pushes i away). The sums run over particle i's
 // neighbor list only. Positions and radii in world units; P in world units per unit time;
 // dE/dsigma per world unit. Reads the other particles' state only.
-//
-// computeRepulsion does it all for one particle. For a whole web the exponentials can be shared:
-// the E_ji that i needs is the E_ij that j computes for its own neighbour i (the same expression
-// on the same operands: |r_ji|^2 = |r_ij|^2 bit for bit), so repulsionEnergy (every particle,
-// keeping its terms E_ij) then repulsionForce (every particle, reading j's term where i is in j's
-// list) give the same bits as computeRepulsion, with about half the exponentials.
 #pragma once
 
 #include <openvdb/math/Vec3.h>
@@ -32,26 +26,5 @@ struct Repulsion
 Repulsion computeRepulsion(std::uint32_t i, const openvdb::math::Vec3d* positions,
                            const double* sigma, const std::uint32_t* neighbors, int count,
                            double alpha);
-
-/// The terms E_ij of every particle's neighbours: particle j's list is ids[j * stride, + count[j])
-/// and its terms terms[j * stride, + count[j]) (as repulsionEnergy wrote them); stride is a
-/// multiple of 4 (whole rows are read four entries at a time).
-struct RepulsionTerms
-{
-    const std::uint32_t* ids;
-    const std::uint8_t* count;
-    const double* terms;
-    int stride;
-};
-
-/// E_i and dE_i/dsigma_i of particle i (force left 0); @a terms[k] = E_ij of its k-th neighbour.
-Repulsion repulsionEnergy(std::uint32_t i, const openvdb::math::Vec3d* positions,
-                          const double* sigma, const std::uint32_t* neighbors, int count,
-                          double alpha, double* terms);
-
-/// P_i from i's own terms (@a web.terms of i) and, for each neighbour j that has i in its list,
-/// j's term for i; for the others E_ji is computed. The same bits as computeRepulsion.
-openvdb::math::Vec3d repulsionForce(std::uint32_t i, const openvdb::math::Vec3d* positions,
-                                    const double* sigma, double alpha, const RepulsionTerms& web);
 
 } // namespace vpi
