@@ -265,8 +265,8 @@ TEST(ExtractContract, HyperboloidCoarseScalesBorderOnTheFaces) { checkHyperboloi
 // neck the curvature estimate falls far under the minimum radius (the probes' normals turn by
 // nearly 90 degrees) and, unclamped, dominated the harmonic smoothing of the target, whose
 // ragged result the particles never settled to (600 iterations of births and deaths). With the
-// target clamped to the minimum and graded (particle_system.cpp, ParticleSettings::
-// targetGradation): ~70 particles, 2 components, none under 30 degrees.
+// target clamped to the minimum (particle_system.cpp, System::motion): ~70 particles, 2
+// components, none under 30 degrees.
 TEST(ExtractContract, HyperboloidScale3) { checkHyperboloidAtScales({3.0}); }
 
 TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
@@ -282,9 +282,9 @@ TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
 // probes reach across it and the estimate falls to 0.02-0.2 voxel; unclamped, it dominated the
 // harmonic smoothing of the target over the spheres around, whose ragged desired radii
 // (neighbours up to 2x apart) the particles kept splitting and dying to follow until the
-// iteration cap. Fixed by clamping the estimate to the minimum radius before the smoothing and
-// grading the target (particle_system.cpp, ParticleSettings::targetGradation): ~126 and ~190
-// particles, none removed, none under 30 degrees. The CLI repro: a twoSpheres(12, 0.6) level
+// iteration cap. Fixed by clamping the estimate to the minimum radius before the smoothing
+// (particle_system.cpp, System::motion): ~126 and ~190 particles, none removed, none under 30
+// degrees. The CLI repro: a twoSpheres(12, 0.6) level
 // set, --scale 2 --report r.json --stats s.json (removed_vertices).
 TEST(ExtractContract, TwoSpheresUnderOneVoxelApartScale2)
 {

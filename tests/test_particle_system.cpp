@@ -168,9 +168,9 @@ TEST(ParticleSystem, DoublingTheScaleQuartersTheCount)
 // dragged radii of the whole of each sphere down by ragged amounts at scale 3 (neighbouring
 // desired radii up to 1.9x apart, 600 iterations of splitting and dying, 260 particles against
 // 46 with a 6-voxel gap) and the mesh had 5% of its triangles under 30 degrees. Clamped to the
-// minimum radius and graded (ParticleSettings::targetGradation), the gap costs a few particles
-// and neighbouring sigma-hats stay within 1.5x.
-TEST(ParticleSystem, DesiredRadiusGradedAroundAGapKink)
+// minimum radius (System::motion), the gap costs a few particles and neighbouring sigma-hats
+// stay within 1.5x.
+TEST(ParticleSystem, DesiredRadiusEvenAroundAGapKink)
 {
     vpi::ParticleSettings s;
     s.scale = 3.0;

@@ -93,7 +93,13 @@ struct ParticleSettings
     /// every input passes but the hydrogen ring at scale 4, which loses its genus either way
     /// (and did before). 0.2, 0.3 and 0.5 passed scales 0.5-3 alike. Cost: on the smooth torus
     /// one pass (+1.3% instructions), on the small bunny ~6 (+6%). 0: off.
-    double targetGradation = 0.2;
+    /// Off by default: with 0.2 the vertex budget's warm-started rounds on the 200-voxel bunny
+    /// (--target-verts 3500: from the scale-1 particles to scale 2) never settled (7 rounds at
+    /// the iteration cap, 6357 particles of which 2778 were left out of the mesh, min angle 6
+    /// degrees, a hole 40 voxels wide), while a fresh run at scale 2 was fine; the cause is not
+    /// found yet. The clamp alone (above) passes the same contract sweep at scales 0.5-3 and
+    /// that budget (3 rounds, 3499 vertices, min angle 28.3 degrees).
+    double targetGradation = 0.0;
     int gradationPasses = 8;
     /// Births and deaths stop once births + deaths stayed at most populationTolerance * count
     /// for this many consecutive iterations; the positions and radii then relax without the

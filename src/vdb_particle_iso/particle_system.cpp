@@ -396,7 +396,7 @@ void System::motion()
     const double outside = mField.outsideSign();
     // Target of sigma-hat: the curvature radius, smoothed over the web (harmonic mean of the
     // particle's and its neighbours' radii, settings.targetSmoothing passes), then graded
-    // (settings.targetGradation). Each pass reads the previous pass only: deterministic at any
+    // (settings.targetGradation, off by default). Each pass reads the previous pass only: deterministic at any
     // thread count. A radius under the minimum enters as the minimum (sigma-hat never goes
     // below it either). Where the probes' normals turn by nearly 90 degrees (a gap under a
     // voxel wide, the hyperboloid's neck, the hydrogen lobes' tips) the estimate falls to
