@@ -396,15 +396,15 @@ void System::motion()
     const double outside = mField.outsideSign();
     // Target of sigma-hat: the curvature radius, smoothed over the web (harmonic mean of the
     // particle's and its neighbours' radii, settings.targetSmoothing passes), then graded
-    // (settings.targetGradation, off by default). Each pass reads the previous pass only: deterministic at any
-    // thread count. A radius under the minimum enters as the minimum (sigma-hat never goes
-    // below it either). Where the probes' normals turn by nearly 90 degrees (a gap under a
-    // voxel wide, the hyperboloid's neck, the hydrogen lobes' tips) the estimate falls to
-    // 0.02-0.2 voxel; unclamped, its inverse outweighed a dozen neighbours' and dragged the
-    // means of everything within the smoothing's reach down by ragged amounts (neighbouring
-    // targets up to 2x apart), and the particles there kept splitting and dying to the
-    // iteration cap at every scale above 1 (twoSpheres(8, 0.3) at scale 3: 260 particles,
-    // 5% of the triangles under 30 degrees; clamped 59, none).
+    // (settings.targetGradation, off by default). Each pass reads the previous pass only:
+    // deterministic at any thread count. A radius under the minimum enters as the minimum
+    // (sigma-hat never goes below it either). Where the probes' normals turn by nearly 90 degrees
+    // (a gap under a voxel wide, the hyperboloid's neck, the hydrogen lobes' tips) the estimate
+    // falls to 0.02-0.2 voxel; unclamped, its inverse outweighed a dozen neighbours' and dragged
+    // the means of everything within the smoothing's reach down by ragged amounts (neighbouring
+    // targets up to 2x apart), and the particles there kept splitting and dying to the iteration
+    // cap at every scale above 1 (twoSpheres(8, 0.3) at scale 3: 260 particles, 5% of the triangles
+    // under 30 degrees; clamped 59, none).
     const bool targeted = mS.targetSmoothing > 0 || mS.targetGradation > 0.0;
     if (targeted) {
         std::vector<double>& inv = mSmoothA;   // reused buffers: this runs every iteration
