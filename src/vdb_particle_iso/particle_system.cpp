@@ -179,6 +179,7 @@ private:
     std::size_t applyFates(std::uint64_t iteration);   // st.fate applied; births + deaths
     void updateBins(bool force);
     void adoptBinOrder();   // after every Bins::build: slots in the bins' order
+    void gradeTargets(double g, std::vector<double>& graded);   // motion: the target's gradation
     void webAndForces(bool forcesToo);
     void motion();
 
@@ -387,6 +388,49 @@ void System::webAndForces(bool forcesToo)
     mStats.secondsWebForces += since(t0);
 }
 
+// Gradation of mTarget (settings.targetGradation = g), the sizing-field rule of meshers:
+// target_i <= target_j + g |x_i - x_j| (voxels) for the web neighbours j, so that radii grow by
+// at most g per unit of distance away from a kink's minimum, which a hexagonal packing can follow
+// (at the ~2 sigma of neighbours, a ratio of about 1 + 2g). One web hop per pass; after the
+// first, only particles with a neighbour changed by the last pass can change (the rest already
+// meet the same bounds), and the passes stop when one changes nothing (on smooth shapes the
+// first: the torus never binds). Each pass reads the previous one only (deterministic).
+// @a graded is scratch of mTarget's size (swapped with it).
+void System::gradeTargets(double g, std::vector<double>& graded)
+{
+    State& st = mState;
+    const double g2 = g * g / (mVoxel * mVoxel);   // (g / voxel)^2: distances are world units
+    std::vector<std::uint8_t>& changed = mGradeChanged;
+    std::vector<std::uint8_t>& changedNext = mGradeChangedNext;
+    changed.resize(st.size());
+    changedNext.resize(st.size());
+    for (int pass = 0; pass < mS.gradationPasses; ++pass) {
+        const std::uint64_t count = countSlots([&](std::size_t i) {
+            double r = mTarget[i];
+            const std::uint32_t* list = st.web.list(i);
+            const int n = st.web.count[i];
+            bool stale = pass == 0;
+            for (int k = 0; k < n && !stale; ++k) stale = changed[list[k]] != 0;
+            if (stale && r > 0.0) {
+                for (int k = 0; k < n; ++k) {
+                    const std::uint32_t j = list[k];
+                    // r > target_j + g d, compared squared: the root only when it binds.
+                    const double slack = r - mTarget[j];
+                    if (!(mTarget[j] > 0.0) || !(slack > 0.0)) continue;
+                    const double gd2 = (st.pos[i] - st.pos[j]).lengthSqr() * g2;
+                    if (slack * slack > gd2) r = mTarget[j] + std::sqrt(gd2);
+                }
+            }
+            graded[i] = r;
+            changedNext[i] = r != mTarget[i] ? 1 : 0;
+            return changedNext[i];
+        });
+        mTarget.swap(graded);
+        changed.swap(changedNext);
+        if (count == 0) break;
+    }
+}
+
 void System::motion()
 {
     const auto t0 = Clock::now();
@@ -431,45 +475,7 @@ void System::motion()
             inv.swap(next);
         }
         forEachSlot([&](std::size_t i) { mTarget[i] = inv[i] > 0.0 ? 1.0 / inv[i] : 0.0; });
-        // Gradation, the sizing-field rule of meshers: target_i <= target_j + g |x_i - x_j|
-        // (voxels) for the web neighbours j, so that radii grow by at most g per unit of
-        // distance away from a kink's minimum, which a hexagonal packing can follow (at the
-        // ~2 sigma of neighbours, a ratio of about 1 + 2g). One web hop per pass; after the
-        // first, only particles with a neighbour changed by the last pass can change (the rest
-        // already meet the same bounds), and the passes stop when one changes nothing (on
-        // smooth shapes the first: the torus never binds).
-        const double g = mS.targetGradation;
-        const double g2 = g * g / (vox * vox);   // (g / voxel)^2: distances are world units
-        std::vector<double>& graded = next;
-        std::vector<std::uint8_t>& changed = mGradeChanged;
-        std::vector<std::uint8_t>& changedNext = mGradeChangedNext;
-        changed.resize(st.size());
-        changedNext.resize(st.size());
-        for (int pass = 0; g > 0.0 && pass < mS.gradationPasses; ++pass) {
-            const std::uint64_t count = countSlots([&](std::size_t i) {
-                double r = mTarget[i];
-                const std::uint32_t* list = st.web.list(i);
-                const int n = st.web.count[i];
-                bool stale = pass == 0;
-                for (int k = 0; k < n && !stale; ++k) stale = changed[list[k]] != 0;
-                if (stale && r > 0.0) {
-                    for (int k = 0; k < n; ++k) {
-                        const std::uint32_t j = list[k];
-                        // r > target_j + g d, compared squared: the root only when it binds.
-                        const double slack = r - mTarget[j];
-                        if (!(mTarget[j] > 0.0) || !(slack > 0.0)) continue;
-                        const double gd2 = (st.pos[i] - st.pos[j]).lengthSqr() * g2;
-                        if (slack * slack > gd2) r = mTarget[j] + std::sqrt(gd2);
-                    }
-                }
-                graded[i] = r;
-                changedNext[i] = r != mTarget[i] ? 1 : 0;
-                return changedNext[i];
-            });
-            mTarget.swap(graded);
-            changed.swap(changedNext);
-            if (count == 0) break;
-        }
+        if (mS.targetGradation > 0.0) gradeTargets(mS.targetGradation, next);
     }
     // Every particle reads and writes only its own state here: forces were all computed before.
     forEachLeaf([&](std::uint32_t i, Field::Sampler& sampler, WebScratch&) {
