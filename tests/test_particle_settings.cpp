@@ -69,12 +69,6 @@ TEST(ParticleSettings, RefusesOtherNonsense)
     s.maxRadiusRatio = 0.9;
     EXPECT_NE(refusal(s).find("maxRadiusRatio"), std::string::npos);
     s = {};
-    s.targetGradation = -0.1;
-    EXPECT_NE(refusal(s).find("targetGradation"), std::string::npos);
-    s = {};
-    s.gradationPasses = -1;
-    EXPECT_NE(refusal(s).find("gradationPasses"), std::string::npos);
-    s = {};
     s.threads = -2;
     EXPECT_NE(refusal(s).find("--threads"), std::string::npos);
     s = {};

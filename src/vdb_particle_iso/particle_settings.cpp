@@ -61,8 +61,6 @@ void ParticleSettings::validate() const
     nonNegative("populationTolerance", populationTolerance);
     positive("radiusTolerance", radiusTolerance);
     if (targetSmoothing < 0) refuse("targetSmoothing", targetSmoothing, "must be at least 0");
-    nonNegative("targetGradation", targetGradation);
-    if (gradationPasses < 0) refuse("gradationPasses", gradationPasses, "must be at least 0");
     if (populationSettle < 0) refuse("populationSettle", populationSettle, "must be at least 0");
     if (quietIterations < 1) refuse("quietIterations", quietIterations, "must be at least 1");
     if (maxIterations < 0) refuse("--max-iterations", maxIterations, "must be zero or positive");

@@ -82,25 +82,6 @@ struct ParticleSettings
     /// neighbours kept splitting and dying (100-voxel bunny: 30k births, 57k deaths in 600
     /// iterations for 7.8k particles). The harmonic mean keeps small radii (fine detail). 0: off.
     int targetSmoothing = 4;
-    /// Gradation of the smoothed target, the sizing-field rule of meshers: target_i <= target_j
-    /// + targetGradation * |x_i - x_j| (voxels) for web neighbours j, by gradationPasses Jacobi
-    /// passes (one web hop each). Near a kink (two spheres under a voxel apart, the
-    /// hyperboloid's neck) the estimate is the minimum radius at every scale while scale * c
-    /// around it grows with the scale, a jump the harmonic smoothing alone grades too little at
-    /// the coarsest scales. Contract sweep (11 inputs, scales 0.5-4): without the gradation two
-    /// spheres 0.3 voxel apart (fog) at scale 4 had 3 components and a 0-degree triangle and
-    /// the hyperboloid at scale 3 kept 99.0% >= 30 degrees only by 2 repair removals; with 0.2
-    /// every input passes but the hydrogen ring at scale 4, which loses its genus either way
-    /// (and did before). 0.2, 0.3 and 0.5 passed scales 0.5-3 alike. Cost: on the smooth torus
-    /// one pass (+1.3% instructions), on the small bunny ~6 (+6%). 0: off.
-    /// Off by default: with 0.2 the vertex budget's warm-started rounds on the 200-voxel bunny
-    /// (--target-verts 3500: from the scale-1 particles to scale 2) never settled (7 rounds at
-    /// the iteration cap, 6357 particles of which 2778 were left out of the mesh, min angle 6
-    /// degrees, a hole 40 voxels wide), while a fresh run at scale 2 was fine; the cause is not
-    /// found yet. The clamp alone (above) passes the same contract sweep at scales 0.5-3 and
-    /// that budget (3 rounds, 3499 vertices, min angle 28.3 degrees).
-    double targetGradation = 0.0;
-    int gradationPasses = 8;
     /// Births and deaths stop once births + deaths stayed at most populationTolerance * count
     /// for this many consecutive iterations; the positions and radii then relax without the
     /// churn that otherwise keeps the particles creeping. 0: never stop (W&H). Every run()

@@ -179,7 +179,6 @@ private:
     std::size_t applyFates(std::uint64_t iteration);   // st.fate applied; births + deaths
     void updateBins(bool force);
     void adoptBinOrder();   // after every Bins::build: slots in the bins' order
-    void gradeTargets(double g, std::vector<double>& graded);   // motion: the target's gradation
     void webAndForces(bool forcesToo);
     void motion();
 
@@ -198,7 +197,6 @@ private:
     double mDrift = 0.0;            // largest |pos - mBins.positions()|
     std::vector<double> mTarget;    // smoothed curvature radius (voxels), 0 where none yet
     std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
-    std::vector<std::uint8_t> mGradeChanged, mGradeChangedNext;   // gradation: changed by a pass
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
     bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
     // The tasks of forEachLeaf: pieces of the bins' leaves (cutPieces()).
@@ -388,49 +386,6 @@ void System::webAndForces(bool forcesToo)
     mStats.secondsWebForces += since(t0);
 }
 
-// Gradation of mTarget (settings.targetGradation = g), the sizing-field rule of meshers:
-// target_i <= target_j + g |x_i - x_j| (voxels) for the web neighbours j, so that radii grow by
-// at most g per unit of distance away from a kink's minimum, which a hexagonal packing can follow
-// (at the ~2 sigma of neighbours, a ratio of about 1 + 2g). One web hop per pass; after the
-// first, only particles with a neighbour changed by the last pass can change (the rest already
-// meet the same bounds), and the passes stop when one changes nothing (on smooth shapes the
-// first: the torus never binds). Each pass reads the previous one only (deterministic).
-// @a graded is scratch of mTarget's size (swapped with it).
-void System::gradeTargets(double g, std::vector<double>& graded)
-{
-    State& st = mState;
-    const double g2 = g * g / (mVoxel * mVoxel);   // (g / voxel)^2: distances are world units
-    std::vector<std::uint8_t>& changed = mGradeChanged;
-    std::vector<std::uint8_t>& changedNext = mGradeChangedNext;
-    changed.resize(st.size());
-    changedNext.resize(st.size());
-    for (int pass = 0; pass < mS.gradationPasses; ++pass) {
-        const std::uint64_t count = countSlots([&](std::size_t i) {
-            double r = mTarget[i];
-            const std::uint32_t* list = st.web.list(i);
-            const int n = st.web.count[i];
-            bool stale = pass == 0;
-            for (int k = 0; k < n && !stale; ++k) stale = changed[list[k]] != 0;
-            if (stale && r > 0.0) {
-                for (int k = 0; k < n; ++k) {
-                    const std::uint32_t j = list[k];
-                    // r > target_j + g d, compared squared: the root only when it binds.
-                    const double slack = r - mTarget[j];
-                    if (!(mTarget[j] > 0.0) || !(slack > 0.0)) continue;
-                    const double gd2 = (st.pos[i] - st.pos[j]).lengthSqr() * g2;
-                    if (slack * slack > gd2) r = mTarget[j] + std::sqrt(gd2);
-                }
-            }
-            graded[i] = r;
-            changedNext[i] = r != mTarget[i] ? 1 : 0;
-            return changedNext[i];
-        });
-        mTarget.swap(graded);
-        changed.swap(changedNext);
-        if (count == 0) break;
-    }
-}
-
 void System::motion()
 {
     const auto t0 = Clock::now();
@@ -439,9 +394,8 @@ void System::motion()
     const double stepLimit = std::min(mS.maxStep, mS.stability / std::max(mPhi, 1e-12));
     const double outside = mField.outsideSign();
     // Target of sigma-hat: the curvature radius, smoothed over the web (harmonic mean of the
-    // particle's and its neighbours' radii, settings.targetSmoothing passes), then graded
-    // (settings.targetGradation, off by default). Each pass reads the previous pass only:
-    // deterministic at any thread count. A radius under the minimum enters as the minimum
+    // particle's and its neighbours' radii, settings.targetSmoothing passes). Each pass reads
+    // the previous pass only: deterministic at any thread count. A radius under the minimum enters as the minimum
     // (sigma-hat never goes below it either). Where the probes' normals turn by nearly 90 degrees
     // (a gap under a voxel wide, the hyperboloid's neck, the hydrogen lobes' tips) the estimate
     // falls to 0.02-0.2 voxel; unclamped, its inverse outweighed a dozen neighbours' and dragged
@@ -449,7 +403,7 @@ void System::motion()
     // targets up to 2x apart), and the particles there kept splitting and dying to the iteration
     // cap at every scale above 1 (twoSpheres(8, 0.3) at scale 3: 260 particles, 5% of the triangles
     // under 30 degrees; clamped 59, none).
-    const bool targeted = mS.targetSmoothing > 0 || mS.targetGradation > 0.0;
+    const bool targeted = mS.targetSmoothing > 0;
     if (targeted) {
         std::vector<double>& inv = mSmoothA;   // reused buffers: this runs every iteration
         std::vector<double>& next = mSmoothB;
@@ -475,7 +429,6 @@ void System::motion()
             inv.swap(next);
         }
         forEachSlot([&](std::size_t i) { mTarget[i] = inv[i] > 0.0 ? 1.0 / inv[i] : 0.0; });
-        if (mS.targetGradation > 0.0) gradeTargets(mS.targetGradation, next);
     }
     // Every particle reads and writes only its own state here: forces were all computed before.
     forEachLeaf([&](std::uint32_t i, Field::Sampler& sampler, WebScratch&) {
