@@ -126,7 +126,7 @@ void printRounds(const vpi::ExtractResult& r)
     for (const vpi::BudgetRound& b : r.budget.rounds)
         std::cout << "  scale " << b.scale << ": " << b.vertices << " vertices, " << b.iterations
                   << " iterations (" << b.stopReason << "), population change "
-                  << b.populationChange << "\n";
+                  << b.populationChange << (b.restarted ? ", restarted from the seeds" : "") << "\n";
 }
 
 TEST(VertexBudget, TorusReachesCoarserAndFinerBudgetsFromTheSameParticles)
@@ -266,6 +266,35 @@ TEST(VertexBudget, FineTuningReachesTheBudgetsTheStaircaseMissed)
         EXPECT_GE(q.minAngleDeg, 20.0) << name;
         EXPECT_LE(q.fractionUnder30, 0.02) << name;
     }
+}
+
+/// The real model at a budget far below the free run's count (17.6k vertices at scale 1): the
+/// redistribution from scale 2 to ~3.3 once left 1188 of 1510 particles out of the mesh (holes,
+/// 3 open pieces) and every later round inherited the holes (12 rounds, budget missed, min angle
+/// 20.2 degrees). Such a round now starts again from the seeds; the mesh is the bunny's.
+TEST(VertexBudget, RealModelFarBelowTheFreeCountKeepsTheSurface)
+{
+    if (!vpi::samples::modelAvailable()) GTEST_SKIP() << "the real model's mesh is not installed";
+    vpi::initialize();
+    const vpi::Volume vol = vpi::makeVolume(vpi::samples::model(200.0), "model");
+    vpi::ExtractSettings s;
+    s.targetVertices = 1500;
+    const vpi::ExtractResult r = vpi::extractIsosurface(vol, s);
+    printRounds(r);
+    EXPECT_TRUE(r.budget.reached);
+    EXPECT_LE(std::abs(double(r.mesh.vertices.size()) - 1500.0), 0.05 * 1500.0);
+    const auto& chosen = r.budget.rounds[std::size_t(r.budget.chosenRound)];
+    EXPECT_TRUE(chosen.topologyKept);
+    // Every particle of the returned round is a vertex, but for a handful.
+    EXPECT_LE(double(r.particles.positions.size() - r.mesh.vertices.size()),
+              0.01 * double(r.particles.positions.size()));
+    const vpi::TopologyReport t = vpi::analyzeTopology(r.mesh);
+    EXPECT_TRUE(t.closedManifold());
+    ASSERT_EQ(t.components.size(), 1u);
+    EXPECT_EQ(t.components[0].genus, 0);
+    const vpi::TriangleQuality q = vpi::triangleQuality(r.mesh);
+    EXPECT_GE(q.minAngleDeg, 20.0);
+    EXPECT_LE(q.fractionUnder30, 0.02);
 }
 
 TEST(VertexBudget, SameRoundsAndMeshAtOneAndTwoThreads)

@@ -117,7 +117,7 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
     for (const vpi::BudgetRound& b : r.budget.rounds) {
         rounds.push_back({{"scale", b.scale}, {"vertices", b.vertices}, {"iterations", b.iterations},
                           {"stop_reason", b.stopReason}, {"population_change", b.populationChange},
-                          {"topology_kept", b.topologyKept},
+                          {"topology_kept", b.topologyKept}, {"restarted", b.restarted},
                           {"seconds", b.seconds}});
     }
     if (opt.targetVerts > 0) {

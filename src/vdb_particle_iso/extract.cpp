@@ -103,7 +103,7 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         VertexBudget budget;
         budget.target = *settings.targetVertices;
         budget.tolerance = settings.targetTolerance;
-        BudgetResult b = meshToBudget(system, settings.particles.scale, *field,
+        BudgetResult b = meshToBudget(system, seeds, settings.particles.scale, *field,
                                       settings.triangulation, budget, progress);
         result.particles = std::move(b.particles);
         result.mesh = std::move(b.mesh);

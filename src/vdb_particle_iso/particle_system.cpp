@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace vpi {
 
@@ -788,9 +789,11 @@ Particles System::output()
 struct ParticleSystem::Impl
 {
     Impl(const Field& field, const ParticleSettings& settings)
-        : arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic),
-          system(field, settings, stats)
-    {}
+        : field(field), settings(settings),
+          arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic)
+    {
+        system.emplace(field, settings, stats);
+    }
 
     template<typename F> void timed(const F& body)
     {
@@ -799,9 +802,11 @@ struct ParticleSystem::Impl
         stats.secondsTotal += since(t0);
     }
 
+    const Field& field;
+    ParticleSettings settings;   // the scale of the last restart()
     ParticleStats stats;
     tbb::task_arena arena;
-    System system;
+    std::optional<System> system;   // replaced by restart()
 };
 
 ParticleSystem::ParticleSystem(const Field& field, const Seeds& seeds,
@@ -809,8 +814,8 @@ ParticleSystem::ParticleSystem(const Field& field, const Seeds& seeds,
 {
     settings.validate(field);
     mImpl = std::make_unique<Impl>(field, settings);
-    mImpl->timed([&] { mImpl->system.init(seeds); });
-    mImpl->stats.finalCount = mImpl->system.size();
+    mImpl->timed([&] { mImpl->system->init(seeds); });
+    mImpl->stats.finalCount = mImpl->system->size();
     if (seeds.positions.empty()) mImpl->stats.stopReason = "no seeds";
 }
 
@@ -818,34 +823,45 @@ ParticleSystem::~ParticleSystem() = default;
 
 void ParticleSystem::run(const Progress& progress, const RunLimits& limits)
 {
-    if (mImpl->system.size() == 0) return;
-    mImpl->timed([&] { mImpl->system.run(progress, limits); });
+    if (mImpl->system->size() == 0) return;
+    mImpl->timed([&] { mImpl->system->run(progress, limits); });
 }
 
 void ParticleSystem::setScale(double scale)
 {
     if (!(scale > 0.0) || !std::isfinite(scale))
         throw Error(Error::Kind::Settings, "--scale: must be a positive number");
-    mImpl->system.setScale(scale);
+    mImpl->system->setScale(scale);
+}
+
+void ParticleSystem::restart(const Seeds& seeds, double scale)
+{
+    if (!(scale > 0.0) || !std::isfinite(scale))
+        throw Error(Error::Kind::Settings, "--scale: must be a positive number");
+    Impl& m = *mImpl;
+    m.settings.scale = scale;
+    m.system.emplace(m.field, m.settings, m.stats);
+    m.timed([&] { m.system->init(seeds); });
+    m.stats.finalCount = m.system->size();
 }
 
 long ParticleSystem::adjustPopulation(long change)
 {
     long made = 0;
-    if (change == 0 || mImpl->system.size() == 0) return 0;
-    mImpl->timed([&] { made = mImpl->system.adjustPopulation(change); });
-    mImpl->stats.finalCount = mImpl->system.size();
+    if (change == 0 || mImpl->system->size() == 0) return 0;
+    mImpl->timed([&] { made = mImpl->system->adjustPopulation(change); });
+    mImpl->stats.finalCount = mImpl->system->size();
     return made;
 }
 
-std::size_t ParticleSystem::size() const { return mImpl->system.size(); }
+std::size_t ParticleSystem::size() const { return mImpl->system->size(); }
 
 const ParticleStats& ParticleSystem::stats() const { return mImpl->stats; }
 
 Particles ParticleSystem::particles()
 {
     Particles out;
-    mImpl->timed([&] { out = mImpl->system.output(); });
+    mImpl->timed([&] { out = mImpl->system->output(); });
     return out;
 }
 

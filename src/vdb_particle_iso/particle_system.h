@@ -88,6 +88,11 @@ public:
     /// desired radii relax toward them, births and deaths follow; phi(t) restarts at phiStart.
     /// @throw vpi::Error (Settings) when @a scale is not a positive finite number.
     void setScale(double scale);
+    /// Start again from @a seeds at @a scale, as a new ParticleSystem would (the same particles,
+    /// bit for bit, after the same runs), for when the redistribution of setScale() fails (the
+    /// vertex budget's rounds, vertex_budget.h). stats() keep adding up over both.
+    /// @throw vpi::Error (Settings) when @a scale is not a positive finite number.
+    void restart(const Seeds& seeds, double scale);
 
     /// Deterministic population change for fine-tuning a budget (paper, section 8): @a change > 0
     /// splits that many particles, those with the largest sigma / sigma-hat (the sparsest), < 0

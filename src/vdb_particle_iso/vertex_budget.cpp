@@ -99,9 +99,9 @@ std::vector<std::tuple<bool, int, std::size_t>> topologySignature(const Triangle
 
 } // namespace
 
-BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field& field,
-                          const TriangulationSettings& triangulation, const VertexBudget& budget,
-                          const Progress& progress)
+BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double startScale,
+                          const Field& field, const TriangulationSettings& triangulation,
+                          const VertexBudget& budget, const Progress& progress)
 {
     validate(budget);
     BudgetResult out, current;
@@ -121,18 +121,31 @@ BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field
         if (round > 0) limits.maxIterations = budget.roundIterations;
         limits.fixedPopulation = change != 0;   // fine-tuning: the count is set, positions relax
         system.run(progress, limits);
-        current.particles = system.particles();
-        current.triangulationStats = TriangulationStats{};
-        current.mesh = triangulate(current.particles, field, triangulation, &current.triangulationStats);
-        current.particleOfVertex = dropUnreferencedVertices(current.mesh);
+        auto mesh = [&] {
+            current.particles = system.particles();
+            current.triangulationStats = TriangulationStats{};
+            current.mesh = triangulate(current.particles, field, triangulation, &current.triangulationStats);
+            current.particleOfVertex = dropUnreferencedVertices(current.mesh);
+            return topologySignature(current.mesh);
+        };
+        auto signature = mesh();
+        if (round == 0) reference = signature;
         BudgetRound r;
+        // A redistribution that went wrong starts again from the seeds (see restartLeftOut).
+        const double leftOut = double(current.particles.size() - current.mesh.vertices.size());
+        if (round > 0 && change == 0 &&
+            (signature != reference ||
+             leftOut > budget.restartLeftOut * double(current.particles.size()))) {
+            system.restart(seeds, scale);
+            system.run(progress);
+            signature = mesh();
+            r.restarted = true;
+        }
         r.scale = scale;
         r.vertices = current.mesh.vertices.size();
         r.iterations = system.stats().iterations - before;
         r.stopReason = system.stats().stopReason;
         r.populationChange = made;
-        const auto signature = topologySignature(current.mesh);
-        if (round == 0) reference = signature;
         r.topologyKept = signature == reference;
         r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         out.budget.rounds.push_back(r);

@@ -5,8 +5,10 @@
 // scale^-k with k about 2. meshToBudget() runs the particle system, triangulates, and while the
 // mesh's vertex count is more than the tolerance away from the target:
 //   - far from it (more than fineTuneRange), changes the scale and lets the EXISTING particles
-//     redistribute (ParticleSystem::setScale + run: births and deaths, no restart from the
-//     seeds), for at most roundIterations iterations. The next scale comes from nextScale():
+//     redistribute (ParticleSystem::setScale + run: births and deaths, paper section 8), for at
+//     most roundIterations iterations; where that fails (the mesh lost the first round's
+//     topology or leaves particles out, VertexBudget::restartLeftOut) the round starts again
+//     from the seeds at that scale. The next scale comes from nextScale():
 //     until a round with too many and one with too few vertices bracket the target, a power law
 //     through the last two rounds (k = 2 after the first, each change at most a factor of 4 in
 //     count); then log-log interpolation inside the bracket, which shrinks every round;
@@ -35,6 +37,7 @@
 #include "vdb_particle_iso/particle_system.h"
 #include "vdb_particle_iso/particles.h"
 #include "vdb_particle_iso/progress.h"
+#include "vdb_particle_iso/seeding.h"
 #include "vdb_particle_iso/triangulate.h"
 
 #include <cstddef>
@@ -57,6 +60,15 @@ struct VertexBudget
     int fineTuneRelax = 10;
     /// Iteration cap of every round after the first (the free run keeps maxIterations).
     int roundIterations = 150;
+    /// A round at a new scale whose mesh lost the first round's topology or leaves out more
+    /// than this share of the particles starts again from the seeds at that scale (a fresh run,
+    /// up to maxIterations) instead. The redistribution can fail on large jumps of the scale:
+    /// 200-voxel bunny, scale 2 -> 3.29, 150 iterations (or 600): 1510 particles of which 1188
+    /// were in no triangle, 3 components; deaths outran the growth of the survivors' radii,
+    /// and the particles left alone in the holes, their radius at the cap (maxRadiusRatio) with
+    /// too little energy to split (W&H's fission test), kept them open. A fresh run at that
+    /// scale meshes all but 1.
+    double restartLeftOut = 0.01;
 };
 
 /// One run of the particle system and the triangulation at one scale.
@@ -70,6 +82,9 @@ struct BudgetRound
     /// The mesh has the first round's topology (per component: closed, genus, boundary loops).
     /// A round that lost it is returned only when no round kept it.
     bool topologyKept = true;
+    /// The redistribution failed (VertexBudget::restartLeftOut) and the round started again from
+    /// the seeds.
+    bool restarted = false;
     double seconds = 0.0;        ///< particles + triangulation of this round
 };
 
@@ -104,10 +119,11 @@ struct BudgetResult
 /// Run @a system (fresh or already run) and triangulate, adjusting the scale until the mesh's
 /// vertex count is within the budget, the adjustments are used up, or the next scale would
 /// differ by less than 0.1%. Returns the mesh of the round closest to the target (budget.reached
-/// false when even that one misses). @a startScale is the system's current scale.
+/// false when even that one misses). @a startScale is the system's current scale; @a seeds are
+/// the ones @a system was made from (for ParticleSystem::restart).
 /// @throw vpi::Error (Cancelled) from @a progress.
-BudgetResult meshToBudget(ParticleSystem& system, double startScale, const Field& field,
-                          const TriangulationSettings& triangulation, const VertexBudget& budget,
-                          const Progress& progress = {});
+BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double startScale,
+                          const Field& field, const TriangulationSettings& triangulation,
+                          const VertexBudget& budget, const Progress& progress = {});
 
 } // namespace vpi
