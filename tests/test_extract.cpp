@@ -21,6 +21,8 @@
 #include "vdb_particle_iso/samples.h"
 
 #include <gtest/gtest.h>
+#include <openvdb/tools/LevelSetSphere.h>
+#include <openvdb/tools/LevelSetUtil.h>
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -286,6 +288,36 @@ TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
 // (particle_system.cpp, System::motion): ~126 and ~190 particles, none removed, none under 30
 // degrees. The CLI repro: a twoSpheres(12, 0.6) level
 // set, --scale 2 --report r.json --stats s.json (removed_vertices).
+// A sparse fog volume, the way pipelines make them (vdb_tool -ls2fog, Houdini, smoke sims:
+// OpenVDB's sdfToFogVolume, the inside active from 1 down to 0 at the surface, the outside
+// inactive at the background 0), came out open at coarse scales: the field's domain was the
+// active cells, its 0.5 surface lies 1.5 voxels inside their edge, the particles' radius at
+// scale 2 reaches past it, so they were taken for the border of an open sheet at the volume's
+// faces and the holes there were left open (two spheres of radius 12, gap 0.6 voxel, scale 2: 5
+// open components, 100 boundary edges; scale 3: refused, 39 particles kept). The outside is
+// known data (field.h, Domain); closed, of the right genus, at every coarse scale. The CLI
+// repro: vdb_tool -sphere r=12 ... -union -ls2fog, then --scale 2 --report r.json.
+TEST(ExtractContract, SparseFogVolumesClosedAtCoarseScales)
+{
+    openvdb::initialize();
+    const auto fog = [](openvdb::FloatGrid::Ptr ls) {
+        openvdb::tools::sdfToFogVolume(*ls);
+        return makeVolume(ls, "density");
+    };
+    const Volume sphere = fog(openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(8.f, openvdb::Vec3f(0.f), 1.f, 3.f));
+    const Volume spheres = fog(samples::twoSpheres(8.0, 0.6));
+    const Volume torus = fog(samples::torus(12.0, 5.0));
+    ASSERT_FALSE(sphere.levelSet);
+    for (double scale : {2.0, 3.0}) {
+        ExtractSettings s;
+        s.particles.scale = scale;
+        const std::string at = " scale " + std::to_string(scale);
+        checkContract("sparse fog sphere" + at, extractIsosurface(sphere, s), {{0}, {0}});
+        checkContract("sparse fog two spheres" + at, extractIsosurface(spheres, s), {{0, 0}, {0, 0}});
+        if (scale == 2.0) checkContract("sparse fog torus" + at, extractIsosurface(torus, s), {{1}, {0}});
+    }
+}
+
 TEST(ExtractContract, TwoSpheresUnderOneVoxelApartScale2)
 {
     openvdb::initialize();

@@ -1,14 +1,17 @@
 // The field F = G - s: exact on linear data under any linear transform, a sphere's gradient
-// within tolerance, and the domain rules for fog volumes and level sets.
+// within tolerance, and the domain rules for fog volumes (dense ones whose surface runs into the
+// data's edge, sparse ones whose inactive outside is known) and level sets.
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
 
 #include <openvdb/math/Maps.h>
 #include <openvdb/tools/LevelSetSphere.h>
+#include <openvdb/tools/LevelSetUtil.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <random>
 #include <vector>
 
@@ -95,6 +98,84 @@ TEST(Field, FogDomainIsTheActiveCells)
     EXPECT_DOUBLE_EQ(field.outsideSign(), -1.0);
 }
 
+TEST(Field, FogDomainEdgeIsTheCroppedShellAndBeyondItIsKnown)
+{
+    // The box of FogDomainIsTheActiveCells: its surface x = 0.5 runs into the faces y, z = 0, 3
+    // (active voxels above s face the background below it), so the box is cropped data and its
+    // whole shell (the inactive voxels sharing a cell with an active one, face x = 0 included)
+    // is the edge; beyond the shell the data is the background, known.
+    const vpi::Volume vol = linearVolume(openvdb::math::Transform::createLinearTransform(1.0),
+                                         Vec3d(1, 0, 0), 0.0, 4);
+    const vpi::Field field(vol, 0.5);
+    EXPECT_TRUE(field.hasEdge());
+    const auto edge = field.edgeMask().getConstAccessor();
+    for (const openvdb::Coord c : {openvdb::Coord(4, 1, 1), openvdb::Coord(2, 1, -1),
+                                   openvdb::Coord(-1, 1, 1), openvdb::Coord(-1, -1, -1),
+                                   openvdb::Coord(4, 4, 4), openvdb::Coord(0, 1, -1)})
+        EXPECT_TRUE(edge.isValueOn(c)) << c;
+    for (const openvdb::Coord c : {openvdb::Coord(1, 1, 1), openvdb::Coord(5, 1, 1),
+                                   openvdb::Coord(-2, 1, 1)})
+        EXPECT_FALSE(edge.isValueOn(c)) << c;
+    EXPECT_EQ(field.edgeMask().tree().activeVoxelCount(), 6u * 6u * 6u - 4u * 4u * 4u);   // all of it
+    auto s = field.sampler();
+    double F;
+    ASSERT_TRUE(s.value(Vec3d(-2.5, 1.0, 1.0), F));
+    EXPECT_DOUBLE_EQ(F, -0.5);
+    ASSERT_TRUE(s.value(Vec3d(1.5, 1.5, 9.0), F));
+    EXPECT_DOUBLE_EQ(F, -0.5);
+    EXPECT_FALSE(s.inDomain(Vec3d(-1.5, 1.0, 1.0)));
+    EXPECT_TRUE(s.edgeNear(Vec3d(2.0, 1.5, 1.5), 1.0));
+    EXPECT_FALSE(s.edgeNear(Vec3d(-6.0, 1.5, 1.5), 1.0));
+}
+
+TEST(Field, SparseFogDomainIsEverywhereWithTheGradientAcrossItsEdge)
+{
+    // OpenVDB's fog from a level set: the inside of a sphere of 10 voxels active (1 at 3 voxels
+    // in, falling linearly to 0 at the surface), the outside inactive at the background 0. Its
+    // 0.5 surface lies 1.5 voxels inside the active edge and never meets it: no edge, every
+    // point in the domain, and the gradient in the cells across the active edge (corners
+    // inactive) still points inwards, not pulled to 0.
+    const double radius = 10.0;
+    auto fog = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0.f), 1.f, 3.f);
+    openvdb::tools::sdfToFogVolume(*fog);
+    const vpi::Field field(vpi::makeVolume(fog, "density"), 0.5);
+    EXPECT_FALSE(field.hasEdge());
+    EXPECT_TRUE(field.edgeMask().tree().empty());
+    auto s = field.sampler();
+    std::mt19937 rng(3);
+    std::normal_distribution<double> nd;
+    int checked = 0;
+    double worstDeg = 0.0, weakest = 1.0;
+    for (int n = 0; n < 500; ++n) {
+        Vec3d dir(nd(rng), nd(rng), nd(rng));
+        dir.normalize();
+        for (double r : {radius - 1.5, radius - 0.5, radius + 0.4, 2.0 * radius}) {
+            const Vec3d x = dir * r;
+            double F;
+            Vec3d g;
+            ASSERT_TRUE(s.sample(x, F, g)) << x;
+            if (r > radius + 1.0) {
+                EXPECT_DOUBLE_EQ(F, -0.5);   // the background, known
+                EXPECT_EQ(g, Vec3d(0.0));
+                continue;
+            }
+            if (r < radius - 1.0) EXPECT_LT(std::abs(F), 0.05) << x;   // on the surface
+            else EXPECT_LT(F, -0.25) << x;                               // outside it
+            // F rises inwards, in the ramp and across the active edge.
+            worstDeg = std::max(worstDeg, std::acos(std::min(1.0, -g.dot(dir) / g.length())) * 180.0 / M_PI);
+            weakest = std::min(weakest, g.length());
+            ++checked;
+        }
+    }
+    std::cout << "  worst angle to the inward radius " << worstDeg << " deg, weakest |grad F| "
+              << weakest << " per voxel\n";
+    // Stated tolerances: the ramp is 1/3 per voxel; across the active edge the corners' central
+    // differences see the background's clamp (0 beyond the surface).
+    EXPECT_LT(worstDeg, 45.0);
+    EXPECT_GT(weakest, 0.01);
+    EXPECT_EQ(checked, 3 * 500);
+}
+
 TEST(Field, SphereGradientIsTheUnitRadialDirection)
 {
     const double radius = 20.0, voxel = 0.5;
@@ -145,8 +226,9 @@ bool referenceSample(const vpi::Field& field, const Vec3d& xyz, double& F, Vec3d
         const double w = (dx ? t[0] : 1.0 - t[0]) * (dy ? t[1] : 1.0 - t[1]) * (dz ? t[2] : 1.0 - t[2]);
         if (w == 0.0) continue;
         const openvdb::Coord c = i0.offsetBy(dx, dy, dz);
-        float v;
-        if (!values.probeValue(c, v) && !field.levelSet()) return false;
+        // The domain (field.h): no weighted corner is an edge voxel of a fog volume.
+        if (field.edgeMask().tree().isValueOn(c)) return false;
+        const float v = values.getValue(c);
         value += w * v;
         g += w * Vec3d(grads.getValue(c));
     }

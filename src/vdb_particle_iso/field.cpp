@@ -3,6 +3,7 @@
 #include "vdb_particle_iso/error.h"
 
 #include <openvdb/math/Stencils.h>
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tree/LeafManager.h>
 
 #include <tbb/blocked_range.h>
@@ -20,22 +21,49 @@ namespace vpi {
 namespace {
 
 /// World-space gradient at every active sample (paper, section 2: central differences at the
-/// samples). Along an axis whose neighbour on one side lies outside the domain (a fog volume's
-/// edge) the difference is one-sided; with no neighbour on either side that component is 0.
-openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool levelSet)
+/// samples). Along an axis whose neighbour on one side is inactive (a fog volume's edge) the
+/// difference is one-sided; with no active neighbour on either side that component is 0.
+/// For a fog volume also at every inactive voxel that shares a cell with an active one (field.h:
+/// central differences of the stored values), and the edge of the data into @a edge (field.h,
+/// Domain): the pieces of the shell (the inactive voxels that share a cell with an active one)
+/// that hold a face neighbour of an active voxel on the other side of @a iso.
+openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool levelSet, double iso,
+                                        openvdb::MaskTree& edge)
 {
     auto out = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));
     out->setTransform(grid.transform().copy());
     out->tree().topologyUnion(grid.tree());
     out->tree().voxelizeActiveTiles();
+    if (!levelSet) {
+        // The inactive corners of every cell with an active corner.
+        openvdb::tools::dilateActiveValues(out->tree(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                           openvdb::tools::EXPAND_TILES);
+        out->tree().voxelizeActiveTiles();
+    }
 
     const auto map = grid.transform().baseMap();
     openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(out->tree());
-    leaves.foreach([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t) {
+    std::vector<openvdb::util::NodeMask<3>> edges(leaves.leafCount());   // per leaf
+    leaves.foreach([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t n) {
         openvdb::math::GradStencil<openvdb::FloatGrid> st(grid, 1.0);
         auto acc = grid.getConstAccessor();
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const openvdb::Coord ijk = it.getCoord();
+            // Fog volumes: an inactive voxel is known data, unless it is a face neighbour of an
+            // active voxel on the other side of the isovalue (a crossing: the data is cropped).
+            const bool known = !levelSet && !acc.isValueOn(ijk);
+            if (known) {
+                const bool below = acc.getValue(ijk) < iso;
+                for (int k = 0; k < 6; ++k) {
+                    openvdb::Coord nb = ijk;
+                    nb[k / 2] += k % 2 ? 1 : -1;
+                    float v;
+                    if (acc.probeValue(nb, v) && (v < iso) != below) {
+                        edges[n].setOn(it.pos());
+                        break;
+                    }
+                }
+            }
             st.moveTo(ijk);
             const double c = st.getValue<0, 0, 0>();
             const double lo[3] = {st.getValue<-1, 0, 0>(), st.getValue<0, -1, 0>(), st.getValue<0, 0, -1>()};
@@ -43,7 +71,7 @@ openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool lev
             openvdb::Vec3d g;
             for (int a = 0; a < 3; ++a) {
                 bool hasLo = true, hasHi = true;
-                if (!levelSet) {
+                if (!levelSet && !known) {
                     openvdb::Coord d(0);
                     d[a] = 1;
                     hasLo = acc.isValueOn(ijk - d);
@@ -57,6 +85,29 @@ openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool lev
             it.setValue(openvdb::Vec3s(map->applyIJT(g, ijk.asVec3d())));
         }
     });
+    for (std::size_t n = 0; n < leaves.leafCount(); ++n)
+        if (!edges[n].isOff()) edge.touchLeaf(leaves.leaf(n).origin())->setValueMask(edges[n]);
+    if (edge.empty()) return out;
+
+    // From the crossings, the whole of their pieces of the shell (face-connected; the shell of a
+    // box is one piece, its edges and corners included): a flood fill, whose result is the same
+    // set in any order.
+    std::vector<openvdb::Coord> stack;
+    for (auto it = edge.cbeginValueOn(); it; ++it) stack.push_back(it.getCoord());
+    auto shell = out->getConstAccessor();
+    auto active = grid.getConstAccessor();
+    openvdb::tree::ValueAccessor<openvdb::MaskTree> marked(edge);
+    while (!stack.empty()) {
+        const openvdb::Coord c = stack.back();
+        stack.pop_back();
+        for (int k = 0; k < 6; ++k) {
+            openvdb::Coord nb = c;
+            nb[k / 2] += k % 2 ? 1 : -1;
+            if (marked.isValueOn(nb) || !shell.isValueOn(nb) || active.isValueOn(nb)) continue;
+            marked.setValueOn(nb);
+            stack.push_back(nb);
+        }
+    }
     return out;
 }
 
@@ -80,7 +131,10 @@ Field::Field(const Volume& volume, double isovalue)
                        type == m::UniformScaleTranslateMap::mapType() ||
                        type == m::TranslationMap::mapType();
     }
-    mGradient = sampleGradients(*mGrid, mLevelSet);
+    mEdge = openvdb::MaskGrid::create(false);
+    mEdge->setTransform(mGrid->transform().copy());
+    mGradient = sampleGradients(*mGrid, mLevelSet, mIso, mEdge->tree());
+    mHasEdge = !mEdge->tree().empty();
 
     // The corner rows (field.h): per gradient leaf, (value, gradient) of every voxel.
     std::vector<const openvdb::Vec3STree::LeafNodeType*> leaves;
@@ -116,7 +170,7 @@ openvdb::BBoxd Field::worldBounds() const
 
 Field::Sampler::Sampler(const Field& field)
     : mField(&field), mValues(field.mGrid->getConstAccessor()),
-      mGradients(field.mGradient->getConstAccessor())
+      mGradients(field.mGradient->getConstAccessor()), mEdges(field.mEdge->getConstAccessor())
 {
     // The scale and translate maps are applied inline, with the same arithmetic as their
     // applyInverseMap(); any other map goes through the virtual call.
@@ -184,14 +238,8 @@ const Field::Sampler::Block& Field::Sampler::block(const openvdb::Coord& origin)
     if (b.valid && b.origin == origin) return b;
     b.origin = origin;
     b.valid = true;
-    float tileValue = 0.f;
-    if (const FloatLeaf* leaf = mValues.probeConstLeaf(origin)) {
-        b.mask = &leaf->getValueMask();
-    } else {
-        // A tile or the background covers the whole block: one value, one state.
-        b.mask = nullptr;
-        b.tileOn = mValues.probeValue(origin, tileValue);
-    }
+    const auto* edge = mField->mHasEdge ? mEdges.probeConstLeaf(origin) : nullptr;
+    b.edge = edge ? &edge->getValueMask() : nullptr;
     if (const Vec3SLeaf* leaf = mGradients.probeConstLeaf(origin)) {
         b.rows = mField->mRows.data() + mField->mRowLeaf.at(leaf) * (Vec3SLeaf::SIZE * 4);
     } else {
@@ -199,7 +247,7 @@ const Field::Sampler::Block& Field::Sampler::block(const openvdb::Coord& origin)
         // topology and more): one row for the block.
         b.rows = nullptr;
         const openvdb::Vec3s g = mGradients.getValue(origin);
-        b.tileRow[0] = tileValue;
+        b.tileRow[0] = mValues.getValue(origin);
         b.tileRow[1] = g[0];
         b.tileRow[2] = g[1];
         b.tileRow[3] = g[2];
@@ -209,7 +257,7 @@ const Field::Sampler::Block& Field::Sampler::block(const openvdb::Coord& origin)
 
 void Field::Sampler::loadCell(const openvdb::Coord& c)
 {
-    const bool fog = !mField->mLevelSet;   // the active states are needed for the domain test
+    const bool fog = mField->mHasEdge;   // the edge voxels are needed for the domain test
     // The cache hit, inline; block() fills a slot on a miss.
     auto blockOf = [this](const openvdb::Coord& origin) -> const Block& {
         const Block& b = mBlocks[(unsigned(origin[0] >> 3) + 3u * unsigned(origin[1] >> 3) +
@@ -227,15 +275,10 @@ void Field::Sampler::loadCell(const openvdb::Coord& c)
         } else {
             for (auto& x : mC) setRow(x, b.tileRow);
         }
-        if (fog) {
-            unsigned active = 0;
-            if (b.mask) {
-                for (int k = 0; k < 8; ++k) active |= unsigned(b.mask->isOn(base + kCornerOffset[k])) << k;
-            } else {
-                active = b.tileOn ? 0xffu : 0u;
-            }
-            mActive = active;
-        }
+        unsigned edge = 0;
+        if (fog && b.edge)
+            for (int k = 0; k < 8; ++k) edge |= unsigned(b.edge->isOn(base + kCornerOffset[k])) << k;
+        mEdgeBits = edge;
     } else {
         // The cell straddles block faces (its lower corner is at 7 along some axis): its corners
         // lie in 2, 4 or 8 blocks. Each block is looked up once (the eight blocks around a cell
@@ -254,16 +297,16 @@ void Field::Sampler::loadCell(const openvdb::Coord& c)
         const openvdb::Index yo[2] = {ly << 3, ((ly + 1u) & 7u) << 3};
         const openvdb::Index zo[2] = {lz, (lz + 1u) & 7u};
         const unsigned qx[2] = {0u, sx}, qy[2] = {0u, sy}, qz[2] = {0u, sz};
-        unsigned active = 0;
+        unsigned edge = 0;
 #pragma GCC unroll 8
         for (int k = 0; k < 8; ++k) {
             const int dx = k & 1, dy = (k >> 1) & 1, dz = k >> 2;
             const Block& b = *blk[qx[dx] | qy[dy] | qz[dz]];
             const openvdb::Index o = xo[dx] | yo[dy] | zo[dz];
             setRow(mC[k], b.rows ? b.rows + 4 * o : b.tileRow);
-            if (fog) active |= unsigned(b.mask ? b.mask->isOn(o) : b.tileOn) << k;
+            if (fog && b.edge) edge |= unsigned(b.edge->isOn(o)) << k;
         }
-        if (fog) mActive = active;
+        mEdgeBits = edge;
     }
     mCell = c;
     mLoaded = true;
@@ -295,7 +338,7 @@ bool Field::Sampler::eval(const Vec3d& xyz, double* F, Vec3d* gradient)
         const __m128d zero = _mm_setzero_pd();
         anyZero = _mm_movemask_pd(_mm_or_pd(_mm_or_pd(_mm_cmpeq_pd(w01, zero), _mm_cmpeq_pd(w23, zero)),
                                             _mm_or_pd(_mm_cmpeq_pd(w45, zero), _mm_cmpeq_pd(w67, zero)))) != 0;
-        if (!anyZero && (mField->mLevelSet || mActive == 0xffu)) {
+        if (!anyZero && mEdgeBits == 0u) {
             // The usual case, without branches: every corner has weight and is read.
             const __m128d wk[8] = {_mm_unpacklo_pd(w01, w01), _mm_unpackhi_pd(w01, w01),
                                    _mm_unpacklo_pd(w23, w23), _mm_unpackhi_pd(w23, w23),
@@ -328,9 +371,8 @@ bool Field::Sampler::eval(const Vec3d& xyz, double* F, Vec3d* gradient)
         }
     }
 #endif
-    const bool checkDomain = !mField->mLevelSet;
     if (!anyZero) {
-        if (checkDomain && mActive != 0xffu) return false;
+        if (mEdgeBits != 0u) return false;
         for (int k = 0; k < 8; ++k) {
             acc[0] += w[k] * mC[k][0];
             if (WithGradient) for (int c = 1; c < 4; ++c) acc[c] += w[k] * mC[k][c];
@@ -338,7 +380,7 @@ bool Field::Sampler::eval(const Vec3d& xyz, double* F, Vec3d* gradient)
     } else {
         for (int k = 0; k < 8; ++k) {
             if (w[k] == 0.0) continue;   // a corner with no weight is not read (exact faces of the domain)
-            if (checkDomain && !((mActive >> k) & 1u)) return false;
+            if ((mEdgeBits >> k) & 1u) return false;
             acc[0] += w[k] * mC[k][0];
             if (WithGradient) for (int c = 1; c < 4; ++c) acc[c] += w[k] * mC[k][c];
         }
@@ -365,7 +407,33 @@ bool Field::Sampler::gradient(const Vec3d& xyz, Vec3d& gradient)
 
 bool Field::Sampler::inDomain(const Vec3d& xyz)
 {
-    return !mField->mLevelSet ? eval<true, false>(xyz, nullptr, nullptr) : true;
+    return mField->mHasEdge ? eval<true, false>(xyz, nullptr, nullptr) : true;
+}
+
+bool Field::Sampler::edgeNear(const Vec3d& xyz, double radius)
+{
+    if (!mField->mHasEdge) return false;
+    // The index box of the world box around the ball, grown by the one voxel around an edge
+    // voxel whose cells are out of the domain; then the edge leaves it meets, voxel by voxel.
+    const openvdb::BBoxd world(xyz - Vec3d(radius), xyz + Vec3d(radius));
+    const openvdb::BBoxd index = mField->transform().worldToIndex(world);
+    const openvdb::CoordBBox box(
+        openvdb::Coord(floorToInt(index.min()[0]) - 1, floorToInt(index.min()[1]) - 1,
+                       floorToInt(index.min()[2]) - 1),
+        openvdb::Coord(floorToInt(index.max()[0]) + 2, floorToInt(index.max()[1]) + 2,
+                       floorToInt(index.max()[2]) + 2));
+    const openvdb::Coord lo(box.min()[0] & ~7, box.min()[1] & ~7, box.min()[2] & ~7);
+    for (int x = lo[0]; x <= box.max()[0]; x += 8)
+        for (int y = lo[1]; y <= box.max()[1]; y += 8)
+            for (int z = lo[2]; z <= box.max()[2]; z += 8) {
+                const auto* leaf = mEdges.probeConstLeaf(openvdb::Coord(x, y, z));
+                if (!leaf) continue;
+                openvdb::CoordBBox part = leaf->getNodeBoundingBox();
+                part.intersect(box);
+                for (auto ijk = part.begin(); ijk; ++ijk)
+                    if (leaf->isValueOn(*ijk)) return true;
+            }
+    return false;
 }
 
 } // namespace vpi

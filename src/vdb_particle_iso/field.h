@@ -2,17 +2,37 @@
 //
 // F(x) = G(x) - s, where G is the trilinear interpolation of the eight samples around x and s
 // the isovalue. The gradient is estimated once at every active sample by central differences
-// (OpenVDB's GradStencil, one-sided where a neighbour lies outside the domain), taken to world
-// space through the grid's map, and interpolated trilinearly component by component.
+// (OpenVDB's GradStencil, one-sided towards an inactive neighbour of a fog volume), taken to
+// world space through the grid's map, and interpolated trilinearly component by component.
 //
 // Units: positions and gradients are in world space; the grid's transform (non-uniform and
 // affine included) is honoured. Sign: F > 0 is outside for a level set; for a fog volume the
 // inside is where the value is above s, so F > 0 is inside. outsideSign() turns the gradient
 // into the outward normal in both cases.
 //
-// Domain: for a level set everywhere (the background carries the sign); for a fog volume the
-// cells whose corners with non-zero weight are all active voxels. Samplers never read outside
-// the domain silently: they return false there.
+// Domain: for a level set everywhere (the background carries the sign). For a fog volume
+// everywhere too except at the edge of cropped data. The inactive voxels that share a cell with
+// an active one (the shell around the active data) are either a clamp (a sparse fog volume, the
+// way pipelines make them: the outside inactive at the background, the fog's own value there)
+// or a crop (the dense hyperboloid's box: the data just ends). A crop shows where the isosurface
+// runs into it: a shell voxel that is a face neighbour of an active voxel on the other side of
+// the isovalue. The pieces of the shell (face-connected) that hold such a crossing are the
+// edge, edgeMask(); the domain is the cells none of whose corners with non-zero weight is in
+// it. Elsewhere an inactive voxel holds known data, its value (the background or its tile's),
+// and cells beyond the shell are known even around a crop (F = background - s there). Face
+// neighbours, not all the corners of a cell, make a crossing: in a fog made from a level set
+// (OpenVDB's sdfToFogVolume, 1 at 3 voxels in, 0 at the surface) the 0.5 surface lies 1.5
+// voxels inside the active edge, so the face neighbours of the voxels above 0.5 (0.5 voxel
+// further out at most) are active, but a voxel across a cell's diagonal (1.7 voxels) may be the
+// outside. Samplers never read outside the domain silently: they return false there. A fog
+// volume whose surface keeps clear of its data's edge (a sparse fog, a dense one whose surface
+// lies inside the box) has an empty edge and, like a level set, a domain that is everywhere.
+//
+// Gradient at an inactive voxel that shares a cell with an active one (a fog volume): central
+// differences of the stored values (known data), so that the cells across the active data's
+// edge interpolate a gradient that is not pulled to 0. At an active voxel the difference stays
+// one-sided towards an inactive neighbour: that value is a clamp (the background), not a sample
+// of the active ramp.
 #pragma once
 
 #include "vdb_particle_iso/volume.h"
@@ -43,9 +63,14 @@ public:
 
     const openvdb::FloatGrid& grid() const { return *mGrid; }
     const openvdb::Vec3SGrid& gradientGrid() const { return *mGradient; }
+    /// The edge of a fog volume's cropped data (see Domain above): the pieces of the shell of
+    /// inactive voxels around the active ones that the isosurface crosses. Empty for a level set.
+    const openvdb::MaskGrid& edgeMask() const { return *mEdge; }
+    /// True when edgeMask() is not empty: only then can a sample fall outside the domain.
+    bool hasEdge() const { return mHasEdge; }
     const openvdb::math::Transform& transform() const { return mGrid->transform(); }
 
-    /// World-space bounding box of the domain's samples (for a level set: its active voxels).
+    /// World-space bounding box of the active voxels (the data; a domain may reach beyond it).
     openvdb::BBoxd worldBounds() const;
 
     /// Thread-local evaluator: holds its own accessors and a cache, so make one per thread or
@@ -69,6 +94,10 @@ public:
         bool gradient(const Vec3d& xyz, Vec3d& gradient);
         /// True when F can be evaluated at @a xyz.
         bool inDomain(const Vec3d& xyz);
+        /// False when no edge voxel (edgeMask()) lies within @a radius (world units) of @a xyz
+        /// plus one voxel (the cells out of the domain around it), by index box: then every
+        /// point within @a radius of @a xyz is in the domain. True may be a false alarm.
+        bool edgeNear(const Vec3d& xyz, double radius);
 
         const Field& field() const { return *mField; }
 
@@ -78,19 +107,18 @@ public:
         /// Index-space position of @a xyz (the grid's map, inlined for the scale+translate maps).
         Vec3d toIndex(const Vec3d& xyz) const;
         /// Fill the corner cache for the cell with lower corner @a c: the four numbers of every
-        /// corner, and for a fog volume the corners' active states.
+        /// corner, and for a fog volume with an edge which corners are edge voxels.
         void loadCell(const openvdb::Coord& c);
 
         /// What the sampler knows of one 8^3 block of the grids: the block's corner rows
-        /// (Field::mRows) and value mask, or the tile (or background) row and state that covers
-        /// the whole block.
+        /// (Field::mRows), or the tile (or background) row that covers the whole block, and the
+        /// block's edge voxels (edgeMask()'s leaf there, null when it has none).
         struct Block
         {
             openvdb::Coord origin{0};
             bool valid = false;
             const float* rows = nullptr;                            // null: a tile
-            const openvdb::util::NodeMask<3>* mask = nullptr;       // null: a tile
-            bool tileOn = false;
+            const openvdb::util::NodeMask<3>* edge = nullptr;       // null: no edge voxel
             alignas(16) float tileRow[4] = {0.f, 0.f, 0.f, 0.f};
         };
         /// The block of @a origin (a multiple of 8), from a small direct-mapped cache.
@@ -99,13 +127,14 @@ public:
         const Field* mField;
         openvdb::FloatGrid::ConstAccessor mValues;
         openvdb::Vec3SGrid::ConstAccessor mGradients;
+        openvdb::MaskGrid::ConstAccessor mEdges;
         // Index map: 0 generic (virtual call), 1 p = xyz * invScale, 2 p = (xyz - t) * invScale.
         int mMapKind = 0;
         Vec3d mInvScale{1.0}, mTranslation{0.0};
         // The last cell: lower corner, whether it is loaded.
         openvdb::Coord mCell{0};
         bool mLoaded = false;
-        unsigned mActive = 0;                 // bit k: corner k is an active voxel (fog volumes)
+        unsigned mEdgeBits = 0;               // bit k: corner k is an edge voxel (fog volumes)
         // Corner k: value, then the gradient's x, y, z, widened to double when the cell is loaded
         // (exact: every float is a double), so that the interpolation of the several samples
         // that fall in one cell converts them once; one 32-byte row: the interpolation sums the
@@ -120,8 +149,10 @@ public:
 private:
     openvdb::FloatGrid::ConstPtr mGrid;
     openvdb::Vec3SGrid::Ptr mGradient;
+    openvdb::MaskGrid::Ptr mEdge;
+    bool mHasEdge = false;
     // The samplers' corner rows: for every leaf of the gradient grid (a superset of the value
-    // grid's leaves), voxel by voxel, (value, gx, gy, gz) as floats — the value grid's value
+    // grid's leaves; for a fog volume dilated by a voxel), voxel by voxel, (value, gx, gy, gz) as floats — the value grid's value
     // there (its leaf's or its tile's) and the gradient leaf's vector, the very numbers a sampler
     // read from the two grids before, in one 16-byte row: a cell's eight corners are eight
     // loads. Leaf l's rows start at mRows[l * 512 * 4]; mRowLeaf maps its gradient leaf to l.

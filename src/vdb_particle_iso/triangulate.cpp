@@ -24,6 +24,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <utility>
@@ -182,24 +183,36 @@ TriangleMesh triangulate(const Particles& P, const Field& field,
     const std::size_t n = P.size();
     // border: flagged, or the domain ends within half the radius along an axis; onFace: the
     // domain ends within the radius (where the surface's border may run, see repairHoles).
+    // "Ends" is tested along the whole segment, every half voxel (the cells out of a fog
+    // volume's domain are the thin band around its edge voxels: the end point alone may jump
+    // across it), and only near an edge voxel (Sampler::edgeNear): a level set, a sparse fog
+    // volume and a dense one whose surface keeps inside the box have none.
     std::vector<std::uint8_t> border(n, 0), onFace(n, 0);
+    const double probeStep = 0.5 * [&] {
+        const Vec3d vs = field.transform().voxelSize();
+        return std::min({vs[0], vs[1], vs[2]});
+    }();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, settings.grainSize),
                       [&](const tbb::blocked_range<std::size_t>& r) {
                           Field::Sampler sampler = field.sampler();
-                          const auto outside = [&](std::size_t i, int k, double d) {
-                              Vec3d x = P.positions[i];
-                              x[k / 2] += (k % 2 ? d : -d);
-                              return !sampler.inDomain(x);
-                          };
                           for (std::size_t i = r.begin(); i != r.end(); ++i) {
                               bool b = !P.onBoundary.empty() && P.onBoundary[i];
                               bool f = b;
-                              // Both distances along one direction after the other: the two
-                              // probes often share a cell, which the sampler keeps.
-                              const double half = 0.5 * P.radius[i], full = P.radius[i];
-                              for (int k = 0; k < 6 && !b; ++k) {
-                                  b = outside(i, k, half);
-                                  f = f || b || outside(i, k, full);
+                              const double full = P.radius[i];
+                              if (!b && sampler.edgeNear(P.positions[i], full)) {
+                                  // m probes per direction at full * j / m, j = 1..m; m even, so
+                                  // that j = m / 2 is half the radius.
+                                  const int m = 2 * std::max(1, int(std::ceil(0.5 * full / probeStep)));
+                                  for (int k = 0; k < 6 && !b; ++k)
+                                      for (int j = 1; j <= m; ++j) {
+                                          Vec3d x = P.positions[i];
+                                          const double d = full * j / m;
+                                          x[k / 2] += (k % 2 ? d : -d);
+                                          if (sampler.inDomain(x)) continue;
+                                          b = 2 * j <= m;
+                                          f = true;
+                                          break;
+                                      }
                               }
                               border[i] = b ? 1 : 0;
                               onFace[i] = b || f ? 1 : 0;

@@ -149,9 +149,11 @@ TriangleMesh triangulate(const Particles& particles, const TriangulationSettings
 
 /// The same, recognising the volume's boundary from the field as well: a particle counts as on
 /// the boundary when it is flagged onBoundary or when the field's domain ends within half its
-/// repulsion radius along a world axis (Field::Sampler::inDomain), so that the border of an
-/// open sheet is recognised even where the particle system did not flag every particle there.
-/// Use this one in the pipeline. For a level set the domain is unbounded (no extra flags).
+/// repulsion radius along a world axis (Field::Sampler::inDomain, probed every half voxel along
+/// the way), so that the border of an open sheet is recognised even where the particle system
+/// did not flag every particle there. Use this one in the pipeline. For a level set, and a fog
+/// volume whose surface does not run into the edge of its data (Field::edgeMask() empty), the
+/// domain is unbounded (no extra flags).
 TriangleMesh triangulate(const Particles& particles, const Field& field,
                          const TriangulationSettings& settings = {},
                          TriangulationStats* stats = nullptr);
