@@ -314,7 +314,7 @@ TEST(ExtractContract, SparseFogVolumesClosedAtCoarseScales)
         const std::string at = " scale " + std::to_string(scale);
         checkContract("sparse fog sphere" + at, extractIsosurface(sphere, s), {{0}, {0}});
         checkContract("sparse fog two spheres" + at, extractIsosurface(spheres, s), {{0, 0}, {0, 0}});
-        if (scale == 2.0) checkContract("sparse fog torus" + at, extractIsosurface(torus, s), {{1}, {0}});
+        checkContract("sparse fog torus" + at, extractIsosurface(torus, s), {{1}, {0}});
     }
 }
 

@@ -128,6 +128,36 @@ TEST(Field, FogDomainEdgeIsTheCroppedShellAndBeyondItIsKnown)
     EXPECT_FALSE(s.edgeNear(Vec3d(-6.0, 1.5, 1.5), 1.0));
 }
 
+TEST(Field, FogCrossingOnlyAcrossACellDiagonalIsNoCrop)
+{
+    // A voxel above s whose face and edge neighbours are active (below s) and whose corner
+    // neighbours are the inactive outside: the surface runs through the cells towards those
+    // corners, as in a fog made from a level set wherever its 0.5 surface meets a cell's
+    // diagonal (sdfToFogVolume of the 200-voxel bunny: 4441 such voxels). The outside is the
+    // fog's own 0 there, not a crop: no edge, every cell in the domain.
+    auto g = openvdb::FloatGrid::create(0.f);
+    g->setGridClass(openvdb::GRID_FOG_VOLUME);
+    auto acc = g->getAccessor();
+    for (int i = -1; i <= 1; ++i)
+        for (int j = -1; j <= 1; ++j)
+            for (int k = -1; k <= 1; ++k) {
+                const int far = std::abs(i) + std::abs(j) + std::abs(k);
+                if (far < 3) acc.setValueOn(openvdb::Coord(i, j, k), far == 0 ? 0.9f : 0.3f);
+            }
+    const vpi::Field field(vpi::makeVolume(g, "corner"), 0.5);
+    EXPECT_FALSE(field.hasEdge());
+    auto s = field.sampler();
+    double F;
+    ASSERT_TRUE(s.value(Vec3d(0.5, 0.5, 0.5), F));   // the cell towards the inactive (1, 1, 1)
+    EXPECT_NEAR(F, (0.9 + 6 * 0.3 + 0.0) / 8.0 - 0.5, 1e-6);
+    // The same voxel with a face neighbour inactive: the surface runs into it, a crop.
+    acc.setValueOff(openvdb::Coord(1, 0, 0), 0.f);
+    const vpi::Field cropped(vpi::makeVolume(g, "corner"), 0.5);
+    EXPECT_TRUE(cropped.hasEdge());
+    EXPECT_TRUE(cropped.edgeMask().tree().isValueOn(openvdb::Coord(1, 0, 0)));
+    EXPECT_FALSE(cropped.sampler().inDomain(Vec3d(0.5, 0.25, 0.25)));
+}
+
 TEST(Field, SparseFogDomainIsEverywhereWithTheGradientAcrossItsEdge)
 {
     // OpenVDB's fog from a level set: the inside of a sphere of 10 voxels active (1 at 3 voxels
