@@ -35,10 +35,11 @@ openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool lev
     out->tree().topologyUnion(grid.tree());
     out->tree().voxelizeActiveTiles();
     if (!levelSet) {
-        // The inactive corners of every cell with an active corner.
+        // The inactive corners of every cell with an active corner. Serial: threaded, the
+        // dilation cost 25-30 ms more on the 14k voxels of a fog sphere and 10 ms more on the
+        // 1.6M of the bunny's fog; the tree has no tiles left to expand.
         openvdb::tools::dilateActiveValues(out->tree(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                           openvdb::tools::EXPAND_TILES);
-        out->tree().voxelizeActiveTiles();
+                                           openvdb::tools::IGNORE_TILES, /*threaded=*/false);
     }
 
     const auto map = grid.transform().baseMap();
