@@ -245,7 +245,6 @@ TEST(Field, SphereGradientIsTheUnitRadialDirection)
 bool referenceSample(const vpi::Field& field, const Vec3d& xyz, double& F, Vec3d& grad)
 {
     auto values = field.grid().getConstAccessor();
-    auto grads = field.gradientGrid().getConstAccessor();
     const Vec3d p = field.transform().worldToIndex(xyz);
     const openvdb::Coord i0(int(std::floor(p[0])), int(std::floor(p[1])), int(std::floor(p[2])));
     const double t[3] = {p[0] - i0[0], p[1] - i0[1], p[2] - i0[2]};
@@ -260,7 +259,7 @@ bool referenceSample(const vpi::Field& field, const Vec3d& xyz, double& F, Vec3d
         if (field.edgeMask().tree().isValueOn(c)) return false;
         const float v = values.getValue(c);
         value += w * v;
-        g += w * Vec3d(grads.getValue(c));
+        g += w * Vec3d(field.storedGradient(c));
     }
     F = value - field.isovalue();
     grad = g;

@@ -134,16 +134,18 @@ Field::Field(const Volume& volume, double isovalue)
     }
     mEdge = openvdb::MaskGrid::create(false);
     mEdge->setTransform(mGrid->transform().copy());
-    mGradient = sampleGradients(*mGrid, mLevelSet, mIso, mEdge->tree());
+    const openvdb::Vec3SGrid::Ptr gradients = sampleGradients(*mGrid, mLevelSet, mIso, mEdge->tree());
     mHasEdge = !mEdge->tree().empty();
 
-    // The corner rows (field.h): per gradient leaf, (value, gradient) of every voxel.
+    // The corner rows (field.h): per gradient leaf, (value, gradient) of every voxel; the
+    // gradient grid is dropped at the end of this constructor.
     std::vector<const openvdb::Vec3STree::LeafNodeType*> leaves;
-    mGradient->tree().getNodes(leaves);
+    gradients->tree().getNodes(leaves);
     constexpr std::size_t kVoxels = openvdb::Vec3STree::LeafNodeType::SIZE;
     mRows.resize(leaves.size() * kVoxels * 4);
-    mRowLeaf.reserve(leaves.size());
-    for (std::size_t l = 0; l < leaves.size(); ++l) mRowLeaf.emplace(leaves[l], l);
+    mRowIndex = openvdb::Int32Grid::create(-1);
+    for (std::size_t l = 0; l < leaves.size(); ++l)
+        mRowIndex->tree().addTile(1, leaves[l]->origin(), openvdb::Int32(l), true);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaves.size()),
         [&](const tbb::blocked_range<std::size_t>& r) {
             auto values = mGrid->getConstAccessor();
@@ -163,6 +165,16 @@ Field::Field(const Volume& volume, double isovalue)
         });
 }
 
+openvdb::Vec3s Field::storedGradient(const openvdb::Coord& ijk) const
+{
+    const openvdb::Coord origin(ijk[0] & ~7, ijk[1] & ~7, ijk[2] & ~7);
+    openvdb::Int32 row;
+    if (!mRowIndex->tree().probeValue(origin, row)) return openvdb::Vec3s(0.f);
+    const openvdb::Index v = openvdb::Vec3STree::LeafNodeType::coordToOffset(ijk);
+    const float* r = mRows.data() + (std::size_t(row) * openvdb::Vec3STree::LeafNodeType::SIZE + v) * 4;
+    return openvdb::Vec3s(r[1], r[2], r[3]);
+}
+
 openvdb::BBoxd Field::worldBounds() const
 {
     const openvdb::CoordBBox box = mGrid->evalActiveVoxelBoundingBox();
@@ -171,7 +183,7 @@ openvdb::BBoxd Field::worldBounds() const
 
 Field::Sampler::Sampler(const Field& field)
     : mField(&field), mValues(field.mGrid->getConstAccessor()),
-      mGradients(field.mGradient->getConstAccessor()), mEdges(field.mEdge->getConstAccessor())
+      mRowIndex(field.mRowIndex->getConstAccessor()), mEdges(field.mEdge->getConstAccessor())
 {
     // The scale and translate maps are applied inline, with the same arithmetic as their
     // applyInverseMap(); any other map goes through the virtual call.
@@ -241,17 +253,15 @@ const Field::Sampler::Block& Field::Sampler::block(const openvdb::Coord& origin)
     b.valid = true;
     const auto* edge = mField->mHasEdge ? mEdges.probeConstLeaf(origin) : nullptr;
     b.edge = edge ? &edge->getValueMask() : nullptr;
-    if (const Vec3SLeaf* leaf = mGradients.probeConstLeaf(origin)) {
-        b.rows = mField->mRows.data() + mField->mRowLeaf.at(leaf) * (Vec3SLeaf::SIZE * 4);
+    openvdb::Int32 row;
+    if (mRowIndex.probeValue(origin, row)) {
+        b.rows = mField->mRows.data() + std::size_t(row) * (Vec3SLeaf::SIZE * 4);
     } else {
-        // No gradient leaf, so no value leaf either (the gradient grid has the value grid's
-        // topology and more): one row for the block.
+        // No rows, so no value leaf either (the rows cover the value grid's leaves and more):
+        // one row for the block, its value and no gradient.
         b.rows = nullptr;
-        const openvdb::Vec3s g = mGradients.getValue(origin);
         b.tileRow[0] = mValues.getValue(origin);
-        b.tileRow[1] = g[0];
-        b.tileRow[2] = g[1];
-        b.tileRow[3] = g[2];
+        b.tileRow[1] = b.tileRow[2] = b.tileRow[3] = 0.f;
     }
     return b;
 }

@@ -39,7 +39,6 @@
 
 #include <openvdb/openvdb.h>
 
-#include <unordered_map>
 #include <vector>
 
 namespace vpi {
@@ -62,7 +61,9 @@ public:
     bool axisAligned() const { return mAxisAligned; }
 
     const openvdb::FloatGrid& grid() const { return *mGrid; }
-    const openvdb::Vec3SGrid& gradientGrid() const { return *mGradient; }
+    /// The world-space gradient stored at voxel @a ijk (the samples the sampler interpolates;
+    /// 0 where none is stored).
+    openvdb::Vec3s storedGradient(const openvdb::Coord& ijk) const;
     /// The edge of a fog volume's cropped data (see Domain above): the pieces of the shell of
     /// inactive voxels around the active ones that the isosurface crosses. Empty for a level set.
     const openvdb::MaskGrid& edgeMask() const { return *mEdge; }
@@ -126,7 +127,7 @@ public:
 
         const Field* mField;
         openvdb::FloatGrid::ConstAccessor mValues;
-        openvdb::Vec3SGrid::ConstAccessor mGradients;
+        openvdb::Int32Grid::ConstAccessor mRowIndex;
         openvdb::MaskGrid::ConstAccessor mEdges;
         // Index map: 0 generic (virtual call), 1 p = xyz * invScale, 2 p = (xyz - t) * invScale.
         int mMapKind = 0;
@@ -148,16 +149,17 @@ public:
 
 private:
     openvdb::FloatGrid::ConstPtr mGrid;
-    openvdb::Vec3SGrid::Ptr mGradient;
     openvdb::MaskGrid::Ptr mEdge;
     bool mHasEdge = false;
-    // The samplers' corner rows: for every leaf of the gradient grid (a superset of the value
-    // grid's leaves; for a fog volume dilated by a voxel), voxel by voxel, (value, gx, gy, gz) as floats — the value grid's value
-    // there (its leaf's or its tile's) and the gradient leaf's vector, the very numbers a sampler
-    // read from the two grids before, in one 16-byte row: a cell's eight corners are eight
-    // loads. Leaf l's rows start at mRows[l * 512 * 4]; mRowLeaf maps its gradient leaf to l.
+    // The samplers' corner rows: for every 8^3 block where gradients were sampled (the value
+    // grid's leaves and active tiles; for a fog volume dilated by a voxel), voxel by voxel,
+    // (value, gx, gy, gz) as floats — the value grid's value there (its leaf's or its tile's)
+    // and the gradient, in one 16-byte row: a cell's eight corners are eight loads. Block l's
+    // rows start at mRows[l * 512 * 4]; mRowIndex holds l as an active leaf-sized tile at the
+    // block's origin (no leaf is allocated). The gradient grid itself is not kept (12 bytes a
+    // voxel more: 28 MB on the 200-voxel bunny). Elsewhere the gradient is 0.
     std::vector<float> mRows;
-    std::unordered_map<const openvdb::Vec3STree::LeafNodeType*, std::size_t> mRowLeaf;
+    openvdb::Int32Grid::Ptr mRowIndex;
     double mIso;
     bool mLevelSet;
     double mVoxelLength;
