@@ -177,6 +177,25 @@ struct TrianglePlane
 /// So dropping those edges leaves trianglesCross's answer unchanged: the crossing searches find
 /// exactly the pairs they found without the test. @a sharedA, @a sharedB: bit i set when A[i]
 /// (B[i]) is a vertex of the other triangle.
+/// The edges of a triangle that its vertices' classes leave (crossingCandidates): bit i for
+/// edge (S[i], S[i+1]), from the classes c0 | c1 << 2 | c2 << 4 of its vertices, each 0 (a
+/// vertex of T), 1 or 2 (off T's plane, on the positive or negative side) or 3 (near it).
+/// An edge is rejected when neither end is near and one end is shared or both are on one side.
+struct EdgeTable
+{
+    std::uint8_t bits[64] = {};
+    constexpr EdgeTable()
+    {
+        for (int code = 0; code < 64; ++code)
+            for (int i = 0; i < 3; ++i) {
+                const int s0 = (code >> (2 * i)) & 3, s1 = (code >> (2 * ((i + 1) % 3))) & 3;
+                const bool rejected = s0 != 3 && s1 != 3 && (s0 == 0 || s1 == 0 || s0 == s1);
+                if (!rejected) bits[code] |= std::uint8_t(1 << i);
+            }
+    }
+};
+inline constexpr EdgeTable kEdgeTable{};
+
 int crossingCandidates(const std::vector<Vec3d>& X, const Tri& A, const TrianglePlane& pa,
                        const Tri& B, const TrianglePlane& pb, unsigned sharedA, unsigned sharedB)
 {
@@ -186,22 +205,23 @@ int crossingCandidates(const std::vector<Vec3d>& X, const Tri& A, const Triangle
         const Tri& S = k ? B : A;
         const unsigned sharedS = k ? sharedB : sharedA;   // bit i: S[i] is a vertex of T
         const TrianglePlane& pl = k ? pa : pb;
-        int side[3];   // 0: a vertex of T; +1, -1: off T's plane on that side; 2: near it
+        // Class of each vertex (see EdgeTable): 0 a vertex of T; 1, 2 off T's plane on the
+        // positive, negative side; 3 near it (or T's plane unusable).
+        int code = 0;
+        const double limit = m2 * pl.n2;
         for (int i = 0; i < 3; ++i) {
+            int c;
             if (sharedS & (1u << i)) {
-                side[i] = 0;
+                c = 0;
             } else if (!pl.usable) {
-                side[i] = 2;
+                c = 3;
             } else {
                 const double d = pl.n.dot(X[S[i]] - pl.a);   // |n| times the signed distance
-                side[i] = d * d >= m2 * pl.n2 ? (d > 0.0 ? 1 : -1) : 2;
+                c = d * d >= limit ? (d > 0.0 ? 1 : 2) : 3;
             }
+            code |= c << (2 * i);
         }
-        for (int i = 0; i < 3; ++i) {
-            const int s0 = side[i], s1 = side[(i + 1) % 3];
-            const bool rejected = s0 != 2 && s1 != 2 && (s0 == 0 || s1 == 0 || s0 == s1);
-            if (!rejected) which |= 1 << (3 * k + i);
-        }
+        which |= int(kEdgeTable.bits[code]) << (3 * k);
     }
     return which;
 }
@@ -253,11 +273,19 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
     const double cell = 2.0 * sum / double(tris.size());
     if (!(cell > 0.0)) return result;
     auto key = [cell](double x) { return std::int64_t(std::floor(x / cell)); };
+    // Within a cell the entries run by the low x of their boxes (ties by triangle), so that the
+    // pairs of a cell are swept along x: the partners of a box are the entries after it up to
+    // its high x.
     struct Entry
     {
         std::uint64_t cell;
+        double lox;   // box[tri].lo.x()
         std::uint32_t tri;
-        bool operator<(const Entry& o) const { return cell != o.cell ? cell < o.cell : tri < o.tri; }
+        bool operator<(const Entry& o) const
+        {
+            if (cell != o.cell) return cell < o.cell;
+            return lox != o.lox ? lox < o.lox : tri < o.tri;
+        }
     };
     struct Box
     {
@@ -286,7 +314,7 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
                 for (std::int64_t x = x0; x <= x1; ++x)
                     for (std::int64_t y = y0; y <= y1; ++y)
                         for (std::int64_t z = z0; z <= z1; ++z)
-                            parts[b].push_back({hashCell(x, y, z), std::uint32_t(i)});
+                            parts[b].push_back({hashCell(x, y, z), lo.x(), std::uint32_t(i)});
             }
         }
     });
@@ -301,22 +329,29 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, starts.size() - 1, 256),
                       [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t c = r.begin(); c != r.end(); ++c)
-            for (std::size_t i = starts[c]; i < starts[c + 1]; ++i)
+            for (std::size_t i = starts[c]; i < starts[c + 1]; ++i) {
+                const std::uint32_t ia = entries[i].tri;
+                const Box& A = box[ia];
+                const double ahx = A.hi.x();
                 for (std::size_t j = i + 1; j < starts[c + 1]; ++j) {
-                    const std::uint32_t a = entries[i].tri, b = entries[j].tri;
-                    // Boxes must overlap; the pair is tested only in the cell holding the
-                    // low corner of the overlap, so each pair once (floor is monotone: that
-                    // cell is the larger of the two boxes' low cells on each axis).
-                    const Box &A = box[a], &B = box[b];
-                    if (A.lo.x() > B.hi.x() || B.lo.x() > A.hi.x() || A.lo.y() > B.hi.y() ||
-                        B.lo.y() > A.hi.y() || A.lo.z() > B.hi.z() || B.lo.z() > A.hi.z())
+                    // Boxes must overlap. Along x: B.lo.x >= A.lo.x (the order), so the boxes
+                    // overlap there until B.lo.x passes A.hi.x, and so do all later entries.
+                    if (entries[j].lox > ahx) break;
+                    const std::uint32_t ib = entries[j].tri;
+                    const Box& B = box[ib];
+                    if (A.lo.y() > B.hi.y() || B.lo.y() > A.hi.y() || A.lo.z() > B.hi.z() ||
+                        B.lo.z() > A.hi.z())
                         continue;
-                    const std::uint64_t h = hashCell(std::max(clo[a][0], clo[b][0]), std::max(clo[a][1], clo[b][1]),
-                                                     std::max(clo[a][2], clo[b][2]));
+                    // The pair is tested only in the cell holding the low corner of the
+                    // overlap, so each pair once (floor is monotone: that cell is the larger
+                    // of the two boxes' low cells on each axis).
+                    const std::uint64_t h = hashCell(std::max(clo[ia][0], clo[ib][0]), std::max(clo[ia][1], clo[ib][1]),
+                                                     std::max(clo[ia][2], clo[ib][2]));
                     if (h != entries[i].cell) continue;
-                    if (trianglesCross(X, tris[a], plane[a], tris[b], plane[b]))
-                        found[c].push_back({std::min(a, b), std::max(a, b)});
+                    const std::uint32_t a = std::min(ia, ib), b = std::max(ia, ib);
+                    if (trianglesCross(X, tris[a], plane[a], tris[b], plane[b])) found[c].push_back({a, b});
                 }
+            }
     });
     for (auto& f : found) result.insert(result.end(), f.begin(), f.end());
     std::sort(result.begin(), result.end());
@@ -933,23 +968,35 @@ private:
     /// Live triangles under @a below, worst first (ties by vertex ids): the work list of a
     /// pass. Triangles are named by their vertices: a trial that is taken back restores them
     /// under new ids.
-    std::vector<Tri> badTriangles(double below) const
+    std::vector<Tri> badTriangles(double below)
     {
         std::vector<std::pair<double, Tri>> bad;
         const auto& tris = mMesh.triangles();
         // Most triangles are far above @a below: the sine of the smallest angle (twice the area
-        // over the two longest sides) decides them without the three atan2 of minAngle. The
-        // threshold sits 1e-6 (relative) above @a below, far beyond the rounding of either
-        // computation, so exactly the triangles with quality() < below are kept.
-        const double s = std::sin(std::min(below * (1.0 + 1e-6), kPi / 3.0));
-        const double s2 = below > 0.0 ? s * s : 0.0;
+        // over the two longest sides) decides them without the atan2 of minAngle. The
+        // threshold sits 1e-6 (relative) above the cache's threshold, far beyond the rounding
+        // of either computation, so a triangle that passes it has quality() >= that threshold.
+        // The verdict is kept per triangle id (a triangle id names the same triangle until
+        // addChecked's removeLast takes it back, which drops its entry): a pass over an
+        // unchanged mesh, and the passes below it (removeBelowDeg <= qualityTargetDeg, one cache
+        // for both), read it instead of recomputing. Exactly the triangles with quality() <
+        // below are kept, as without the cache.
+        if (!(below <= mCacheBelow)) {   // a higher threshold than the cache's: start over
+            mCacheBelow = below;
+            mCache.clear();
+        }
+        if (mCache.size() < tris.size()) mCache.resize(tris.size(), kUnknown);
+        const double s = std::sin(std::min(mCacheBelow * (1.0 + 1e-6), kPi / 3.0));
+        const double s2 = mCacheBelow > 0.0 ? s * s : 0.0;
         for (std::uint32_t id = 0; id < tris.size(); ++id)
             if (mMesh.alive(id)) {
                 const Tri& t = tris[id];
-                const Vec3d &a = mP.positions[t[0]], &b = mP.positions[t[1]], &c = mP.positions[t[2]];
-                if (smallestAngleSineAtLeast(a, b, c, (b - a).cross(c - a), s2)) continue;
-                const double q = quality(t);
-                if (q < below) bad.emplace_back(q, tris[id]);
+                double& q = mCache[id];
+                if (q == kUnknown) {
+                    const Vec3d &a = mP.positions[t[0]], &b = mP.positions[t[1]], &c = mP.positions[t[2]];
+                    q = smallestAngleSineAtLeast(a, b, c, (b - a).cross(c - a), s2) ? kGood : quality(t);
+                }
+                if (q < below) bad.emplace_back(q, t);
             }
         std::sort(bad.begin(), bad.end());
         std::vector<Tri> out;
@@ -1079,6 +1126,8 @@ private:
             MeshBuilder::Sectors sw;
             if (!facesOutward(mP, t) || duplicate(t) || !mMesh.canAdd(t, &sw) || crossesMesh(t)) {
                 mMesh.removeLast(added);
+                // Their ids are free again: badTriangles' verdicts on them go too.
+                if (mCache.size() > mMesh.triangles().size()) mCache.resize(mMesh.triangles().size());
                 return false;
             }
             add(t, &sw);
@@ -1234,7 +1283,7 @@ private:
         bool open = false;
         const std::vector<std::uint32_t> poly = link(v, open);
         if (poly.empty()) return -1.0;
-        const std::vector<std::uint32_t> inc = mMesh.incident(v);
+        const std::vector<std::uint32_t> inc(mMesh.incident(v).begin(), mMesh.incident(v).end());
         std::vector<Tri> old;
         double oldQ = kPi;
         for (std::uint32_t id : inc) {
@@ -1258,7 +1307,7 @@ private:
         bool open = false;
         const std::vector<std::uint32_t> poly = link(v, open);
         if (poly.empty()) return false;
-        const std::vector<std::uint32_t> inc = mMesh.incident(v);
+        const std::vector<std::uint32_t> inc(mMesh.incident(v).begin(), mMesh.incident(v).end());
         std::vector<Tri> old;
         for (std::uint32_t id : inc) old.push_back(mMesh.triangles()[id]);
         for (std::uint32_t id : inc) mMesh.remove(id);
@@ -1315,6 +1364,12 @@ private:
     const TriangulationSettings& mSettings;
     TriangulationStats& mStats;
     bool mGridBuilt = false;
+    // badTriangles' cache per triangle id: quality(), kGood when the sine test at mCacheBelow
+    // passed (quality() >= mCacheBelow), kUnknown when not computed yet.
+    static constexpr double kGood = std::numeric_limits<double>::infinity();
+    static constexpr double kUnknown = -1.0;
+    double mCacheBelow = -1.0;
+    std::vector<double> mCache;
     double mCell = 0.0;
     std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> mGrid;   // cell -> triangle ids
     std::vector<std::uint32_t> mLarge, mIds;
