@@ -16,6 +16,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <array>
@@ -632,7 +633,7 @@ private:
     std::vector<Frame> mFrames;
     std::vector<std::uint8_t> mBorder, mOwned, mUsed;
     std::vector<std::uint32_t> mSeedOrder;   // owned particles (local ids) in the leaf's order
-    Web mWeb;                              // owned particles only, local ids
+    std::vector<std::vector<std::uint32_t>> mWeb;   // owned particles only, local ids
     std::unique_ptr<MeshBuilder> mMesh;    // on mLP and mFrames
     std::vector<Node> mNodes;
     std::vector<std::vector<int>> mNodesOf;
@@ -701,7 +702,7 @@ std::vector<std::vector<std::uint32_t>> leafBlocks(const std::vector<Vec3d>& X, 
         }
         keys.push_back(k);
     }
-    std::sort(keys.begin(), keys.end());
+    tbb::parallel_sort(keys.begin(), keys.end());   // a total order: the same as std::sort
     std::vector<std::vector<std::uint32_t>> blocks;
     for (std::size_t i = 0; i < keys.size(); ++i) {
         const Key& k = keys[i];
@@ -739,6 +740,17 @@ void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& fra
     std::vector<std::vector<Tri>> blockTris(blocks.size());
     std::vector<std::vector<MeshBuilder::Sectors>> blockSectors(blocks.size());
     std::vector<std::size_t> blockSeeds(blocks.size(), 0);
+    // Per block: its interior triangles (the three vertices its own) come first in its output
+    // order, counted in blockInterior; the seam triangles, rotated to start at their smallest
+    // id with their sectors, in blockSeam.
+    struct Seam
+    {
+        Tri t;
+        MeshBuilder::Sectors sw;
+        bool operator<(const Seam& o) const { return t < o.t; }
+    };
+    std::vector<std::vector<Seam>> blockSeam(blocks.size());
+    std::vector<std::size_t> blockInterior(blocks.size() + 1, 0);
     tbb::enumerable_thread_specific<std::unique_ptr<FrontBlock>> workers;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks.size(), 1),
                       [&](const tbb::blocked_range<std::size_t>& range) {
@@ -746,44 +758,67 @@ void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& fra
                           if (!fb)
                               fb = std::make_unique<FrontBlock>(P, web, frames, border,
                                                                 settings.maxCircumradiusFactor);
-                          for (std::size_t b = range.begin(); b != range.end(); ++b)
-                              blockTris[b] = fb->run(blocks[b], blockSeeds[b], blockSectors[b]);
+                          for (std::size_t b = range.begin(); b != range.end(); ++b) {
+                              std::vector<Tri>& tris = blockTris[b];
+                              std::vector<MeshBuilder::Sectors>& sw = blockSectors[b];
+                              tris = fb->run(blocks[b], blockSeeds[b], sw);
+                              // Interior ones to the front (stable), seams out.
+                              std::size_t interior = 0;
+                              for (std::size_t k = 0; k < tris.size(); ++k) {
+                                  Tri t = tris[k];
+                                  if (blockOf[t[0]] == b && blockOf[t[1]] == b && blockOf[t[2]] == b) {
+                                      tris[interior] = t;
+                                      sw[interior] = sw[k];
+                                      ++interior;
+                                      continue;
+                                  }
+                                  MeshBuilder::Sectors s = sw[k];
+                                  while (t[0] > t[1] || t[0] > t[2]) {
+                                      t = {t[1], t[2], t[0]};
+                                      s = {s[1], s[2], s[0]};
+                                  }
+                                  blockSeam[b].push_back({t, s});
+                              }
+                              blockInterior[b] = interior;
+                          }
                       });
     stats.frontBlocks = blocks.size();
-    // Seam triangles with the sectors their block computed (the same from every block), each
-    // rotated with its triangle.
-    struct Seam
-    {
-        Tri t;
-        MeshBuilder::Sectors sw;
-        bool operator<(const Seam& o) const { return t < o.t; }
-    };
+    // The interior triangles of every block, in block order, with the sectors their block
+    // computed (from the same positions and frames). Each passes the rules of step 2 here, so
+    // they are added without asking (canAddKnown): it was accepted by its block's mesh, which
+    // then held every earlier interior triangle of the block (a triangle alive at the end was
+    // never removed) and checked it against them with these same sector values, in the same
+    // order; here a vertex of block b holds only b's earlier interior triangles (the other
+    // blocks' interior triangles have none of b's vertices; seams come later), a subset of
+    // those. Having disjoint vertices, the blocks are placed in parallel, each under the ids
+    // that adding them in block order gives (an exclusive prefix sum of the counts), so the
+    // mesh is the one of adding them one by one.
+    std::size_t interiorTotal = 0;
+    for (std::size_t b = 0; b < blocks.size(); ++b) {
+        const std::size_t c = blockInterior[b];
+        blockInterior[b] = interiorTotal;
+        interiorTotal += c;
+    }
+    blockInterior[blocks.size()] = interiorTotal;
+    const std::uint32_t firstId = mesh.reserveIds(interiorTotal);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                          for (std::size_t b = range.begin(); b != range.end(); ++b) {
+                              const std::size_t count = blockInterior[b + 1] - blockInterior[b];
+                              for (std::size_t k = 0; k < count; ++k)
+                                  mesh.place(firstId + std::uint32_t(blockInterior[b] + k),
+                                             blockTris[b][k], blockSectors[b][k]);
+                          }
+                      });
+    stats.frontTriangles = interiorTotal;
     std::vector<Seam> seam;
     for (std::size_t b = 0; b < blocks.size(); ++b) {
         stats.frontSeeds += blockSeeds[b];
-        stats.starTriangles += blockTris[b].size();
-        for (std::size_t k = 0; k < blockTris[b].size(); ++k) {
-            Tri t = blockTris[b][k];
-            if (blockOf[t[0]] == b && blockOf[t[1]] == b && blockOf[t[2]] == b) {
-                // The block computed t's sectors from the same positions and frames.
-                const MeshBuilder::Sectors& sw = blockSectors[b][k];
-                if (mesh.canAddKnown(t, sw)) {
-                    mesh.add(t, &sw);
-                    ++stats.frontTriangles;
-                } else {
-                    ++stats.rejected;
-                }
-                continue;
-            }
-            MeshBuilder::Sectors sw = blockSectors[b][k];
-            while (t[0] > t[1] || t[0] > t[2]) {
-                t = {t[1], t[2], t[0]};
-                sw = {sw[1], sw[2], sw[0]};
-            }
-            seam.push_back({t, sw});
-        }
+        stats.starTriangles += blockInterior[b + 1] - blockInterior[b] + blockSeam[b].size();
+        seam.insert(seam.end(), blockSeam[b].begin(), blockSeam[b].end());
     }
-    std::sort(seam.begin(), seam.end());
+    // Equal triangles carry equal sectors, so any sort gives the same sequence.
+    tbb::parallel_sort(seam.begin(), seam.end());
     struct SeamCandidate
     {
         Candidate c;
@@ -799,7 +834,8 @@ void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& fra
                          seam[i].sw});
         i = j;
     }
-    std::sort(cands.begin(), cands.end(), [](const SeamCandidate& x, const SeamCandidate& y) {
+    // A total order (the triangles are distinct): the same as std::sort.
+    tbb::parallel_sort(cands.begin(), cands.end(), [](const SeamCandidate& x, const SeamCandidate& y) {
         const Candidate &a = x.c, &b = y.c;
         if (a.votes != b.votes) return a.votes > b.votes;
         if (a.quality != b.quality) return a.quality > b.quality;

@@ -217,6 +217,32 @@ public:
         }
     }
 
+    /// Makes room for @a count triangles after the present ones, to be put in by place();
+    /// returns the first of their ids.
+    std::uint32_t reserveIds(std::size_t count)
+    {
+        const auto first = std::uint32_t(mTris.size());
+        mTris.resize(mTris.size() + count);
+        mAlive.resize(mAlive.size() + count, 1);
+        return first;
+    }
+
+    /// add(t, &sw) for triangle @a id of reserveIds(): the same mesh as adding the reserved
+    /// triangles one by one in id order, provided the triangles of each vertex are placed in
+    /// id order. Calls for triangles without common vertices may run in parallel.
+    void place(std::uint32_t id, const Tri& t, const Sectors& sw)
+    {
+        mTris[id] = t;
+        for (int i = 0; i < 3; ++i) {
+            if (mIncident[t[i]].capacity() == 0) {   // one allocation for a typical fan
+                mIncident[t[i]].reserve(8);
+                mSectors[t[i]].reserve(8);
+            }
+            mSectors[t[i]].push_back(sw[i]);
+            mIncident[t[i]].push_back(id);
+        }
+    }
+
     void remove(std::uint32_t id)
     {
         if (!mAlive[id]) return;
