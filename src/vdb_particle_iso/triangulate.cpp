@@ -41,28 +41,41 @@ using namespace detail;
 Web symmetricWeb(const Particles& P, std::size_t grain)
 {
     const std::size_t n = P.size();
-    Web web(n);
-    std::vector<std::uint32_t> extra(n, 0);
+    Web web;
+    // Room for each list: its own entries and those naming it; filled both ways, then each list
+    // sorted and its repeats dropped (mCount).
+    web.mCount.assign(n, 0);
     for (std::size_t i = 0; i < n; ++i)
-        for (std::uint32_t j : P.neighbors[i]) ++extra[j];
-    for (std::size_t i = 0; i < n; ++i) web[i].reserve(P.neighbors[i].size() + extra[i]);
+        for (std::uint32_t j : P.neighbors[i])
+            if (j != i) {
+                ++web.mCount[i];
+                ++web.mCount[j];
+            }
+    web.mStart.resize(n + 1);
+    web.mStart[0] = 0;
+    for (std::size_t i = 0; i < n; ++i) web.mStart[i + 1] = web.mStart[i] + web.mCount[i];
+    web.mIds.resize(web.mStart[n]);
+    std::fill(web.mCount.begin(), web.mCount.end(), 0u);
     for (std::uint32_t i = 0; i < n; ++i)
         for (std::uint32_t j : P.neighbors[i]) {
             if (j == i) continue;
-            web[i].push_back(j);
-            web[j].push_back(i);
+            web.mIds[web.mStart[i] + web.mCount[i]++] = j;
+            web.mIds[web.mStart[j] + web.mCount[j]++] = i;
         }
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
                       [&](const tbb::blocked_range<std::size_t>& r) {
                           std::vector<std::pair<double, std::uint32_t>> tmp;
                           for (std::size_t i = r.begin(); i != r.end(); ++i) {
                               tmp.clear();
-                              for (std::uint32_t j : web[i])
+                              std::uint32_t* list = web.mIds.data() + web.mStart[i];
+                              for (std::uint32_t k = 0; k < web.mCount[i]; ++k) {
+                                  const std::uint32_t j = list[k];
                                   tmp.emplace_back((P.positions[j] - P.positions[i]).lengthSqr(), j);
+                              }
                               std::sort(tmp.begin(), tmp.end());
                               tmp.erase(std::unique(tmp.begin(), tmp.end()), tmp.end());
-                              web[i].clear();
-                              for (const auto& dj : tmp) web[i].push_back(dj.second);
+                              web.mCount[i] = std::uint32_t(tmp.size());
+                              for (std::size_t k = 0; k < tmp.size(); ++k) list[k] = tmp[k].second;
                           }
                       });
     return web;

@@ -26,7 +26,40 @@ namespace detail {
 
 using Vec3d = openvdb::math::Vec3d;
 using Tri = std::array<std::uint32_t, 3>;
-using Web = std::vector<std::vector<std::uint32_t>>;
+
+/// The symmetric neighbor web of the triangulation (triangulate.cpp, symmetricWeb) in one array:
+/// web[i] lists particle i's neighbors (begin, end, size, operator[]), nearest first.
+class Web
+{
+public:
+    class List
+    {
+    public:
+        List(const std::uint32_t* b, const std::uint32_t* e) : mBegin(b), mEnd(e) {}
+        const std::uint32_t* begin() const { return mBegin; }
+        const std::uint32_t* end() const { return mEnd; }
+        std::size_t size() const { return std::size_t(mEnd - mBegin); }
+        bool empty() const { return mBegin == mEnd; }
+        std::uint32_t operator[](std::size_t k) const { return mBegin[k]; }
+
+    private:
+        const std::uint32_t* mBegin;
+        const std::uint32_t* mEnd;
+    };
+
+    List operator[](std::size_t i) const
+    {
+        const std::uint32_t* b = mIds.data() + mStart[i];
+        return {b, b + mCount[i]};
+    }
+    std::size_t size() const { return mCount.size(); }
+
+    /// Particle i's list is ids[start[i] .. start[i] + count[i]) (start: #particles + 1
+    /// offsets, the room reserved for each list).
+    std::vector<std::size_t> mStart;
+    std::vector<std::uint32_t> mCount;
+    std::vector<std::uint32_t> mIds;
+};
 
 inline constexpr double kTwoPi = 6.283185307179586476925286766559;
 inline constexpr double kPi = 3.1415926535897932384626433832795;
@@ -80,6 +113,84 @@ inline bool facesOutward(const Particles& P, const Tri& t)
 {
     return faceNormal(P, t).dot(P.normals[t[0]] + P.normals[t[1]] + P.normals[t[2]]) > 0.0;
 }
+
+/// A short list with its first N elements inline (a vertex's triangles and their sectors in
+/// MeshBuilder: a typical fan needs no allocation, and the mesh is not a vector of vectors to
+/// allocate and free). Beyond N, all elements move to the heap. T must be trivially copyable.
+template<class T, std::size_t N>
+class SmallVec
+{
+public:
+    SmallVec() noexcept {}   // the inline slots stay uninitialised
+    SmallVec(const SmallVec& o) : mSize(o.mSize), mHeap(o.mHeap)
+    {
+        if (mSize <= N) std::copy(o.mInline, o.mInline + mSize, mInline);
+    }
+    SmallVec(SmallVec&& o) noexcept : mSize(o.mSize), mHeap(std::move(o.mHeap))
+    {
+        if (mSize <= N) std::copy(o.mInline, o.mInline + mSize, mInline);
+    }
+    SmallVec& operator=(const SmallVec& o)
+    {
+        if (this != &o) {
+            mSize = o.mSize;
+            mHeap = o.mHeap;
+            if (mSize <= N) std::copy(o.mInline, o.mInline + mSize, mInline);
+        }
+        return *this;
+    }
+    SmallVec& operator=(SmallVec&& o) noexcept
+    {
+        mSize = o.mSize;
+        mHeap = std::move(o.mHeap);
+        if (mSize <= N) std::copy(o.mInline, o.mInline + mSize, mInline);
+        return *this;
+    }
+
+    std::size_t size() const { return mSize; }
+    bool empty() const { return mSize == 0; }
+    const T* begin() const { return mSize <= N ? mInline : mHeap.data(); }
+    const T* end() const { return begin() + mSize; }
+    const T& operator[](std::size_t k) const { return begin()[k]; }
+    const T& front() const { return *begin(); }
+
+    void push_back(const T& x)
+    {
+        if (mSize < N) {
+            mInline[mSize] = x;
+        } else {
+            if (mSize == N) mHeap.assign(mInline, mInline + N);
+            mHeap.push_back(x);
+        }
+        ++mSize;
+    }
+
+    /// Removes element @a k, keeping the order of the others.
+    void erase(std::size_t k)
+    {
+        if (mSize <= N) {
+            std::copy(mInline + k + 1, mInline + mSize, mInline + k);
+        } else {
+            mHeap.erase(mHeap.begin() + std::ptrdiff_t(k));
+            if (mSize == N + 1) {
+                std::copy(mHeap.begin(), mHeap.end(), mInline);
+                mHeap.clear();
+            }
+        }
+        --mSize;
+    }
+
+    void clear()
+    {
+        mSize = 0;
+        mHeap.clear();
+    }
+
+private:
+    std::uint32_t mSize = 0;
+    std::vector<T> mHeap;   // all elements when mSize > N
+    T mInline[N];
+};
 
 struct Candidate
 {
@@ -197,7 +308,8 @@ public:
         for (int i = 0; i < 3; ++i) {
             const auto& inc = mIncident[t[i]];
             const auto k = std::find(inc.begin(), inc.end(), id) - inc.begin();
-            sw[i] = mSectors[t[i]][std::size_t(k)];
+            const SectorSlot& x = mSectors[t[i]][std::size_t(k)];
+            sw[i] = {x.first, x.second};
         }
         return sw;
     }
@@ -208,11 +320,8 @@ public:
         mTris.push_back(t);
         mAlive.push_back(1);
         for (int i = 0; i < 3; ++i) {
-            if (mIncident[t[i]].capacity() == 0) {   // one allocation for a typical fan
-                mIncident[t[i]].reserve(8);
-                mSectors[t[i]].reserve(8);
-            }
-            mSectors[t[i]].push_back(sw ? (*sw)[i] : sector(t[i], t[(i + 1) % 3], t[(i + 2) % 3]));
+            const auto x = sw ? (*sw)[i] : sector(t[i], t[(i + 1) % 3], t[(i + 2) % 3]);
+            mSectors[t[i]].push_back({x.first, x.second});
             mIncident[t[i]].push_back(id);
         }
     }
@@ -234,11 +343,7 @@ public:
     {
         mTris[id] = t;
         for (int i = 0; i < 3; ++i) {
-            if (mIncident[t[i]].capacity() == 0) {   // one allocation for a typical fan
-                mIncident[t[i]].reserve(8);
-                mSectors[t[i]].reserve(8);
-            }
-            mSectors[t[i]].push_back(sw[i]);
+            mSectors[t[i]].push_back({sw[i].first, sw[i].second});
             mIncident[t[i]].push_back(id);
         }
     }
@@ -252,8 +357,8 @@ public:
             auto& inc = mIncident[t[i]];
             for (std::size_t k = 0; k < inc.size(); ++k)
                 if (inc[k] == id) {
-                    inc.erase(inc.begin() + std::ptrdiff_t(k));
-                    mSectors[t[i]].erase(mSectors[t[i]].begin() + std::ptrdiff_t(k));
+                    inc.erase(k);
+                    mSectors[t[i]].erase(k);
                     break;
                 }
         }
@@ -271,7 +376,9 @@ public:
 
     bool alive(std::uint32_t id) const { return mAlive[id] != 0; }
     const std::vector<Tri>& triangles() const { return mTris; }   // dead entries included
-    const std::vector<std::uint32_t>& incident(std::uint32_t v) const { return mIncident[v]; }
+    /// The live triangles of vertex @a v, in order of addition (a short list: begin, end,
+    /// size, operator[]).
+    const SmallVec<std::uint32_t, 8>& incident(std::uint32_t v) const { return mIncident[v]; }
     bool referenced(std::uint32_t v) const { return !mIncident[v].empty(); }
     /// The live triangle holding half-edge a->b, or -1 (a scan of a's few triangles).
     std::int64_t triangleWith(std::uint32_t a, std::uint32_t b) const
@@ -317,8 +424,13 @@ private:
     const std::vector<Frame>& mFrames;
     std::vector<Tri> mTris;
     std::vector<char> mAlive;
-    std::vector<std::vector<std::pair<double, double>>> mSectors;   // per vertex, aligned with
-    std::vector<std::vector<std::uint32_t>> mIncident;              // its incident triangles
+    /// A stored sector (start, width), as the pair of sector().
+    struct SectorSlot
+    {
+        double first, second;
+    };
+    std::vector<SmallVec<SectorSlot, 8>> mSectors;     // per vertex, aligned with
+    std::vector<SmallVec<std::uint32_t, 8>> mIncident;  // its incident triangles
 };
 
 /// The particles at world positions @a X by VDB leaf of vpi::Bins built with bins of
