@@ -156,6 +156,7 @@ private:
             mOwned[k] = 1;
             mSeedOrder.push_back(k);
             for (std::uint32_t q : web[g]) mWeb[k].push_back(local(q));
+            mWebAngle[k].assign(mWeb[k].size(), kNoAngle);
         }
         mMesh->clear();
     }
@@ -258,8 +259,8 @@ private:
         Node& x = mNodes[n];
         const std::uint32_t a = mNodes[x.prev].v, b = mNodes[x.next].v;
         if (!x.anglesKnown) {
-            x.toPrev = mMesh->angle(x.v, a);
-            x.toNext = a == b ? x.toPrev : mMesh->angle(x.v, b);
+            x.toPrev = webAngle(x.v, a);
+            x.toNext = a == b ? x.toPrev : webAngle(x.v, b);
             x.anglesKnown = true;
         }
         const double ta = x.toPrev;
@@ -289,17 +290,33 @@ private:
         stamp[q] = mStamp;
     }
 
+    /// angle(x, y) (MeshBuilder::angle): for an owned x and y in its web computed once per
+    /// block (mWebAngle), else each time. The same atan2 of the same numbers either way.
+    double webAngle(std::uint32_t x, std::uint32_t y)
+    {
+        if (mOwned[x]) {
+            const std::vector<std::uint32_t>& w = mWeb[x];
+            for (std::size_t j = 0; j < w.size(); ++j)
+                if (w[j] == y) {
+                    double& cached = mWebAngle[x][j];
+                    if (std::isnan(cached)) cached = mMesh->angle(x, y);
+                    return cached;
+                }
+        }
+        return mMesh->angle(x, y);
+    }
+
     /// angle(p, q) for the pivot p of the current step, cached for the step.
     double angleFrom(std::uint32_t p, std::uint32_t q)
     {
-        if (mFromStamp[q] != mStamp) remember(mFrom, mFromStamp, q, mMesh->angle(p, q));
+        if (mFromStamp[q] != mStamp) remember(mFrom, mFromStamp, q, webAngle(p, q));
         return mFrom[q];
     }
 
     /// angle(q, p) for the pivot p of the current step, cached for the step.
     double angleTo(std::uint32_t q, std::uint32_t p)
     {
-        if (mToStamp[q] != mStamp) remember(mTo, mToStamp, q, mMesh->angle(q, p));
+        if (mToStamp[q] != mStamp) remember(mTo, mToStamp, q, webAngle(q, p));
         return mTo[q];
     }
 
@@ -315,7 +332,7 @@ private:
         }
         for (const PairAngle& e : mPairs)
             if (e.x == x && e.y == y) return e.angle;
-        mPairs.push_back({x, y, mMesh->angle(x, y)});
+        mPairs.push_back({x, y, webAngle(x, y)});
         return mPairs.back().angle;
     }
 
@@ -411,20 +428,17 @@ private:
         if (notch && !(quality(p, a, b) >= kPi / 6.0)) return false;
         const auto [ta, W] = wedge(n);
         if (notch && !(W < kPi)) return false;
-        // The angles around p met in this step are cached (angleFrom, angleTo; p's angles to
-        // its web neighbours for good, in mWebAngle): each is the same atan2 of the same
-        // numbers, so the answers are those without the cache.
+        // The angles around p met in this step are cached (angleFrom, angleTo; an owned
+        // particle's angles to its web neighbours for the block, in mWebAngle): each is the
+        // same atan2 of the same numbers, so the answers are those without the cache.
         ++mStamp;
         mPivot = p;
         remember(mFrom, mFromStamp, a, mNodes[n].toPrev);
         remember(mFrom, mFromStamp, b, mNodes[n].toNext);
         const std::vector<std::uint32_t>& around = mWeb[p];
         std::vector<double>& aroundAngle = mWebAngle[p];
-        if (aroundAngle.size() != around.size()) {
-            aroundAngle.resize(around.size());
-            for (std::size_t j = 0; j < around.size(); ++j)
-                aroundAngle[j] = mMesh->angle(p, around[j]);
-        }
+        for (std::size_t j = 0; j < around.size(); ++j)
+            if (std::isnan(aroundAngle[j])) aroundAngle[j] = mMesh->angle(p, around[j]);
         auto& cands = mCands;
         cands.clear();
         for (std::size_t j = 0; j < around.size(); ++j) {   // nearest first: ties in angle
@@ -638,9 +652,10 @@ private:
     std::vector<Node> mNodes;
     std::vector<std::vector<int>> mNodesOf;
     std::vector<int> mPending;
-    // Angle caches (see pivot): p's angles to its web neighbours (owned particles, filled at
-    // p's first pivot step), and per step angle(pivot, q), angle(q, pivot) (valid when the
-    // stamp of q is mStamp).
+    // Angle caches (see pivot, webAngle): an owned particle's angles to its web neighbours
+    // (kNoAngle until computed), and per step angle(pivot, q), angle(q, pivot) (valid when
+    // the stamp of q is mStamp).
+    static constexpr double kNoAngle = std::numeric_limits<double>::quiet_NaN();
     std::vector<std::vector<double>> mWebAngle;
     std::vector<double> mFrom, mTo;
     std::vector<std::uint32_t> mFromStamp, mToStamp;
