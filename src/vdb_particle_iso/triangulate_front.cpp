@@ -702,20 +702,31 @@ std::vector<std::vector<std::uint32_t>> leafBlocks(const std::vector<Vec3d>& X, 
             return sub != o.sub ? sub < o.sub : id < o.id;
         }
     };
-    std::vector<Key> keys;
-    keys.reserve(X.size());
-    for (std::size_t i = 0; i < X.size(); ++i) {
-        const Vec3d& p = X[i];
-        if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))) continue;
-        const openvdb::Coord c = xform->worldToIndexCellCentered(p);
-        Key k{{c[0] & ~4095, c[1] & ~4095, c[2] & ~4095}, 0, std::uint32_t(i)};
-        for (int a = 0; a < 3; ++a) {
-            const auto u = std::uint64_t(std::uint32_t(c[a]));
-            k.sub |= ((u >> 7) & 31u) << (31 - 5 * a);   // upper internal node: bits 21..35
-            k.sub |= ((u >> 3) & 15u) << (17 - 4 * a);   // lower internal node: bits 9..20
-            k.sub |= (u & 7u) << (6 - 3 * a);            // voxel: bits 0..8
+    // The keys in parallel (each from its point alone), the non-finite points dropped after.
+    std::vector<Key> keys(X.size());
+    std::vector<char> finite(X.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, X.size(), 4096),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const Vec3d& p = X[i];
+            finite[i] = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+            if (!finite[i]) continue;
+            const openvdb::Coord c = xform->worldToIndexCellCentered(p);
+            Key k{{c[0] & ~4095, c[1] & ~4095, c[2] & ~4095}, 0, std::uint32_t(i)};
+            for (int a = 0; a < 3; ++a) {
+                const auto u = std::uint64_t(std::uint32_t(c[a]));
+                k.sub |= ((u >> 7) & 31u) << (31 - 5 * a);   // upper internal node: bits 21..35
+                k.sub |= ((u >> 3) & 15u) << (17 - 4 * a);   // lower internal node: bits 9..20
+                k.sub |= (u & 7u) << (6 - 3 * a);            // voxel: bits 0..8
+            }
+            keys[i] = k;
         }
-        keys.push_back(k);
+    });
+    if (std::find(finite.begin(), finite.end(), 0) != finite.end()) {
+        std::size_t kept = 0;
+        for (std::size_t i = 0; i < X.size(); ++i)
+            if (finite[i]) keys[kept++] = keys[i];
+        keys.resize(kept);
     }
     tbb::parallel_sort(keys.begin(), keys.end());   // a total order: the same as std::sort
     std::vector<std::vector<std::uint32_t>> blocks;
@@ -843,12 +854,17 @@ void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& fra
     for (std::size_t i = 0; i < seam.size();) {
         std::size_t j = i + 1;
         while (j < seam.size() && seam[j].t == seam[i].t) ++j;
-        const Tri& t = seam[i].t;
-        cands.push_back({{t, std::uint8_t(std::min<std::size_t>(j - i, 3)),
-                          minAngle(P.positions[t[0]], P.positions[t[1]], P.positions[t[2]])},
-                         seam[i].sw});
+        cands.push_back({{seam[i].t, std::uint8_t(std::min<std::size_t>(j - i, 3)), 0.0}, seam[i].sw});
         i = j;
     }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cands.size(), 1024),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                          for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                              const Tri& t = cands[k].c.t;
+                              cands[k].c.quality = minAngle(P.positions[t[0]], P.positions[t[1]],
+                                                            P.positions[t[2]]);
+                          }
+                      });
     // A total order (the triangles are distinct): the same as std::sort.
     tbb::parallel_sort(cands.begin(), cands.end(), [](const SeamCandidate& x, const SeamCandidate& y) {
         const Candidate &a = x.c, &b = y.c;

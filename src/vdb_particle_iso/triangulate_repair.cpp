@@ -318,8 +318,15 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
             }
         }
     });
-    std::vector<Entry> entries;
-    for (auto& p : parts) entries.insert(entries.end(), p.begin(), p.end());
+    std::vector<std::size_t> partStart(parts.size() + 1, 0);
+    for (std::size_t b = 0; b < parts.size(); ++b) partStart[b + 1] = partStart[b] + parts[b].size();
+    std::vector<Entry> entries(partStart.back());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, parts.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                          for (std::size_t b = r.begin(); b != r.end(); ++b)
+                              std::copy(parts[b].begin(), parts[b].end(),
+                                        entries.begin() + std::ptrdiff_t(partStart[b]));
+                      });
     tbb::parallel_sort(entries.begin(), entries.end());
     std::vector<std::size_t> starts;
     for (std::size_t i = 0; i < entries.size(); ++i)
@@ -654,16 +661,26 @@ private:
     {
         std::size_t filledBefore = mStats.holesFilled;
         // Hole edges: reverses of half-edges without a twin; the hole lies on their left.
-        std::vector<std::pair<std::uint32_t, std::uint32_t>> holeEdges;
+        // Found in parallel (reads only), then sorted: the same list in any order of finding.
+        using Edge = std::pair<std::uint32_t, std::uint32_t>;
         const auto& tris = mMesh.triangles();
-        for (std::uint32_t id = 0; id < tris.size(); ++id) {
-            if (!mMesh.alive(id)) continue;
-            const Tri& t = tris[id];
-            for (int i = 0; i < 3; ++i) {
-                const std::uint32_t a = t[i], b = t[(i + 1) % 3];
-                if (mMesh.edgeFree(b, a)) holeEdges.emplace_back(b, a);
-            }
-        }
+        std::vector<std::vector<Edge>> parts((tris.size() + 4095) / 4096);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, parts.size(), 1),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+                              for (std::size_t c = r.begin(); c != r.end(); ++c) {
+                                  const std::size_t end = std::min(tris.size(), (c + 1) * 4096);
+                                  for (std::size_t id = c * 4096; id < end; ++id) {
+                                      if (!mMesh.alive(std::uint32_t(id))) continue;
+                                      const Tri& t = tris[id];
+                                      for (int i = 0; i < 3; ++i) {
+                                          const std::uint32_t a = t[i], b = t[(i + 1) % 3];
+                                          if (mMesh.edgeFree(b, a)) parts[c].emplace_back(b, a);
+                                      }
+                                  }
+                              }
+                          });
+        std::vector<Edge> holeEdges;
+        for (const auto& part : parts) holeEdges.insert(holeEdges.end(), part.begin(), part.end());
         std::sort(holeEdges.begin(), holeEdges.end());
         if (holeEdges.empty()) return 0;
         std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> out;   // from -> tos
@@ -988,16 +1005,22 @@ private:
         if (mCache.size() < tris.size()) mCache.resize(tris.size(), kUnknown);
         const double s = std::sin(std::min(mCacheBelow * (1.0 + 1e-6), kPi / 3.0));
         const double s2 = mCacheBelow > 0.0 ? s * s : 0.0;
+        // The verdicts missing (all of them on the first call) in parallel: each depends on its
+        // triangle alone.
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tris.size(), 4096),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+                              for (std::size_t id = r.begin(); id != r.end(); ++id) {
+                                  double& q = mCache[id];
+                                  if (q != kUnknown || !mMesh.alive(std::uint32_t(id))) continue;
+                                  const Tri& t = tris[id];
+                                  const Vec3d &a = mP.positions[t[0]], &b = mP.positions[t[1]],
+                                              &c = mP.positions[t[2]];
+                                  q = smallestAngleSineAtLeast(a, b, c, (b - a).cross(c - a), s2)
+                                          ? kGood : quality(t);
+                              }
+                          });
         for (std::uint32_t id = 0; id < tris.size(); ++id)
-            if (mMesh.alive(id)) {
-                const Tri& t = tris[id];
-                double& q = mCache[id];
-                if (q == kUnknown) {
-                    const Vec3d &a = mP.positions[t[0]], &b = mP.positions[t[1]], &c = mP.positions[t[2]];
-                    q = smallestAngleSineAtLeast(a, b, c, (b - a).cross(c - a), s2) ? kGood : quality(t);
-                }
-                if (q < below) bad.emplace_back(q, t);
-            }
+            if (mMesh.alive(id) && mCache[id] < below) bad.emplace_back(mCache[id], tris[id]);
         std::sort(bad.begin(), bad.end());
         std::vector<Tri> out;
         for (const auto& b : bad) out.push_back(b.second);
