@@ -261,7 +261,10 @@ bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const TrianglePla
 }
 
 /// All crossing pairs (indices into @a tris, sorted), through a uniform grid of triangle boxes
-/// (cell: twice the mean edge length). Parallel over cells; the sorted result is deterministic.
+/// (cell: four times the mean edge length). Parallel over cells; the sorted result is
+/// deterministic. The cell size changes only which cells a pair is met in, not which pairs are
+/// tested: every pair of overlapping boxes, once, except that a triangle whose box spans more
+/// than 10^6 cells of twice the mean edge length is left out (an absurd triangle, as before).
 std::vector<std::pair<std::uint32_t, std::uint32_t>>
 crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
 {
@@ -270,9 +273,13 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
     if (tris.size() < 2) return result;
     double sum = 0.0;
     for (const Tri& t : tris) sum += (X[t[1]] - X[t[0]]).length();
-    const double cell = 2.0 * sum / double(tris.size());
-    if (!(cell > 0.0)) return result;
+    const double mean = sum / double(tris.size());
+    // Cells of 4 mean edges: with the sweep below, fewer entries (each box in about 2 cells
+    // instead of 3.4) cost less than the longer sweeps; the span limit keeps its old cells.
+    const double cell = 4.0 * mean, spanCell = 2.0 * mean;
+    if (!(cell > 0.0) || !(spanCell > 0.0)) return result;
     auto key = [cell](double x) { return std::int64_t(std::floor(x / cell)); };
+    auto spanKey = [spanCell](double x) { return std::int64_t(std::floor(x / spanCell)); };
     // Within a cell the entries run by the low x of their boxes (ties by triangle), so that the
     // pairs of a cell are swept along x: the partners of a box are the entries after it up to
     // its high x.
@@ -291,15 +298,18 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
     {
         Vec3d lo, hi;
     };
-    std::vector<Box> box(tris.size());   // lo and hi side by side: read together below
-    std::vector<std::array<std::int64_t, 3>> clo(tris.size());   // cell of the box's low corner
-    std::vector<TrianglePlane> plane(tris.size());
-    std::vector<std::vector<Entry>> parts((tris.size() + 4095) / 4096);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, parts.size(), 1),
+    const std::size_t n = tris.size(), chunk = 4096, chunks = (n + chunk - 1) / chunk;
+    std::vector<Box> box(n);   // lo and hi side by side: read together below
+    std::vector<std::array<std::int64_t, 3>> clo(n), chi(n);   // cells of the box's corners
+    std::vector<TrianglePlane> plane(n);
+    std::vector<char> entered(n);
+    std::vector<std::size_t> chunkStart(chunks + 1, 0);
+    // Boxes, planes, cell ranges and the entries per chunk; then the entries at their offsets.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
                       [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t b = r.begin(); b != r.end(); ++b) {
-            const std::size_t end = std::min(tris.size(), (b + 1) * 4096);
-            for (std::size_t i = b * 4096; i < end; ++i) {
+            std::size_t count = 0;
+            for (std::size_t i = b * chunk; i < std::min(n, (b + 1) * chunk); ++i) {
                 Vec3d lo = X[tris[i][0]], hi = lo;
                 for (int k = 1; k < 3; ++k) {
                     lo = openvdb::math::minComponent(lo, X[tris[i][k]]);
@@ -307,26 +317,32 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
                 }
                 box[i] = {lo, hi};
                 plane[i] = TrianglePlane(X, tris[i]);
-                const std::int64_t x0 = key(lo.x()), x1 = key(hi.x()), y0 = key(lo.y()),
-                                   y1 = key(hi.y()), z0 = key(lo.z()), z1 = key(hi.z());
-                clo[i] = {x0, y0, z0};
-                if ((x1 - x0 + 1) * (y1 - y0 + 1) * (z1 - z0 + 1) > 1000000) continue;
-                for (std::int64_t x = x0; x <= x1; ++x)
-                    for (std::int64_t y = y0; y <= y1; ++y)
-                        for (std::int64_t z = z0; z <= z1; ++z)
-                            parts[b].push_back({hashCell(x, y, z), lo.x(), std::uint32_t(i)});
+                clo[i] = {key(lo.x()), key(lo.y()), key(lo.z())};
+                chi[i] = {key(hi.x()), key(hi.y()), key(hi.z())};
+                entered[i] = (spanKey(hi.x()) - spanKey(lo.x()) + 1) * (spanKey(hi.y()) - spanKey(lo.y()) + 1) *
+                                 (spanKey(hi.z()) - spanKey(lo.z()) + 1) <= 1000000;
+                if (entered[i])
+                    count += std::size_t(chi[i][0] - clo[i][0] + 1) * std::size_t(chi[i][1] - clo[i][1] + 1) *
+                             std::size_t(chi[i][2] - clo[i][2] + 1);
+            }
+            chunkStart[b + 1] = count;
+        }
+    });
+    for (std::size_t b = 0; b < chunks; ++b) chunkStart[b + 1] += chunkStart[b];
+    std::vector<Entry> entries(chunkStart[chunks]);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t b = r.begin(); b != r.end(); ++b) {
+            std::size_t at = chunkStart[b];
+            for (std::size_t i = b * chunk; i < std::min(n, (b + 1) * chunk); ++i) {
+                if (!entered[i]) continue;
+                for (std::int64_t x = clo[i][0]; x <= chi[i][0]; ++x)
+                    for (std::int64_t y = clo[i][1]; y <= chi[i][1]; ++y)
+                        for (std::int64_t z = clo[i][2]; z <= chi[i][2]; ++z)
+                            entries[at++] = {hashCell(x, y, z), box[i].lo.x(), std::uint32_t(i)};
             }
         }
     });
-    std::vector<std::size_t> partStart(parts.size() + 1, 0);
-    for (std::size_t b = 0; b < parts.size(); ++b) partStart[b + 1] = partStart[b] + parts[b].size();
-    std::vector<Entry> entries(partStart.back());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, parts.size(), 1),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                          for (std::size_t b = r.begin(); b != r.end(); ++b)
-                              std::copy(parts[b].begin(), parts[b].end(),
-                                        entries.begin() + std::ptrdiff_t(partStart[b]));
-                      });
     tbb::parallel_sort(entries.begin(), entries.end());
     std::vector<std::size_t> starts;
     for (std::size_t i = 0; i < entries.size(); ++i)
