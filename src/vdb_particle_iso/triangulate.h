@@ -71,10 +71,11 @@ struct TriangulationSettings
     /// Which primary pass proposes the triangles (see TriangulationMethod); the paper's front
     /// by default.
     TriangulationMethod method = TriangulationMethod::Front;
-    /// Front method: a block of particles that advance their fronts in one task is one VDB
-    /// leaf (8^3 bins) of a PointDataGrid of the particles (vpi::Bins) whose bins are
-    /// frontBlockSize / 8 median repulsion radii, so a leaf spans frontBlockSize median radii
-    /// (16: bins of 2 sigma). Must be > 0.
+    /// Front method: a block of particles that advance their fronts in one task is the set of
+    /// particles in one VDB leaf (8^3 bins) of the bin lattice of vpi::Bins with bins of
+    /// frontBlockSize / 8 median repulsion radii, so a block spans frontBlockSize median radii
+    /// (16: bins of 2 sigma); the leaves are found by a sort of the particles' leaf keys, the
+    /// point grid itself is not built (detail::leafBlocks). Must be > 0.
     double frontBlockSize = 16.0;
     /// false: the primary pass alone, without the hole and quality repairs (steps 3-4): for
     /// tests and comparisons only, the guarantees below do not hold then.

@@ -1,8 +1,9 @@
 // triangulate_front.cpp — steps 1-2 of the front method (TriangulationMethod::Front).
 //
 // Front (class FrontBlock, function frontPass): the paper's own algorithm, per block of
-// particles (one VDB leaf of a PointDataGrid of the particles, vpi::Bins, spanning
-// frontBlockSize median radii; one TBB task each, in the grid's leaf order): from a
+// particles (those in one VDB leaf of the bin lattice of vpi::Bins, spanning frontBlockSize
+// median radii, found by leafBlocks without building the point grid; one TBB task each, in the
+// grid's leaf order): from a
 // seed particle and its nearest neighbor, pivots advance an edge list, each one sorting its
 // neighbors by angle into a ring between the edges to and from it, dropping ring vertices by
 // the paper's rule and triangulating the ring as a star whose outer edges replace the pivot's
@@ -740,8 +741,8 @@ std::vector<std::vector<std::uint32_t>> leafBlocks(const std::vector<Vec3d>& X, 
     return blocks;
 }
 
-/// Step 1-2 of the front method: one block per VDB leaf of a PointDataGrid of the particles
-/// (vpi::Bins, the particle system's bin lattice; a leaf is 8^3 bins of frontBlockSize / 8
+/// Step 1-2 of the front method: one block per VDB leaf of the particle system's bin lattice
+/// (vpi::Bins' PointDataGrid; a leaf is 8^3 bins of frontBlockSize / 8
 /// median radii, so it spans frontBlockSize median radii; leafBlocks finds the leaves without
 /// building the grid), one TBB task each, the seeds taken by walking the leaf's points; then
 /// the seams stitched in a fixed order. The stitch reuses the sectors the blocks computed.
