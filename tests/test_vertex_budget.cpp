@@ -16,6 +16,8 @@
 #include <cmath>
 #include <functional>
 #include <iostream>
+#include <optional>
+#include <string>
 
 namespace {
 
@@ -129,6 +131,19 @@ void printRounds(const vpi::ExtractResult& r)
                   << b.populationChange << (b.restarted ? ", restarted from the seeds" : "") << "\n";
 }
 
+/// @a grid meshed to @a target vertices (at @a isovalue when given), its rounds printed.
+vpi::ExtractResult extractToBudget(openvdb::FloatGrid::Ptr grid, const std::string& name,
+                                   std::size_t target, std::optional<double> isovalue = {})
+{
+    vpi::initialize();
+    vpi::ExtractSettings s;
+    s.targetVertices = target;
+    s.isovalue = isovalue;
+    vpi::ExtractResult r = vpi::extractIsosurface(vpi::makeVolume(grid, name), s);
+    printRounds(r);
+    return r;
+}
+
 TEST(VertexBudget, TorusReachesCoarserAndFinerBudgetsFromTheSameParticles)
 {
     const vpi::ExtractResult free = extractTorus(std::nullopt);
@@ -162,12 +177,7 @@ TEST(VertexBudget, UnreachableBudgetReturnsTheClosestMeshNotAnEmptyOne)
     // Three vertices cannot close a sphere (a closed mesh has at least four): the scale search
     // goes into scales where the few particles left make no triangle; the result must be the
     // closest round that has a mesh.
-    vpi::initialize();
-    const vpi::Volume vol = vpi::makeVolume(vpi::samples::sphere(8.0), "sphere");
-    vpi::ExtractSettings s;
-    s.targetVertices = 3;
-    const vpi::ExtractResult r = vpi::extractIsosurface(vol, s);
-    printRounds(r);
+    const vpi::ExtractResult r = extractToBudget(vpi::samples::sphere(8.0), "sphere", 3);
     EXPECT_FALSE(r.budget.reached);
     ASSERT_GE(r.budget.rounds.size(), 2u);
     const auto& chosen = r.budget.rounds[std::size_t(r.budget.chosenRound)];
@@ -232,20 +242,12 @@ TEST(VertexBudget, FineTuningReachesTheBudgetsTheStaircaseMissed)
     };
     for (const MissedBudget& c : cases) {
         const std::string name = c.name;
-        vpi::ExtractSettings s;
-        openvdb::FloatGrid::Ptr grid;
-        if (name == "hyperboloid") {
-            grid = vpi::samples::hyperboloid();
-            s.isovalue = vpi::samples::kHyperboloidIso;
-        } else if (name == "hydrogen") {
-            grid = vpi::samples::hydrogen();
-            s.isovalue = vpi::samples::kHydrogenIso;
-        } else {
-            grid = vpi::samples::torus();
-        }
-        s.targetVertices = c.target;
-        const vpi::ExtractResult r = vpi::extractIsosurface(vpi::makeVolume(grid, name), s);
-        printRounds(r);
+        const vpi::ExtractResult r =
+            name == "hyperboloid" ? extractToBudget(vpi::samples::hyperboloid(), name, c.target,
+                                                    vpi::samples::kHyperboloidIso)
+            : name == "hydrogen"  ? extractToBudget(vpi::samples::hydrogen(), name, c.target,
+                                                    vpi::samples::kHydrogenIso)
+                                  : extractToBudget(vpi::samples::torus(), name, c.target);
         EXPECT_TRUE(r.budget.reached) << name;
         EXPECT_TRUE(r.budget.rounds[std::size_t(r.budget.chosenRound)].topologyKept) << name;
         const double v = double(r.mesh.vertices.size());
@@ -275,12 +277,7 @@ TEST(VertexBudget, FineTuningReachesTheBudgetsTheStaircaseMissed)
 TEST(VertexBudget, RealModelFarBelowTheFreeCountKeepsTheSurface)
 {
     if (!vpi::samples::modelAvailable()) GTEST_SKIP() << "the real model's mesh is not installed";
-    vpi::initialize();
-    const vpi::Volume vol = vpi::makeVolume(vpi::samples::model(200.0), "model");
-    vpi::ExtractSettings s;
-    s.targetVertices = 1500;
-    const vpi::ExtractResult r = vpi::extractIsosurface(vol, s);
-    printRounds(r);
+    const vpi::ExtractResult r = extractToBudget(vpi::samples::model(200.0), "model", 1500);
     EXPECT_TRUE(r.budget.reached);
     EXPECT_LE(std::abs(double(r.mesh.vertices.size()) - 1500.0), 0.05 * 1500.0);
     const auto& chosen = r.budget.rounds[std::size_t(r.budget.chosenRound)];

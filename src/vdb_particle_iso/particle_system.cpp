@@ -396,8 +396,8 @@ void System::motion()
     const double outside = mField.outsideSign();
     // Target of sigma-hat: the curvature radius, smoothed over the web (harmonic mean of the
     // particle's and its neighbours' radii, settings.targetSmoothing passes). Each pass reads
-    // the previous pass only: deterministic at any thread count. A radius under the minimum enters as the minimum
-    // (sigma-hat never goes below it either). Where the probes' normals turn by nearly 90 degrees
+    // the previous pass only: deterministic at any thread count. A radius under the minimum
+    // enters as the minimum (sigma-hat never goes below it either). Where the probes' normals turn by nearly 90 degrees
     // (a gap under a voxel wide, the hyperboloid's neck, the hydrogen lobes' tips) the estimate
     // falls to 0.02-0.2 voxel; unclamped, its inverse outweighed a dozen neighbours' and dragged
     // the means of everything within the smoothing's reach down by ragged amounts (neighbouring
@@ -791,8 +791,14 @@ struct ParticleSystem::Impl
     Impl(const Field& field, const ParticleSettings& settings)
         : field(field), settings(settings),
           arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic)
+    {}
+
+    /// A new System at the current settings, seeded (the constructor and restart()).
+    void start(const Seeds& seeds)
     {
         system.emplace(field, settings, stats);
+        timed([&] { system->init(seeds); });
+        stats.finalCount = system->size();
     }
 
     template<typename F> void timed(const F& body)
@@ -814,8 +820,7 @@ ParticleSystem::ParticleSystem(const Field& field, const Seeds& seeds,
 {
     settings.validate(field);
     mImpl = std::make_unique<Impl>(field, settings);
-    mImpl->timed([&] { mImpl->system->init(seeds); });
-    mImpl->stats.finalCount = mImpl->system->size();
+    mImpl->start(seeds);
     if (seeds.positions.empty()) mImpl->stats.stopReason = "no seeds";
 }
 
@@ -827,22 +832,25 @@ void ParticleSystem::run(const Progress& progress, const RunLimits& limits)
     mImpl->timed([&] { mImpl->system->run(progress, limits); });
 }
 
-void ParticleSystem::setScale(double scale)
+namespace {
+void checkScale(double scale)
 {
     if (!(scale > 0.0) || !std::isfinite(scale))
         throw Error(Error::Kind::Settings, "--scale: must be a positive number");
+}
+} // namespace
+
+void ParticleSystem::setScale(double scale)
+{
+    checkScale(scale);
     mImpl->system->setScale(scale);
 }
 
 void ParticleSystem::restart(const Seeds& seeds, double scale)
 {
-    if (!(scale > 0.0) || !std::isfinite(scale))
-        throw Error(Error::Kind::Settings, "--scale: must be a positive number");
-    Impl& m = *mImpl;
-    m.settings.scale = scale;
-    m.system.emplace(m.field, m.settings, m.stats);
-    m.timed([&] { m.system->init(seeds); });
-    m.stats.finalCount = m.system->size();
+    checkScale(scale);
+    mImpl->settings.scale = scale;
+    mImpl->start(seeds);
 }
 
 long ParticleSystem::adjustPopulation(long change)

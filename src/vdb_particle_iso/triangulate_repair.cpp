@@ -160,23 +160,6 @@ struct TrianglePlane
     }
 };
 
-/// Which edges of the pair (A, B) can make trianglesCross true: bit i (0-2) edge (A[i], A[i+1])
-/// tested against B, bit 3 + i edge (B[i], B[i+1]) against A. An edge cannot hit the other
-/// triangle T when each of its ends is a vertex of T or lies at least m = 1e-4 of the pair's
-/// longest edge L from T's plane, the ends off the plane on one side (Möller's plane rejection,
-/// edge by edge) — in exact arithmetic and in the floating point of segmentHitsTriangle alike:
-/// with K = |e1| |e2| and sin(alpha) = |e1 x e2| / K >= 0.1 for T, the computed triple products
-/// of the test carry errors under 2e-15 (|s| + |d|) K, so
-///   - an edge with both ends off the plane on one side has its exact parameter t outside
-///     [0, 1] by more than m / |d|, and t's sign and its comparison with 1 come out right
-///     (m sin(alpha) >= 1e-5 L dwarfs 2e-15 (|s| + |d|) for any |s| < 1e9 L; when the det
-///     guard passes, det's sign is exact);
-///   - an edge from the shared vertex p (skipP) has s = p - a equal to 0, e1 or e2 exactly, so
-///     the computed t is 0 or at most 2e-10 |e2| K / (m K sin(alpha)) = 2e-10, under the 1e-9
-///     that skipP asks for.
-/// So dropping those edges leaves trianglesCross's answer unchanged: the crossing searches find
-/// exactly the pairs they found without the test. @a sharedA, @a sharedB: bit i set when A[i]
-/// (B[i]) is a vertex of the other triangle.
 /// The edges of a triangle that its vertices' classes leave (crossingCandidates): bit i for
 /// edge (S[i], S[i+1]), from the classes c0 | c1 << 2 | c2 << 4 of its vertices, each 0 (a
 /// vertex of T), 1 or 2 (off T's plane, on the positive or negative side) or 3 (near it).
@@ -195,6 +178,24 @@ struct EdgeTable
     }
 };
 inline constexpr EdgeTable kEdgeTable{};
+
+/// Which edges of the pair (A, B) can make trianglesCross true: bit i (0-2) edge (A[i], A[i+1])
+/// tested against B, bit 3 + i edge (B[i], B[i+1]) against A. An edge cannot hit the other
+/// triangle T when each of its ends is a vertex of T or lies at least m = 1e-4 of the pair's
+/// longest edge L from T's plane, the ends off the plane on one side (Möller's plane rejection,
+/// edge by edge) — in exact arithmetic and in the floating point of segmentHitsTriangle alike:
+/// with K = |e1| |e2| and sin(alpha) = |e1 x e2| / K >= 0.1 for T, the computed triple products
+/// of the test carry errors under 2e-15 (|s| + |d|) K, so
+///   - an edge with both ends off the plane on one side has its exact parameter t outside
+///     [0, 1] by more than m / |d|, and t's sign and its comparison with 1 come out right
+///     (m sin(alpha) >= 1e-5 L dwarfs 2e-15 (|s| + |d|) for any |s| < 1e9 L; when the det
+///     guard passes, det's sign is exact);
+///   - an edge from the shared vertex p (skipP) has s = p - a equal to 0, e1 or e2 exactly, so
+///     the computed t is 0 or at most 2e-10 |e2| K / (m K sin(alpha)) = 2e-10, under the 1e-9
+///     that skipP asks for.
+/// So dropping those edges leaves trianglesCross's answer unchanged: the crossing searches find
+/// exactly the pairs they found without the test. @a sharedA, @a sharedB: bit i set when A[i]
+/// (B[i]) is a vertex of the other triangle.
 
 int crossingCandidates(const std::vector<Vec3d>& X, const Tri& A, const TrianglePlane& pa,
                        const Tri& B, const TrianglePlane& pb, unsigned sharedA, unsigned sharedB)
