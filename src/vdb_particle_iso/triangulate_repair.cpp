@@ -29,8 +29,10 @@
 //      next to the mesh, another round follows (a fill around one of the particles an erosion
 //      freed covers the others, which the next round inserts).
 //      d. When a round leaves no open hole and inserts nothing, crossing triangle pairs are
-//         searched (uniform grid of boxes, segment-triangle tests); both triangles of each pair
-//         are removed and the next round closes the holes. The last round only fills.
+//         searched (uniform grid of boxes, segment-triangle tests; only pairs without a common
+//         vertex, as the sector rule keeps the others apart: see trianglesCross); both
+//         triangles of each pair are removed and the next round closes the holes. The last
+//         round only fills.
 //   4. Quality (class QualityRepair): Lawson flips of the edges of triangles under
 //      qualityTargetDeg that raise the pair's smallest angle, then removal of vertices whose
 //      link, re-triangulated by the max-min-angle fill, beats their fan (slivers between two
@@ -44,7 +46,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <array>
@@ -118,10 +119,9 @@ inline std::uint64_t hashCell(std::int64_t i, std::int64_t j, std::int64_t k)
 }
 
 /// Does segment pq cross triangle abc? Möller-Trumbore; a segment in the triangle's plane is
-/// not counted (curved sheets make that case vanishingly rare). With @a skipP a hit at p
-/// itself (a shared vertex) is ignored.
+/// not counted (curved sheets make that case vanishingly rare).
 bool segmentHitsTriangle(const Vec3d& p, const Vec3d& q, const Vec3d& a, const Vec3d& b,
-                         const Vec3d& c, bool skipP)
+                         const Vec3d& c)
 {
     const Vec3d e1 = b - a, e2 = c - a, d = q - p;
     const Vec3d h = d.cross(e2);
@@ -135,7 +135,7 @@ bool segmentHitsTriangle(const Vec3d& p, const Vec3d& q, const Vec3d& a, const V
     const double v = d.dot(qv) * inv;
     if (v < 0.0 || u + v > 1.0) return false;
     const double t = e2.dot(qv) * inv;
-    return t >= (skipP ? 1e-9 : 0.0) && t <= 1.0;
+    return t >= 0.0 && t <= 1.0;
 }
 
 /// A triangle's plane for the rejection test of trianglesCross: n = e1 x e2 with the edge
@@ -160,109 +160,76 @@ struct TrianglePlane
     }
 };
 
-/// The edges of a triangle that its vertices' classes leave (crossingCandidates): bit i for
-/// edge (S[i], S[i+1]), from the classes c0 | c1 << 2 | c2 << 4 of its vertices, each 0 (a
-/// vertex of T), 1 or 2 (off T's plane, on the positive or negative side) or 3 (near it).
-/// An edge is rejected when neither end is near and one end is shared or both are on one side.
-struct EdgeTable
-{
-    std::uint8_t bits[64] = {};
-    constexpr EdgeTable()
-    {
-        for (int code = 0; code < 64; ++code)
-            for (int i = 0; i < 3; ++i) {
-                const int s0 = (code >> (2 * i)) & 3, s1 = (code >> (2 * ((i + 1) % 3))) & 3;
-                const bool rejected = s0 != 3 && s1 != 3 && (s0 == 0 || s1 == 0 || s0 == s1);
-                if (!rejected) bits[code] |= std::uint8_t(1 << i);
-            }
-    }
-};
-inline constexpr EdgeTable kEdgeTable{};
-
-/// Which edges of the pair (A, B) can make trianglesCross true: bit i (0-2) edge (A[i], A[i+1])
-/// tested against B, bit 3 + i edge (B[i], B[i+1]) against A. An edge cannot hit the other
-/// triangle T when each of its ends is a vertex of T or lies at least m = 1e-4 of the pair's
-/// longest edge L from T's plane, the ends off the plane on one side (Möller's plane rejection,
-/// edge by edge) — in exact arithmetic and in the floating point of segmentHitsTriangle alike:
-/// with K = |e1| |e2| and sin(alpha) = |e1 x e2| / K >= 0.1 for T, the computed triple products
-/// of the test carry errors under 2e-15 (|s| + |d|) K, so
-///   - an edge with both ends off the plane on one side has its exact parameter t outside
-///     [0, 1] by more than m / |d|, and t's sign and its comparison with 1 come out right
-///     (m sin(alpha) >= 1e-5 L dwarfs 2e-15 (|s| + |d|) for any |s| < 1e9 L; when the det
-///     guard passes, det's sign is exact);
-///   - an edge from the shared vertex p (skipP) has s = p - a equal to 0, e1 or e2 exactly, so
-///     the computed t is 0 or at most 2e-10 |e2| K / (m K sin(alpha)) = 2e-10, under the 1e-9
-///     that skipP asks for.
-/// So dropping those edges leaves trianglesCross's answer unchanged: the crossing searches find
-/// exactly the pairs they found without the test. @a sharedA, @a sharedB: bit i set when A[i]
-/// (B[i]) is a vertex of the other triangle.
-
+/// Which edges of the pair (A, B), which share no vertex, can make trianglesCross true: bit i
+/// (0-2) edge (A[i], A[i+1]) tested against B, bit 3 + i edge (B[i], B[i+1]) against A. An
+/// edge cannot hit the other triangle T when both its ends lie on one side of T's plane, at
+/// least m = 1e-4 of the pair's longest edge L from it (Möller's plane rejection, edge by
+/// edge) — in exact arithmetic and in the floating point of segmentHitsTriangle alike: with
+/// K = |e1| |e2| and sin(alpha) = |e1 x e2| / K >= 0.1 for T, the computed triple products of
+/// the test carry errors under 2e-15 (|s| + |d|) K, so the edge's exact parameter t lies
+/// outside [0, 1] by more than m / |d|, and t's sign and its comparison with 1 come out right
+/// (m sin(alpha) >= 1e-5 L dwarfs 2e-15 (|s| + |d|) for any |s| < 1e9 L; when the det guard
+/// passes, det's sign is exact). So dropping those edges leaves trianglesCross's answer
+/// unchanged.
 int crossingCandidates(const std::vector<Vec3d>& X, const Tri& A, const TrianglePlane& pa,
-                       const Tri& B, const TrianglePlane& pb, unsigned sharedA, unsigned sharedB)
+                       const Tri& B, const TrianglePlane& pb)
 {
     const double m2 = 1e-8 * std::max(pa.longest2, pb.longest2);
     int which = 0;
     for (int k = 0; k < 2; ++k) {
         const Tri& S = k ? B : A;
-        const unsigned sharedS = k ? sharedB : sharedA;   // bit i: S[i] is a vertex of T
         const TrianglePlane& pl = k ? pa : pb;
-        // Class of each vertex (see EdgeTable): 0 a vertex of T; 1, 2 off T's plane on the
-        // positive, negative side; 3 near it (or T's plane unusable).
-        int code = 0;
+        if (!pl.usable) {
+            which |= 7 << (3 * k);
+            continue;
+        }
+        // Side of each vertex: 1, 2 off T's plane on the positive, negative side; 0 near it.
+        int side[3];
         const double limit = m2 * pl.n2;
         for (int i = 0; i < 3; ++i) {
-            int c;
-            if (sharedS & (1u << i)) {
-                c = 0;
-            } else if (!pl.usable) {
-                c = 3;
-            } else {
-                const double d = pl.n.dot(X[S[i]] - pl.a);   // |n| times the signed distance
-                c = d * d >= limit ? (d > 0.0 ? 1 : 2) : 3;
-            }
-            code |= c << (2 * i);
+            const double d = pl.n.dot(X[S[i]] - pl.a);   // |n| times the signed distance
+            side[i] = d * d >= limit ? (d > 0.0 ? 1 : 2) : 0;
         }
-        which |= int(kEdgeTable.bits[code]) << (3 * k);
+        for (int i = 0; i < 3; ++i) {
+            const int s0 = side[i], s1 = side[(i + 1) % 3];
+            if (s0 == 0 || s1 == 0 || s0 != s1) which |= 1 << (3 * k + i);
+        }
     }
     return which;
 }
 
-/// Triangles A, B (planes @a pa, @a pb) cross each other (beyond a shared vertex). Pairs
-/// sharing an edge are never reported: the sector rule keeps them on opposite sides of it.
-/// Only the edges crossingCandidates leaves are tested (the others cannot hit).
+/// Triangles A, B (planes @a pa, @a pb) of the mesh cross each other. Pairs that share a
+/// vertex are never reported: the sector rule of step 2 (MeshBuilder::canAdd), which every
+/// triangle of the mesh passed and every triangle tested against it (the quality repair's
+/// candidates) passes, keeps them apart. At a shared vertex p the two triangles' sectors in p's
+/// tangent plane are disjoint (they may share a boundary ray, overlapping by at most
+/// kAngleEps), and each is narrower than pi, so each triangle's projection onto that plane lies
+/// in its own wedge from p; a common point x != p would project into both wedges, hence onto p
+/// itself or into their common ray, and a triangle whose sector is wider than kAngleEps meets
+/// the normal line through p only at p. What is left is two triangles touching along a sliver
+/// of kAngleEps at p, which no test in floating point resolves either. (A shared edge is the
+/// same argument at both of its ends.) Only the edges crossingCandidates leaves are tested (the
+/// others cannot hit).
 bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const TrianglePlane& pa, const Tri& B,
                     const TrianglePlane& pb)
 {
-    int shared = 0;
-    std::uint32_t sv = 0;
-    unsigned sharedA = 0, sharedB = 0;
     for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            if (A[i] == B[j]) {
-                ++shared;
-                sv = A[i];
-                sharedA |= 1u << i;
-                sharedB |= 1u << j;
-            }
-    if (shared >= 2) return false;
-    const int which = crossingCandidates(X, A, pa, B, pb, sharedA, sharedB);
+        if (A[i] == B[0] || A[i] == B[1] || A[i] == B[2]) return false;
+    const int which = crossingCandidates(X, A, pa, B, pb);
     if (which == 0) return false;
     for (int k = 0; k < 2; ++k) {
         const Tri& S = k ? B : A;
         const Tri& T = k ? A : B;
         for (int i = 0; i < 3; ++i) {
             if (!(which & (1 << (3 * k + i)))) continue;
-            std::uint32_t p = S[i], q = S[(i + 1) % 3];
-            if (shared && q == sv) std::swap(p, q);   // the shared vertex first
-            if (segmentHitsTriangle(X[p], X[q], X[T[0]], X[T[1]], X[T[2]], shared && p == sv))
-                return true;
+            if (segmentHitsTriangle(X[S[i]], X[S[(i + 1) % 3]], X[T[0]], X[T[1]], X[T[2]])) return true;
         }
     }
     return false;
 }
 
 /// All crossing pairs (indices into @a tris, sorted), through a uniform grid of triangle boxes
-/// (cell: four times the mean edge length). Parallel over cells; the sorted result is
+/// (cell: four times the mean edge length). Parallel over buckets of cells; the sorted result is
 /// deterministic. The cell size changes only which cells a pair is met in, not which pairs are
 /// tested: every pair of overlapping boxes, once, except that a triangle whose box spans more
 /// than 10^6 cells of twice the mean edge length is left out (an absurd triangle, as before).
@@ -344,38 +311,65 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
             }
         }
     });
-    tbb::parallel_sort(entries.begin(), entries.end());
-    std::vector<std::size_t> starts;
-    for (std::size_t i = 0; i < entries.size(); ++i)
-        if (i == 0 || entries[i].cell != entries[i - 1].cell) starts.push_back(i);
-    starts.push_back(entries.size());
-    std::vector<std::vector<Pair>> found(starts.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, starts.size() - 1, 256),
+    // The entries by bucket (a hash of the cell; counting sort), each bucket then sorted by
+    // cell, low x and triangle and swept cell by cell: cheaper than one sort of all entries,
+    // and each pair is still met once, so the sorted result is the same.
+    const std::size_t m = entries.size();
+    std::size_t buckets = 1;
+    while (buckets * 32 < m) buckets <<= 1;
+    auto bucketOf = [buckets](std::uint64_t h) {
+        h ^= h >> 33;   // the finaliser of MurmurHash3: cells spread over the buckets
+        h *= 0xff51afd7ed558ccdULL;
+        h ^= h >> 33;
+        return std::size_t(h & (buckets - 1));
+    };
+    std::vector<std::size_t> bucketStart(buckets + 1, 0);
+    for (const Entry& e : entries) ++bucketStart[bucketOf(e.cell) + 1];
+    for (std::size_t k = 0; k < buckets; ++k) bucketStart[k + 1] += bucketStart[k];
+    std::vector<Entry> sorted(m);
+    {
+        std::vector<std::size_t> at(bucketStart.begin(), bucketStart.end() - 1);
+        for (const Entry& e : entries) sorted[at[bucketOf(e.cell)]++] = e;
+    }
+    std::vector<std::vector<Pair>> found(buckets);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, buckets, 8),
                       [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t c = r.begin(); c != r.end(); ++c)
-            for (std::size_t i = starts[c]; i < starts[c + 1]; ++i) {
-                const std::uint32_t ia = entries[i].tri;
-                const Box& A = box[ia];
-                const double ahx = A.hi.x();
-                for (std::size_t j = i + 1; j < starts[c + 1]; ++j) {
-                    // Boxes must overlap. Along x: B.lo.x >= A.lo.x (the order), so the boxes
-                    // overlap there until B.lo.x passes A.hi.x, and so do all later entries.
-                    if (entries[j].lox > ahx) break;
-                    const std::uint32_t ib = entries[j].tri;
-                    const Box& B = box[ib];
-                    if (A.lo.y() > B.hi.y() || B.lo.y() > A.hi.y() || A.lo.z() > B.hi.z() ||
-                        B.lo.z() > A.hi.z())
-                        continue;
-                    // The pair is tested only in the cell holding the low corner of the
-                    // overlap, so each pair once (floor is monotone: that cell is the larger
-                    // of the two boxes' low cells on each axis).
-                    const std::uint64_t h = hashCell(std::max(clo[ia][0], clo[ib][0]), std::max(clo[ia][1], clo[ib][1]),
-                                                     std::max(clo[ia][2], clo[ib][2]));
-                    if (h != entries[i].cell) continue;
-                    const std::uint32_t a = std::min(ia, ib), b = std::max(ia, ib);
-                    if (trianglesCross(X, tris[a], plane[a], tris[b], plane[b])) found[c].push_back({a, b});
+        for (std::size_t bk = r.begin(); bk != r.end(); ++bk) {
+            Entry* const first = sorted.data() + bucketStart[bk];
+            Entry* const last = sorted.data() + bucketStart[bk + 1];
+            std::sort(first, last);
+            for (Entry* c0 = first; c0 != last;) {   // the cell [c0, c1)
+                Entry* c1 = c0 + 1;
+                while (c1 != last && c1->cell == c0->cell) ++c1;
+                for (Entry* ei = c0; ei != c1; ++ei) {
+                    const std::uint32_t ia = ei->tri;
+                    const Box& A = box[ia];
+                    const double ahx = A.hi.x();
+                    for (Entry* ej = ei + 1; ej != c1; ++ej) {
+                        // Boxes must overlap. Along x: B.lo.x >= A.lo.x (the order), so the
+                        // boxes overlap there until B.lo.x passes A.hi.x, and so do all later
+                        // entries.
+                        if (ej->lox > ahx) break;
+                        const std::uint32_t ib = ej->tri;
+                        const Box& B = box[ib];
+                        if (A.lo.y() > B.hi.y() || B.lo.y() > A.hi.y() || A.lo.z() > B.hi.z() ||
+                            B.lo.z() > A.hi.z())
+                            continue;
+                        // The pair is tested only in the cell holding the low corner of the
+                        // overlap, so each pair once (floor is monotone: that cell is the
+                        // larger of the two boxes' low cells on each axis).
+                        const std::uint64_t h = hashCell(std::max(clo[ia][0], clo[ib][0]),
+                                                         std::max(clo[ia][1], clo[ib][1]),
+                                                         std::max(clo[ia][2], clo[ib][2]));
+                        if (h != c0->cell) continue;
+                        const std::uint32_t a = std::min(ia, ib), b = std::max(ia, ib);
+                        if (trianglesCross(X, tris[a], plane[a], tris[b], plane[b]))
+                            found[bk].push_back({a, b});
+                    }
                 }
+                c0 = c1;
             }
+        }
     });
     for (auto& f : found) result.insert(result.end(), f.begin(), f.end());
     std::sort(result.begin(), result.end());
