@@ -45,6 +45,7 @@
 #include "vdb_particle_iso/mesh.h"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -228,11 +229,13 @@ bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const TrianglePla
     return false;
 }
 
-/// All crossing pairs (indices into @a tris, sorted), through a uniform grid of triangle boxes
-/// (cell: four times the mean edge length). Parallel over buckets of cells; the sorted result is
-/// deterministic. The cell size changes only which cells a pair is met in, not which pairs are
-/// tested: every pair of overlapping boxes, once, except that a triangle whose box spans more
-/// than 10^6 cells of twice the mean edge length is left out (an absurd triangle, as before).
+} // namespace
+
+/// Through a uniform grid of triangle boxes (cell: four times the mean edge length). Parallel
+/// over buckets of cells; the sorted result is deterministic. The cell size changes only which
+/// cells a pair is met in, not which pairs are tested: every pair of overlapping boxes, once,
+/// except that a triangle whose box spans more than 10^6 cells of twice the mean edge length is
+/// left out (an absurd triangle).
 std::vector<std::pair<std::uint32_t, std::uint32_t>>
 crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
 {
@@ -256,6 +259,7 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
         std::uint64_t cell;
         double lox;   // box[tri].lo.x()
         std::uint32_t tri;
+        std::uint8_t low;   // bit k: the cell is the box's low cell on axis k
         bool operator<(const Entry& o) const
         {
             if (cell != o.cell) return cell < o.cell;
@@ -307,7 +311,9 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
                 for (std::int64_t x = clo[i][0]; x <= chi[i][0]; ++x)
                     for (std::int64_t y = clo[i][1]; y <= chi[i][1]; ++y)
                         for (std::int64_t z = clo[i][2]; z <= chi[i][2]; ++z)
-                            entries[at++] = {hashCell(x, y, z), box[i].lo.x(), std::uint32_t(i)};
+                            entries[at++] = {hashCell(x, y, z), box[i].lo.x(), std::uint32_t(i),
+                                             std::uint8_t((x == clo[i][0]) | (y == clo[i][1]) << 1 |
+                                                          (z == clo[i][2]) << 2)};
             }
         }
     });
@@ -331,9 +337,19 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
         std::vector<std::size_t> at(bucketStart.begin(), bucketStart.end() - 1);
         for (const Entry& e : entries) sorted[at[bucketOf(e.cell)]++] = e;
     }
+    // What the sweep reads of a cell's boxes, gathered in its order (no random access inside).
+    struct SweepBox
+    {
+        Box box;
+        Tri t;
+        std::uint32_t tri;
+        std::uint8_t low;
+    };
     std::vector<std::vector<Pair>> found(buckets);
+    tbb::enumerable_thread_specific<std::vector<SweepBox>> scratch;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, buckets, 8),
                       [&](const tbb::blocked_range<std::size_t>& r) {
+        std::vector<SweepBox>& cellBoxes = scratch.local();
         for (std::size_t bk = r.begin(); bk != r.end(); ++bk) {
             Entry* const first = sorted.data() + bucketStart[bk];
             Entry* const last = sorted.data() + bucketStart[bk + 1];
@@ -341,33 +357,37 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
             for (Entry* c0 = first; c0 != last;) {   // the cell [c0, c1)
                 Entry* c1 = c0 + 1;
                 while (c1 != last && c1->cell == c0->cell) ++c1;
-                for (Entry* ei = c0; ei != c1; ++ei) {
-                    const std::uint32_t ia = ei->tri;
-                    const Box& A = box[ia];
-                    const double ahx = A.hi.x();
-                    for (Entry* ej = ei + 1; ej != c1; ++ej) {
+                cellBoxes.clear();
+                for (Entry* e = c0; e != c1; ++e) cellBoxes.push_back({box[e->tri], tris[e->tri], e->tri, e->low});
+                c0 = c1;
+                const std::size_t count = cellBoxes.size();
+                for (std::size_t i = 0; i < count; ++i) {
+                    const SweepBox& A = cellBoxes[i];
+                    const double ahx = A.box.hi.x();
+                    for (std::size_t j = i + 1; j < count; ++j) {
+                        const SweepBox& B = cellBoxes[j];
                         // Boxes must overlap. Along x: B.lo.x >= A.lo.x (the order), so the
                         // boxes overlap there until B.lo.x passes A.hi.x, and so do all later
                         // entries.
-                        if (ej->lox > ahx) break;
-                        const std::uint32_t ib = ej->tri;
-                        const Box& B = box[ib];
-                        if (A.lo.y() > B.hi.y() || B.lo.y() > A.hi.y() || A.lo.z() > B.hi.z() ||
-                            B.lo.z() > A.hi.z())
+                        if (B.box.lo.x() > ahx) break;
+                        if (A.box.lo.y() > B.box.hi.y() || B.box.lo.y() > A.box.hi.y() ||
+                            A.box.lo.z() > B.box.hi.z() || B.box.lo.z() > A.box.hi.z())
                             continue;
                         // The pair is tested only in the cell holding the low corner of the
-                        // overlap, so each pair once (floor is monotone: that cell is the
-                        // larger of the two boxes' low cells on each axis).
-                        const std::uint64_t h = hashCell(std::max(clo[ia][0], clo[ib][0]),
-                                                         std::max(clo[ia][1], clo[ib][1]),
-                                                         std::max(clo[ia][2], clo[ib][2]));
-                        if (h != c0->cell) continue;
-                        const std::uint32_t a = std::min(ia, ib), b = std::max(ia, ib);
+                        // overlap, so each pair once: floor is monotone, so that cell is the
+                        // larger of the two boxes' low cells on each axis, which is this one
+                        // (holding both boxes) where it is the low cell of either box.
+                        if ((A.low | B.low) != 7) continue;
+                        // A common vertex: not a crossing (trianglesCross).
+                        if (A.t[0] == B.t[0] || A.t[0] == B.t[1] || A.t[0] == B.t[2] ||
+                            A.t[1] == B.t[0] || A.t[1] == B.t[1] || A.t[1] == B.t[2] ||
+                            A.t[2] == B.t[0] || A.t[2] == B.t[1] || A.t[2] == B.t[2])
+                            continue;
+                        const std::uint32_t a = std::min(A.tri, B.tri), b = std::max(A.tri, B.tri);
                         if (trianglesCross(X, tris[a], plane[a], tris[b], plane[b]))
                             found[bk].push_back({a, b});
                     }
                 }
-                c0 = c1;
             }
         }
     });
@@ -376,6 +396,13 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
     result.erase(std::unique(result.begin(), result.end()), result.end());
     return result;
 }
+
+bool trianglesCross(const std::vector<Vec3d>& X, const Tri& a, const Tri& b)
+{
+    return trianglesCross(X, a, TrianglePlane(X, a), b, TrianglePlane(X, b));
+}
+
+namespace {
 
 /// Step 3: trace the boundary loops of the mesh and close holes and pockets.
 class HoleRepair

@@ -458,6 +458,17 @@ void repairHoles(const Particles& P, const Web& web, const std::vector<std::uint
                  const std::vector<std::uint8_t>& onFace, MeshBuilder& mesh,
                  const TriangulationSettings& settings, TriangulationStats& stats);
 
+/// Triangles @a a and @a b (vertices in @a X) of a mesh built under the rules of step 2 cross
+/// each other: an edge of one passes through the other. Triangles with a common vertex never
+/// do (the sector rule keeps them apart; triangulate_repair.cpp gives the argument).
+bool trianglesCross(const std::vector<Vec3d>& X, const Tri& a, const Tri& b);
+
+/// The pairs (i, j), i < j, of @a tris for which trianglesCross holds, sorted: the repair's
+/// crossing search (step 3d), which tests only the pairs whose bounding boxes overlap. A
+/// triangle whose box spans more than 10^6 cells of twice the mean edge length is left out.
+std::vector<std::pair<std::uint32_t, std::uint32_t>> crossingPairs(const std::vector<Vec3d>& X,
+                                                                   const std::vector<Tri>& tris);
+
 /// Step 4 (triangulate_repair.cpp): flips and vertex removal for the triangle quality.
 void repairQuality(const Particles& P, const std::vector<std::uint8_t>& border, MeshBuilder& mesh,
                    const TriangulationSettings& settings, TriangulationStats& stats);
