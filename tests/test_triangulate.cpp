@@ -685,3 +685,36 @@ TEST(TriangulateRepair, TrianglesCrossWhereAnEdgePassesThroughTheOther)
     // Through the other triangle, but with a common vertex: not reported.
     EXPECT_FALSE(detail::trianglesCross(X, {0, 1, 2}, {0, 4, 9}));
 }
+
+// The rules of step 2 read angles through detail::pseudoAngle: it must order directions as
+// atan2 does, agree with it at the quarter turns and put opposite directions half a turn
+// apart, so that sectors, their widths under a half turn and the arcs between them are kept.
+TEST(TriangulateRules, PseudoAngleOrdersDirectionsAsTheAngleDoes)
+{
+    const double pi = 3.14159265358979323846;
+    auto angle = [pi](double x, double y) {   // atan2 in [0, 2 pi)
+        const double a = std::atan2(y, x);
+        return a < 0.0 ? a + 2.0 * pi : a;
+    };
+    EXPECT_EQ(0.0, detail::pseudoAngle(0.0, 0.0));
+    EXPECT_DOUBLE_EQ(0.0, detail::pseudoAngle(3.0, 0.0));
+    EXPECT_DOUBLE_EQ(0.5 * pi, detail::pseudoAngle(0.0, 2.0));
+    EXPECT_DOUBLE_EQ(pi, detail::pseudoAngle(-1.0, 0.0));
+    EXPECT_DOUBLE_EQ(1.5 * pi, detail::pseudoAngle(0.0, -5.0));
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<std::pair<double, double>> dirs;   // (atan2, pseudo-angle)
+    for (int i = 0; i < 20000; ++i) {
+        const double x = u(rng), y = u(rng);
+        const double p = detail::pseudoAngle(x, y);
+        ASSERT_GE(p, 0.0);
+        ASSERT_LT(p, 2.0 * pi);
+        // The opposite direction: half a turn on.
+        const double q = detail::pseudoAngle(-x, -y);
+        EXPECT_NEAR(std::fmod(p + pi, 2.0 * pi), q, 1e-12) << x << ", " << y;
+        dirs.emplace_back(angle(x, y), p);
+    }
+    std::sort(dirs.begin(), dirs.end());
+    for (std::size_t i = 1; i < dirs.size(); ++i)
+        EXPECT_LE(dirs[i - 1].second, dirs[i].second) << "angles " << dirs[i - 1].first << ", " << dirs[i].first;
+}

@@ -215,7 +215,7 @@ private:
         bool alive;
         std::uint64_t failedAt;
         // angle(v, prev's particle), angle(v, next's particle), valid while anglesKnown
-        // (link() clears it): wedge() without atan2.
+        // (link() clears it): wedge() without recomputing them.
         bool anglesKnown;
         double toPrev, toNext;
     };
@@ -248,7 +248,7 @@ private:
 
     static double wrap(double x)
     {
-        // x is a difference of atan2 values (|x| <= 2 pi): fmod is exact, the identity below
+        // x is a difference of angle() values (|x| <= 2 pi): fmod is exact, the identity below
         // 2 pi, so it is needed only at 2 pi itself.
         if (!(std::abs(x) < kTwoPi)) x = std::fmod(x, kTwoPi);
         return x < 0.0 ? x + kTwoPi : x;
@@ -292,7 +292,7 @@ private:
     }
 
     /// angle(x, y) (MeshBuilder::angle): for an owned x and y in its web computed once per
-    /// block (mWebAngle), else each time. The same atan2 of the same numbers either way.
+    /// block (mWebAngle), else each time. The same angle of the same numbers either way.
     double webAngle(std::uint32_t x, std::uint32_t y)
     {
         if (mOwned[x]) {
@@ -337,9 +337,11 @@ private:
         return mPairs.back().angle;
     }
 
+    /// A triangle's quality for the front's choices: the tan of its smallest angle
+    /// (minAngleTan), which orders triangles as the angle does.
     double quality(std::uint32_t a, std::uint32_t b, std::uint32_t c) const
     {
-        return minAngle(mLP.positions[a], mLP.positions[b], mLP.positions[c]);
+        return minAngleTan(mLP.positions[a], mLP.positions[b], mLP.positions[c]);
     }
 
     /// Circumradius of the 3D triangle (infinite when degenerate).
@@ -426,12 +428,12 @@ private:
         // pi (p lies inward of the chord a-b: a particle flagged within the border tolerance
         // of the face but one row in) and nothing in it; then (p, a, b) alone, if no sliver.
         const bool notch = mBorder[p] && mBorder[a] && mBorder[b];
-        if (notch && !(quality(p, a, b) >= kPi / 6.0)) return false;
+        if (notch && !(quality(p, a, b) >= kTan30)) return false;
         const auto [ta, W] = wedge(n);
         if (notch && !(W < kPi)) return false;
         // The angles around p met in this step are cached (angleFrom, angleTo; an owned
         // particle's angles to its web neighbours for the block, in mWebAngle): each is the
-        // same atan2 of the same numbers, so the answers are those without the cache.
+        // same angle of the same numbers, so the answers are those without the cache.
         ++mStamp;
         mPivot = p;
         remember(mFrom, mFromStamp, a, mNodes[n].toPrev);
@@ -480,7 +482,7 @@ private:
                 const Tri t{p, r[added], r[added + 1]};
                 MeshBuilder::Sectors sw;
                 const bool closing = r.size() == 2 && mBorder[a] && mBorder[b] &&
-                                     quality(p, a, b) >= kPi / 6.0;
+                                     quality(p, a, b) >= kTan30;
                 if (!facesOutward(mLP, t) || (!closing && circumradius(t) > maxR) ||
                     !mMesh->canAddWith(t, angleOf, &sw))
                     break;
@@ -862,8 +864,8 @@ void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& fra
                       [&](const tbb::blocked_range<std::size_t>& r) {
                           for (std::size_t k = r.begin(); k != r.end(); ++k) {
                               const Tri& t = cands[k].c.t;
-                              cands[k].c.quality = minAngle(P.positions[t[0]], P.positions[t[1]],
-                                                            P.positions[t[2]]);
+                              cands[k].c.quality = minAngleTan(P.positions[t[0]], P.positions[t[1]],
+                                                               P.positions[t[2]]);
                           }
                       });
     // A total order (the triangles are distinct): the same as std::sort.

@@ -88,18 +88,53 @@ inline Frame makeFrame(const Vec3d& n)
     return f;
 }
 
-/// Smallest angle (radians) of the 3D triangle; 0 when degenerate.
-inline double minAngle(const Vec3d& a, const Vec3d& b, const Vec3d& c)
+/// The direction of (x, y) as a pseudo-angle in [0, 2 pi): the "diamond angle" (the position
+/// of (x, y) / (|x| + |y|) along the square |x| + |y| = 1, counter-clockwise from +x) times
+/// pi / 2. It increases with the true angle, agrees with it at every quarter turn and is off by
+/// half a turn for the opposite direction, so the sectors of step 2 built from it (their order
+/// around a vertex, widths under a half turn, the arcs between them) are those of atan2, up to
+/// the rounding; a tolerance of kAngleEps in it is 0.64 to 1.28 kAngleEps radians. 0 for (0, 0).
+inline double pseudoAngle(double x, double y)
+{
+    constexpr double kQuarter = 0.5 * 3.1415926535897932384626433832795;
+    if (x == 0.0 && y == 0.0) return 0.0;
+    double d;
+    if (y >= 0.0) d = x >= 0.0 ? y / (x + y) : 1.0 - x / (y - x);
+    else d = x < 0.0 ? 2.0 - y / (-x - y) : 3.0 + x / (x - y);
+    return d * kQuarter;
+}
+
+/// Smallest angle of the 3D triangle as (|s1||s2| sin, |s1||s2| cos) of the sides s1, s2 at it;
+/// {0, 1} when degenerate.
+inline std::pair<double, double> minAngleSinCos(const Vec3d& a, const Vec3d& b, const Vec3d& c)
 {
     const double la = (b - c).lengthSqr(), lb = (c - a).lengthSqr(), lc = (a - b).lengthSqr();
     const double area2 = (b - a).cross(c - a).length();   // twice the area
-    if (!(area2 > 0.0)) return 0.0;
+    if (!(area2 > 0.0)) return {0.0, 1.0};
     // Angle opposite side s0: |s1||s2| sin = 2 area, |s1||s2| cos = (s1^2 + s2^2 - s0^2) / 2.
     // atan2(area2, x) does not increase with x (area2 > 0), so the smallest of the three angles
-    // is the one with the largest x (opposite the shortest side): one atan2, the same value.
-    const double x = std::max({lb + lc - la, lc + la - lb, la + lb - lc}) * 0.5;
-    return std::min(kPi, std::atan2(area2, x));
+    // is the one with the largest x (opposite the shortest side).
+    return {area2, std::max({lb + lc - la, lc + la - lb, la + lb - lc}) * 0.5};
 }
+
+/// Smallest angle (radians) of the 3D triangle; 0 when degenerate.
+inline double minAngle(const Vec3d& a, const Vec3d& b, const Vec3d& c)
+{
+    const auto [s, x] = minAngleSinCos(a, b, c);
+    return std::min(kPi, std::atan2(s, x));
+}
+
+/// tan of the smallest angle of the 3D triangle (at most tan 60 degrees = sqrt 3); 0 when
+/// degenerate. It orders triangles as minAngle does, without the atan2.
+inline double minAngleTan(const Vec3d& a, const Vec3d& b, const Vec3d& c)
+{
+    const auto [s, x] = minAngleSinCos(a, b, c);
+    // The smallest angle is at most 60 degrees, so x >= |s1||s2| / 2 > 0.
+    return x > 0.0 ? s / x : 0.0;
+}
+
+/// tan(30 degrees): minAngleTan at the paper's 30-degree quality mark.
+inline constexpr double kTan30 = 0.57735026918962576451;
 
 /// Winding normal of triangle @a t (not normalised): (b - a) x (c - a).
 inline Vec3d faceNormal(const Particles& P, const Tri& t)
@@ -196,7 +231,7 @@ struct Candidate
 {
     Tri t;              // rotated so that t[0] is the smallest id (orientation kept)
     std::uint8_t votes;
-    double quality;     // smallest angle
+    double quality;     // tan of the smallest angle (minAngleTan)
 };
 
 /// The mesh under construction with the acceptance rules of step 2. Triangles can be removed
@@ -228,11 +263,13 @@ public:
         mAlive.reserve(triangles);
     }
 
-    /// Angle of particle b around particle a, in a's tangent frame.
+    /// Direction of particle b around particle a in a's tangent frame, as a pseudo-angle
+    /// (pseudoAngle): what the rules of step 2 ask of angles is their order around a and the
+    /// half turn, which it keeps, at a division instead of an atan2.
     double angle(std::uint32_t a, std::uint32_t b) const
     {
         const Vec3d d = mP.positions[b] - mP.positions[a];
-        return std::atan2(d.dot(mFrames[a].v), d.dot(mFrames[a].u));
+        return pseudoAngle(d.dot(mFrames[a].u), d.dot(mFrames[a].v));
     }
 
     /// Sector (start, width) of triangle (a, b, c) at a; width <= 0 when not CCW about a.
@@ -255,7 +292,7 @@ public:
     {
         for (const auto& sw : mSectors[a]) {
             double d = s - sw.first;   // start of the new sector relative to the old one
-            // Both starts are atan2 values, so |d| <= 2 pi and fmod (exact, the identity below
+            // Both starts are angle() values (in [0, 2 pi]), so |d| <= 2 pi and fmod (exact, the identity below
             // 2 pi) is needed only at 2 pi itself.
             if (!(std::abs(d) < kTwoPi)) d = std::fmod(d, kTwoPi);
             if (d < 0.0) d += kTwoPi;
