@@ -273,10 +273,9 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
     const std::size_t n = tris.size(), chunk = 4096, chunks = (n + chunk - 1) / chunk;
     std::vector<Box> box(n);   // lo and hi side by side: read together below
     std::vector<std::array<std::int64_t, 3>> clo(n), chi(n);   // cells of the box's corners
-    std::vector<TrianglePlane> plane(n);
     std::vector<char> entered(n);
     std::vector<std::size_t> chunkStart(chunks + 1, 0);
-    // Boxes, planes, cell ranges and the entries per chunk; then the entries at their offsets.
+    // Boxes, cell ranges and the entries per chunk; then the entries at their offsets.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
                       [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t b = r.begin(); b != r.end(); ++b) {
@@ -288,14 +287,18 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
                     hi = openvdb::math::maxComponent(hi, X[tris[i][k]]);
                 }
                 box[i] = {lo, hi};
-                plane[i] = TrianglePlane(X, tris[i]);
                 clo[i] = {key(lo.x()), key(lo.y()), key(lo.z())};
                 chi[i] = {key(hi.x()), key(hi.y()), key(hi.z())};
-                entered[i] = (spanKey(hi.x()) - spanKey(lo.x()) + 1) * (spanKey(hi.y()) - spanKey(lo.y()) + 1) *
-                                 (spanKey(hi.z()) - spanKey(lo.z()) + 1) <= 1000000;
-                if (entered[i])
-                    count += std::size_t(chi[i][0] - clo[i][0] + 1) * std::size_t(chi[i][1] - clo[i][1] + 1) *
-                             std::size_t(chi[i][2] - clo[i][2] + 1);
+                // The cells of twice the mean edge are the halves of these (x / spanCell is
+                // exactly 2 x / cell), so k cells here are at most 2 k there: a box in at most
+                // 125000 cells here spans at most 10^6 there and needs no count.
+                const std::size_t cells = std::size_t(chi[i][0] - clo[i][0] + 1) *
+                                          std::size_t(chi[i][1] - clo[i][1] + 1) *
+                                          std::size_t(chi[i][2] - clo[i][2] + 1);
+                entered[i] = cells <= 125000 ||
+                             (spanKey(hi.x()) - spanKey(lo.x()) + 1) * (spanKey(hi.y()) - spanKey(lo.y()) + 1) *
+                                     (spanKey(hi.z()) - spanKey(lo.z()) + 1) <= 1000000;
+                if (entered[i]) count += cells;
             }
             chunkStart[b + 1] = count;
         }
@@ -384,7 +387,9 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
                             A.t[2] == B.t[0] || A.t[2] == B.t[1] || A.t[2] == B.t[2])
                             continue;
                         const std::uint32_t a = std::min(A.tri, B.tri), b = std::max(A.tri, B.tri);
-                        if (trianglesCross(X, tris[a], plane[a], tris[b], plane[b]))
+                        // (The planes only for the few pairs that get here.)
+                        if (trianglesCross(X, tris[a], TrianglePlane(X, tris[a]), tris[b],
+                                           TrianglePlane(X, tris[b])))
                             found[bk].push_back({a, b});
                     }
                 }
