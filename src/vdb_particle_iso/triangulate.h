@@ -74,9 +74,12 @@ struct TriangulationSettings
     /// Front method: a block of particles that advance their fronts in one task is the set of
     /// particles in one VDB leaf (8^3 bins) of the bin lattice of vpi::Bins with bins of
     /// frontBlockSize / 8 median repulsion radii, so a block spans frontBlockSize median radii
-    /// (16: bins of 2 sigma); the leaves are found by a sort of the particles' leaf keys, the
-    /// point grid itself is not built (detail::leafBlocks). Must be > 0.
-    double frontBlockSize = 16.0;
+    /// (32: bins of 4 sigma, a few hundred particles of a surface per block); the leaves are
+    /// found by a sort of the particles' leaf keys, the point grid itself is not built
+    /// (detail::leafBlocks). Larger blocks leave fewer triangles to the serial stitch of the
+    /// seams (16 left a quarter of them there on the torus at scale 0.5) and fewer tasks.
+    /// Must be > 0.
+    double frontBlockSize = 32.0;
     /// false: the primary pass alone, without the hole and quality repairs (steps 3-4): for
     /// tests and comparisons only, the guarantees below do not hold then.
     bool repair = true;
