@@ -21,6 +21,7 @@
 #include "vdb_particle_iso/samples.h"
 
 #include <gtest/gtest.h>
+#include <openvdb/tools/LevelSetPlatonic.h>
 #include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/LevelSetUtil.h>
 #include <tbb/global_control.h>
@@ -341,6 +342,22 @@ TEST(ExtractContract, ThinNeck)
 {
     const ExtractResult r = extract(samples::thinNeck(2.5), "thin_neck");
     checkBothMethods("thinNeck", r, {{0}, {0}});
+}
+
+// Flat faces, sharp edges and corners: OpenVDB's tetrahedron and octahedron (edge length 30
+// voxels). The particles on a face are coplanar up to rounding, which the intersection test
+// must not take for overlaps (MeshIntersections.NearlyCoplanarPairsAreJudgedInThePlane: 218
+// false pairs on the octahedron before).
+TEST(ExtractContract, PolyhedraWithFlatFacesAndSharpEdges)
+{
+    openvdb::initialize();
+    for (int faces : {4, 8}) {
+        const Volume volume = makeVolume(
+            openvdb::tools::createLevelSetPlatonic<openvdb::FloatGrid>(faces, 30.0f, openvdb::Vec3f(0.0f), 1.0f),
+            "platonic");
+        const ExtractResult r = extractIsosurface(volume, ExtractSettings{});
+        checkContract("platonic, " + std::to_string(faces) + " faces", r, {{0}, {0}});
+    }
 }
 
 TEST(ExtractContract, MeshByteIdenticalForOneAndTwoThreads)

@@ -517,6 +517,27 @@ TEST(MeshIntersections, SharedVertexOnlyWhenCrossingAwayFromIt)
     EXPECT_EQ(pair(Vec3d(0.5, 0, 0), Vec3d(0.5, -1, 0)), 1u);
 }
 
+// Nearly coplanar pairs: two triangles around a vertex of a flat face of OpenVDB's octahedron
+// level set (vdb_tool -platonic faces=8 scale=30 voxel=1, the particles at scale 1), coplanar
+// up to rounding: of each, one corner lies a little more than the tolerance off the other's
+// plane, the other within it. Their common line is ill-conditioned; judged in the plane they
+// touch at the shared vertex only (their sectors there are 120 degrees apart). Before, the
+// pieces snapped onto the common line reported them; 218 such pairs on that mesh.
+TEST(MeshIntersections, NearlyCoplanarPairsAreJudgedInThePlane)
+{
+    const std::vector<Vec3d> X{{-24.519754579771615, -2.7515182728004137, -2.7287274310770089},
+                               {-23.093634707919051, -3.3096575011153524, -3.596708076397741},
+                               {-23.680745731191703, -3.7419822308217441, -2.5772723212068596},
+                               {-21.662556429022644, -3.6992072143851713, -4.6382366395738881},
+                               {-22.206574148916086, -4.302921853223534, -3.4905042816271785}};
+    EXPECT_TRUE(vpi::findSelfIntersections(makeMesh(X, {{0, 1, 2}, {1, 3, 4}})).empty());
+    // B's far corners moved into A's sector (B folded over A, as nearly coplanar): reported.
+    std::vector<Vec3d> folded = X;
+    folded[3] = X[1] + 0.5 * (X[0] - X[1]) + 0.3 * (X[2] - X[1]);
+    folded[4] = X[1] + 0.3 * (X[0] - X[1]) + 0.5 * (X[2] - X[1]);
+    EXPECT_EQ(vpi::findSelfIntersections(makeMesh(folded, {{0, 1, 2}, {1, 3, 4}})).size(), 1u);
+}
+
 TEST(MeshIntersections, NoSharedVertex)
 {
     const Vec3d a0(0, 0, 0), a1(1, 0, 0), a2(0, 1, 0);

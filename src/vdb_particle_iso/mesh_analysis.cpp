@@ -572,8 +572,14 @@ bool trianglesIntersect(const Vec3d a0[3], const std::uint32_t ia0[3], const Vec
     if (oneSide(dA) || oneSide(dB)) return false;
     const bool aInB = dA[0] == 0 && dA[1] == 0 && dA[2] == 0;
     const bool bInA = dB[0] == 0 && dB[1] == 0 && dB[2] == 0;
+    // Planes within 1e-6 radians of parallel that cross each other's triangles are nearly
+    // coplanar: every corner lies within 1e-6 of the longest edge of the other's plane. Their
+    // common line is ill-conditioned, and the corners snapped onto it (within eps of the other's
+    // plane) may lie far from it, so the pieces below would overlap where the triangles do not
+    // (coplanar neighbours around a vertex on a flat face); they are judged in the plane.
+    const bool nearlyCoplanar = nA.cross(nB).length() < 1e-6;
 
-    if (aInB || bInA) {
+    if (aInB || bInA || nearlyCoplanar) {
         // Coplanar: clip the other triangle by the one whose plane is used, in that plane.
         const Vec3d n = aInB ? nB : nA;
         const Vec3d* clipper = aInB ? b : a;

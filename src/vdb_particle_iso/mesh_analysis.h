@@ -108,7 +108,8 @@ constexpr double kIntersectionTolerance = 1e-9;
 /// - all three vertices shared (duplicates, either orientation): always reported.
 /// Broad phase: a uniform grid over triangle bounding boxes; narrow phase: the plane-distance
 /// interval test of Möller (1997) with distances snapped to zero within the tolerance, and
-/// Sutherland-Hodgman clipping in the common plane for coplanar pairs.
+/// Sutherland-Hodgman clipping in the common plane for coplanar pairs and for nearly coplanar
+/// ones (normals within 1e-6 radians of parallel), whose common line is ill-conditioned.
 /// Index-degenerate and zero-area triangles are skipped (analyzeTopology counts them).
 /// Returns the first @a maxPairs pairs in lexicographic order (so the result is the same at any
 /// thread count; the search stops early once maxPairs pairs are certain).
