@@ -340,19 +340,20 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
         std::vector<std::size_t> at(bucketStart.begin(), bucketStart.end() - 1);
         for (const Entry& e : entries) sorted[at[bucketOf(e.cell)]++] = e;
     }
-    // What the sweep reads of a cell's boxes, gathered in its order (no random access inside).
-    struct SweepBox
+    // What the sweep reads of a cell's boxes, gathered in its order as arrays: no random
+    // access inside, and the test of a box against the boxes after it runs without branches
+    // (10% faster than a test per pair with early exits, on the torus at scale 0.5).
+    struct CellBoxes
     {
-        Box box;
-        Tri t;
-        std::uint32_t tri;
-        std::uint8_t low;
+        std::vector<double> lx, hx, ly, hy, lz, hz;
+        std::vector<std::uint8_t> low;
+        std::vector<std::uint32_t> tri, hits;
     };
     std::vector<std::vector<Pair>> found(buckets);
-    tbb::enumerable_thread_specific<std::vector<SweepBox>> scratch;
+    tbb::enumerable_thread_specific<CellBoxes> scratch;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, buckets, 8),
                       [&](const tbb::blocked_range<std::size_t>& r) {
-        std::vector<SweepBox>& cellBoxes = scratch.local();
+        CellBoxes& cb = scratch.local();
         for (std::size_t bk = r.begin(); bk != r.end(); ++bk) {
             Entry* const first = sorted.data() + bucketStart[bk];
             Entry* const last = sorted.data() + bucketStart[bk + 1];
@@ -360,33 +361,55 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
             for (Entry* c0 = first; c0 != last;) {   // the cell [c0, c1)
                 Entry* c1 = c0 + 1;
                 while (c1 != last && c1->cell == c0->cell) ++c1;
-                cellBoxes.clear();
-                for (Entry* e = c0; e != c1; ++e) cellBoxes.push_back({box[e->tri], tris[e->tri], e->tri, e->low});
+                const std::size_t count = std::size_t(c1 - c0);
+                for (auto* v : {&cb.lx, &cb.hx, &cb.ly, &cb.hy, &cb.lz, &cb.hz}) v->resize(count);
+                cb.low.resize(count);
+                cb.tri.resize(count);
+                cb.hits.resize(count);
+                for (std::size_t k = 0; k < count; ++k) {
+                    const Entry& e = c0[k];
+                    const Box& B = box[e.tri];
+                    cb.lx[k] = B.lo.x();
+                    cb.hx[k] = B.hi.x();
+                    cb.ly[k] = B.lo.y();
+                    cb.hy[k] = B.hi.y();
+                    cb.lz[k] = B.lo.z();
+                    cb.hz[k] = B.hi.z();
+                    cb.low[k] = e.low;
+                    cb.tri[k] = e.tri;
+                }
                 c0 = c1;
-                const std::size_t count = cellBoxes.size();
                 for (std::size_t i = 0; i < count; ++i) {
-                    const SweepBox& A = cellBoxes[i];
-                    const double ahx = A.box.hi.x();
-                    for (std::size_t j = i + 1; j < count; ++j) {
-                        const SweepBox& B = cellBoxes[j];
-                        // Boxes must overlap. Along x: B.lo.x >= A.lo.x (the order), so the
-                        // boxes overlap there until B.lo.x passes A.hi.x, and so do all later
-                        // entries.
-                        if (B.box.lo.x() > ahx) break;
-                        if (A.box.lo.y() > B.box.hi.y() || B.box.lo.y() > A.box.hi.y() ||
-                            A.box.lo.z() > B.box.hi.z() || B.box.lo.z() > A.box.hi.z())
-                            continue;
-                        // The pair is tested only in the cell holding the low corner of the
-                        // overlap, so each pair once: floor is monotone, so that cell is the
-                        // larger of the two boxes' low cells on each axis, which is this one
-                        // (holding both boxes) where it is the low cell of either box.
-                        if ((A.low | B.low) != 7) continue;
+                    // Boxes must overlap. Along x: the boxes after i start at or after its low
+                    // x (the order), so they overlap it there up to the first that starts
+                    // beyond its high x, and none after that one does.
+                    const double ahx = cb.hx[i];
+                    std::size_t end = i + 1;
+                    while (end < count && cb.lx[end] <= ahx) ++end;
+                    // Along y and z, and the pair's owner cell: it is tested only in the cell
+                    // holding the low corner of the overlap, so each pair once (floor is
+                    // monotone, so that cell is the larger of the two boxes' low cells on each
+                    // axis, which is this one, holding both boxes, where it is the low cell of
+                    // either box).
+                    const double aly = cb.ly[i], ahy = cb.hy[i], alz = cb.lz[i], ahz = cb.hz[i];
+                    const unsigned alow = cb.low[i];
+                    std::size_t nh = 0;
+                    for (std::size_t j = i + 1; j < end; ++j) {
+                        cb.hits[nh] = std::uint32_t(j);
+                        nh += unsigned(aly <= cb.hy[j]) & unsigned(cb.ly[j] <= ahy) &
+                              unsigned(alz <= cb.hz[j]) & unsigned(cb.lz[j] <= ahz) &
+                              unsigned((alow | cb.low[j]) == 7u);
+                    }
+                    const Tri& A = tris[cb.tri[i]];
+                    for (std::size_t h = 0; h < nh; ++h) {
+                        const std::uint32_t ib = cb.tri[cb.hits[h]];
+                        const Tri& B = tris[ib];
                         // A common vertex: not a crossing (trianglesCross).
-                        if (A.t[0] == B.t[0] || A.t[0] == B.t[1] || A.t[0] == B.t[2] ||
-                            A.t[1] == B.t[0] || A.t[1] == B.t[1] || A.t[1] == B.t[2] ||
-                            A.t[2] == B.t[0] || A.t[2] == B.t[1] || A.t[2] == B.t[2])
+                        if (A[0] == B[0] || A[0] == B[1] || A[0] == B[2] || A[1] == B[0] ||
+                            A[1] == B[1] || A[1] == B[2] || A[2] == B[0] || A[2] == B[1] ||
+                            A[2] == B[2])
                             continue;
-                        const std::uint32_t a = std::min(A.tri, B.tri), b = std::max(A.tri, B.tri);
+                        const std::uint32_t a = std::min(cb.tri[i], ib), b = std::max(cb.tri[i], ib);
                         // (The planes only for the few pairs that get here.)
                         if (trianglesCross(X, tris[a], TrianglePlane(X, tris[a]), tris[b],
                                            TrianglePlane(X, tris[b])))
