@@ -199,8 +199,9 @@ int crossingCandidates(const std::vector<Vec3d>& X, const Tri& A, const Triangle
     return which;
 }
 
-/// Triangles A, B (planes @a pa, @a pb) of the mesh cross each other. Pairs that share a
-/// vertex are never reported: the sector rule of step 2 (MeshBuilder::canAdd), which every
+/// Triangles A, B (planes @a pa, @a pb) of the mesh, without a common vertex, cross each other
+/// (detail::trianglesCross below first drops the pairs with one). Pairs that share a vertex are
+/// never reported: the sector rule of step 2 (MeshBuilder::canAdd), which every
 /// triangle of the mesh passed and every triangle tested against it (the quality repair's
 /// candidates) passes, keeps them apart. At a shared vertex p the two triangles' sectors in p's
 /// tangent plane are disjoint (they may share a boundary ray, overlapping by at most
@@ -214,8 +215,6 @@ int crossingCandidates(const std::vector<Vec3d>& X, const Tri& A, const Triangle
 bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const TrianglePlane& pa, const Tri& B,
                     const TrianglePlane& pb)
 {
-    for (int i = 0; i < 3; ++i)
-        if (A[i] == B[0] || A[i] == B[1] || A[i] == B[2]) return false;
     const int which = crossingCandidates(X, A, pa, B, pb);
     if (which == 0) return false;
     for (int k = 0; k < 2; ++k) {
@@ -230,6 +229,15 @@ bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const TrianglePla
 }
 
 } // namespace
+
+bool trianglesCross(const std::vector<Vec3d>& X, const Tri& a, const Tri& b)
+{
+    for (int i = 0; i < 3; ++i)
+        if (a[i] == b[0] || a[i] == b[1] || a[i] == b[2]) return false;
+    // The planes only for the pairs that get here (few in a mesh: most pairs near each other
+    // share a vertex).
+    return trianglesCross(X, a, TrianglePlane(X, a), b, TrianglePlane(X, b));
+}
 
 /// Through a uniform grid of triangle boxes (cell: four times the mean edge length). Parallel
 /// over buckets of cells; the sorted result is deterministic. The cell size changes only which
@@ -400,20 +408,10 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
                               unsigned(alz <= cb.hz[j]) & unsigned(cb.lz[j] <= ahz) &
                               unsigned((alow | cb.low[j]) == 7u);
                     }
-                    const Tri& A = tris[cb.tri[i]];
                     for (std::size_t h = 0; h < nh; ++h) {
                         const std::uint32_t ib = cb.tri[cb.hits[h]];
-                        const Tri& B = tris[ib];
-                        // A common vertex: not a crossing (trianglesCross).
-                        if (A[0] == B[0] || A[0] == B[1] || A[0] == B[2] || A[1] == B[0] ||
-                            A[1] == B[1] || A[1] == B[2] || A[2] == B[0] || A[2] == B[1] ||
-                            A[2] == B[2])
-                            continue;
                         const std::uint32_t a = std::min(cb.tri[i], ib), b = std::max(cb.tri[i], ib);
-                        // (The planes only for the few pairs that get here.)
-                        if (trianglesCross(X, tris[a], TrianglePlane(X, tris[a]), tris[b],
-                                           TrianglePlane(X, tris[b])))
-                            found[bk].push_back({a, b});
+                        if (trianglesCross(X, tris[a], tris[b])) found[bk].push_back({a, b});
                     }
                 }
             }
@@ -423,11 +421,6 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
     std::sort(result.begin(), result.end());
     result.erase(std::unique(result.begin(), result.end()), result.end());
     return result;
-}
-
-bool trianglesCross(const std::vector<Vec3d>& X, const Tri& a, const Tri& b)
-{
-    return trianglesCross(X, a, TrianglePlane(X, a), b, TrianglePlane(X, b));
 }
 
 namespace {
@@ -1185,12 +1178,9 @@ private:
         }
         std::sort(mIds.begin(), mIds.end());
         mIds.erase(std::unique(mIds.begin(), mIds.end()), mIds.end());
-        const TrianglePlane pt(mP.positions, t);
-        for (std::uint32_t id : mIds) {
-            if (!mMesh.alive(id)) continue;
-            const Tri& u = mMesh.triangles()[id];
-            if (trianglesCross(mP.positions, t, pt, u, TrianglePlane(mP.positions, u))) return true;
-        }
+        for (std::uint32_t id : mIds)
+            if (mMesh.alive(id) && detail::trianglesCross(mP.positions, t, mMesh.triangles()[id]))
+                return true;
         return false;
     }
 

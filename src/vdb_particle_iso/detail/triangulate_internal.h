@@ -96,12 +96,11 @@ inline Frame makeFrame(const Vec3d& n)
 /// the rounding; a tolerance of kAngleEps in it is 0.64 to 1.28 kAngleEps radians. 0 for (0, 0).
 inline double pseudoAngle(double x, double y)
 {
-    constexpr double kQuarter = 0.5 * 3.1415926535897932384626433832795;
     if (x == 0.0 && y == 0.0) return 0.0;
     double d;
     if (y >= 0.0) d = x >= 0.0 ? y / (x + y) : 1.0 - x / (y - x);
     else d = x < 0.0 ? 2.0 - y / (-x - y) : 3.0 + x / (x - y);
-    return d * kQuarter;
+    return d * (0.5 * kPi);
 }
 
 /// Smallest angle of the 3D triangle as (|s1||s2| sin, |s1||s2| cos) of the sides s1, s2 at it;
@@ -292,8 +291,8 @@ public:
     {
         for (const auto& sw : mSectors[a]) {
             double d = s - sw.first;   // start of the new sector relative to the old one
-            // Both starts are angle() values (in [0, 2 pi]), so |d| <= 2 pi and fmod (exact, the identity below
-            // 2 pi) is needed only at 2 pi itself.
+            // Both starts are angle() values (in [0, 2 pi]), so |d| <= 2 pi and fmod (exact,
+            // the identity below 2 pi) is needed only at 2 pi itself.
             if (!(std::abs(d) < kTwoPi)) d = std::fmod(d, kTwoPi);
             if (d < 0.0) d += kTwoPi;
             // Open arcs [0, sw.second] and [d, d + w] on the circle.
