@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -188,9 +189,29 @@ TEST_F(CliTest, NonsenseOptionValues)
     expectRefused(sphere + " --target-verts -5 --points " + pts, {"--target-verts"}, {pts});
     expectRefused(sphere + " --points " + path("p.txt"), {"--points", "p.txt"});
     expectRefused(sphere, {"nothing to write"});
-    // So coarse that the particles make no triangle: refused, not an empty mesh.
+    // So coarse that the particles make no triangle: refused, not an empty mesh. A flat sheet
+    // (a fog ramp across a 24-voxel box), since a closed surface keeps a dozen particles at any
+    // scale (ParticleSettings::featureCap): the sphere at scale 30 is meshed.
+    const std::string ramp = path("ramp.vdb");
+    {
+        auto g = openvdb::FloatGrid::create(0.f);
+        auto acc = g->getAccessor();
+        for (int i = 0; i < 24; ++i)
+            for (int j = 0; j < 24; ++j)
+                for (int k = 0; k < 24; ++k)
+                    acc.setValue(openvdb::Coord(i, j, k), std::clamp(0.5f + (float(i) - 11.5f) / 20.f, 0.f, 1.f));
+        g->setGridClass(openvdb::GRID_FOG_VOLUME);
+        g->setName("ramp");
+        write(ramp, {g});
+    }
     const std::string obj = path("coarse.obj");
-    expectRefused(sphere + " --scale 30 -o " + obj, {"--scale 30", "too few", "surface"}, {obj});
+    expectRefused(ramp + " --scale 30 -o " + obj, {"--scale 30", "too few", "ramp"}, {obj});
+    const RunResult coarse = run(sphere + " --scale 30 -q -o " + obj);
+    ASSERT_EQ(coarse.status, 0) << coarse.err;
+    const vpi::TopologyReport topo = vpi::analyzeTopology(vpi::readMesh(obj));
+    EXPECT_TRUE(topo.closedManifold());
+    ASSERT_EQ(topo.components.size(), 1u);
+    EXPECT_EQ(topo.components[0].genus, 0);
 }
 
 TEST_F(CliTest, PointsRunKeepsStdoutCleanAndWritesStats)

@@ -4,6 +4,7 @@
 #include "vdb_particle_iso/samples.h"
 
 #include <gtest/gtest.h>
+#include <openvdb/tools/LevelSetPlatonic.h>
 
 #include <cmath>
 
@@ -46,6 +47,90 @@ TEST(Curvature, SphereRadiusRecovered)
             EXPECT_GT(c.c, 0.0);
         }
     }
+}
+
+/// The surface point along @a d from the origin (bisection on the sign of F).
+Vec3d surfacePoint(vpi::Field::Sampler& sampler, Vec3d d, double far)
+{
+    d.normalize();
+    double lo = 0.0, hi = far;
+    for (int i = 0; i < 60; ++i) {
+        const double m = 0.5 * (lo + hi);
+        double F;
+        Vec3d g;
+        if (!sampler.sample(d * m, F, g) || F > 0.0) hi = m; else lo = m;
+    }
+    return d * lo;
+}
+
+TEST(Curvature, ReachBeyondTheBandHalvesTheProbes)
+{
+    // A narrow band of 3 voxels: probes 24 voxels out in the tangent plane of a sphere of radius
+    // 16 are 7 voxels off the surface, outside the band; halved to 12 and 6 they are inside.
+    vpi::initialize();
+    const vpi::Volume vol = vpi::makeVolume(vpi::samples::sphere(16.0, 1.0, 3.0), "sphere");
+    const vpi::Field field(vol, 0.0);
+    auto sampler = field.sampler();
+    const Vec3d p = surfacePoint(sampler, Vec3d(0.3, 0.5, -0.8), 40.0);
+    double F;
+    Vec3d g;
+    ASSERT_TRUE(sampler.sample(p, F, g));
+    const vpi::CurvatureEstimate c =
+        vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 24.0, true);
+    EXPECT_NEAR(c.r - M_E, 16.0, 0.15 * 16.0);
+    // Normals diverge all round (convex along grad F): both extremes positive, about 1/R.
+    EXPECT_GT(c.kLow, 0.5 / 16.0);
+    EXPECT_LT(c.kHigh, 1.5 / 16.0);
+    EXPECT_NEAR(vpi::featureRadius(c, 0.25, 1000.0), 16.0, 0.15 * 16.0);
+}
+
+TEST(Curvature, FeatureRadiusOfASaddleACapAndACrease)
+{
+    vpi::initialize();
+    // The torus's inner equator (R = 12, r = 5: 7 voxels from the axis) is a saddle: the tube
+    // bends one way (radius 5), the hole the other (radius 7).
+    {
+        const vpi::Volume vol = vpi::makeVolume(vpi::samples::torus(12.0, 5.0), "torus");
+        const vpi::Field field(vol, 0.0);
+        auto sampler = field.sampler();
+        const Vec3d p(7.0, 0.0, 0.0);
+        double F;
+        Vec3d g;
+        ASSERT_TRUE(sampler.sample(p, F, g));
+        const vpi::CurvatureEstimate c =
+            vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 4.0, true);
+        EXPECT_LT(c.kLow, 0.0);
+        EXPECT_GT(c.kHigh, 0.0);
+        const double f = vpi::featureRadius(c, 0.25, 1000.0);
+        EXPECT_GT(f, 3.0);
+        EXPECT_LT(f, 7.0);
+    }
+    // A cube's face beside an edge: sharp across the edge, straight along it; and the middle of
+    // a face: flat. Neither is a feature (rMax).
+    {
+        auto cube = openvdb::tools::createLevelSetCube<openvdb::FloatGrid>(30.f, openvdb::Vec3f(0.f), 1.f, 3.f);
+        const vpi::Volume vol = vpi::makeVolume(cube, "cube");
+        const vpi::Field field(vol, 0.0);
+        auto sampler = field.sampler();
+        for (const Vec3d& p : {Vec3d(15.0, 13.5, 0.0), Vec3d(15.0, 2.0, 3.0)}) {
+            double F;
+            Vec3d g;
+            ASSERT_TRUE(sampler.sample(p, F, g));
+            const vpi::CurvatureEstimate c =
+                vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 8.0, true);
+            EXPECT_EQ(vpi::featureRadius(c, 0.25, 1000.0), 1000.0) << p;
+        }
+    }
+    // Formula cases: no usable probe; a crease; a cap; a saddle.
+    vpi::CurvatureEstimate e = vpi::curvatureFromAngle(0.5, 2.0, 1000.0);
+    EXPECT_EQ(vpi::featureRadius(e, 0.25, 1000.0), 1000.0);
+    e.kLow = 0.01;
+    e.kHigh = 0.2;
+    EXPECT_EQ(vpi::featureRadius(e, 0.25, 1000.0), 1000.0);
+    e.kLow = 0.1;
+    EXPECT_NEAR(vpi::featureRadius(e, 0.25, 1000.0), e.r - M_E, 1e-12);
+    e.kLow = -0.1;
+    EXPECT_NEAR(vpi::featureRadius(e, 0.25, 1000.0), e.r - M_E, 1e-12);
 }
 
 TEST(Curvature, TangentFrameIsOrthonormal)

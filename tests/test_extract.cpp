@@ -232,6 +232,28 @@ TEST(ExtractContract, HydrogenThreeComponentsRingOfGenus1)
     checkBothMethods("hydrogen", r, {{1, 0, 0}, {0, 0, 0}});
 }
 
+// The hydrogen ring's hole is a rim 2 voxels in radius. With the curvature probed 2 voxels from
+// each particle only, no particle came within 3 voxels of the rim from scale 3.5 on, and the
+// triangulation capped the hole (ring of genus 0, 6-13 crossing pairs at scales 3.5-5); at scale
+// 8 the mesh had one component of 18 vertices, and the torus at scale 8 was of genus 0. The probes
+// now reach a neighbour's distance and the spacing stays within the radius of every feature
+// that bends in all directions (ParticleSettings::probeReach, featureCap).
+TEST(ExtractContract, CoarseScalesKeepTheTopology)
+{
+    openvdb::initialize();
+    const Volume hydrogen = makeVolume(samples::hydrogen(), "hydrogen");
+    const Volume torus = makeVolume(samples::torus(), "torus");
+    for (double scale : {4.0, 8.0}) {
+        ExtractSettings s;
+        s.particles.scale = scale;
+        s.isovalue = samples::kHydrogenIso;
+        const std::string at = " scale " + std::to_string(scale);
+        checkContract("hydrogen" + at, extractIsosurface(hydrogen, s), {{1, 0, 0}, {0, 0, 0}});
+        s.isovalue.reset();
+        checkContract("torus" + at, extractIsosurface(torus, s), {{1}, {0}});
+    }
+}
+
 TEST(ExtractContract, HyperboloidTwoOpenSheetsBorderOnTheFaces)
 {
     const ExtractResult r = extract(samples::hyperboloid(), "hyperboloid", samples::kHyperboloidIso);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace vpi {
 
@@ -31,29 +32,72 @@ void tangentFrame(const Vec3d& n, Vec3d& u, Vec3d& v)
 }
 
 CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const Vec3d& p, const Vec3d& n,
-                                    double epsilon, double voxelLength, double rMax)
+                                    double epsilon, double voxelLength, double rMax, double reach,
+                                    bool levelSet)
 {
     Vec3d u, v;
     tangentFrame(n, u, v);
-    const double h = epsilon * voxelLength;
     const double s = M_SQRT1_2;
     const Vec3d dirs[4] = {u, v, (u + v) * s, (u - v) * s};
-    double minDot = 1.0;
+    const double start = std::max(epsilon, reach);
+    // The probe that turned most per unit distance (tan theta / distance: the inverse of the
+    // radius it gives), with its angle and distance; and the extreme directional curvatures.
+    double worst = 0.0, theta = 0.0, distance = start;
+    double kLow = std::numeric_limits<double>::infinity(), kHigh = -kLow;
+    // On a level set (|grad F| = 1 but at kinks), a probe beyond epsilon whose gradient is under
+    // half the particle's is not used either: it straddles a kink of the field (the medial
+    // plane of a union, where the stencil averages two opposite gradients), not a bend of this
+    // sheet. A fog's gradient varies with the density's profile: no such test.
+    double minLength = 0.0;
+    if (levelSet && start > epsilon) {
+        Vec3d g0;
+        if (sampler.gradient(p, g0)) minLength = 0.5 * g0.length();
+    }
     for (const Vec3d& d : dirs) {
         for (double sign : {1.0, -1.0}) {
-            Vec3d g;
-            if (!sampler.gradient(p + d * (sign * h), g)) continue;
-            const double len = g.length();
-            if (!(len > 0.0)) continue;
-            const double dot = n.dot(g) / len;
-            // A probe whose normal is turned by more than 90 degrees is on another sheet (the web
-            // uses the same test): it says nothing about this sheet's curvature.
-            if (dot <= 0.0) continue;
-            minDot = std::min(minDot, dot);
+            // From the reach inwards, halving, down to epsilon: the first usable probe counts.
+            for (double h = start;; h *= 0.5) {
+                Vec3d g;
+                double dot = 0.0, tilt = 0.0;   // cosine of the turn; its sine towards the probe
+                if (sampler.gradient(p + d * (sign * h * voxelLength), g)) {
+                    const double len = g.length();
+                    if (len > minLength) {
+                        dot = n.dot(g) / len;
+                        tilt = sign * d.dot(g) / len;
+                    }
+                }
+                // A probe off the domain or the band, or whose normal is turned by more than 90
+                // degrees (another sheet, the web's test, or this one past a fold), says nothing
+                // about the curvature over that distance: try half of it.
+                if (dot > 0.0) {
+                    const double t = std::acos(std::min(dot, 1.0));
+                    const double k = std::tan(t) / h;
+                    if (k > worst) { worst = k; theta = t; distance = h; }
+                    kLow = std::min(kLow, tilt / h);
+                    kHigh = std::max(kHigh, tilt / h);
+                    break;
+                }
+                if (h * 0.5 < epsilon) break;
+            }
         }
     }
     // n is the normalized gradient direction (either sign): compare with the same orientation.
-    return curvatureFromAngle(std::acos(std::clamp(minDot, -1.0, 1.0)), epsilon, rMax);
+    CurvatureEstimate out = curvatureFromAngle(theta, distance, rMax);
+    if (kLow <= kHigh) {   // at least one usable probe
+        out.kLow = kLow;
+        out.kHigh = kHigh;
+    }
+    return out;
+}
+
+double featureRadius(const CurvatureEstimate& e, double ratio, double rMax)
+{
+    // Both extremes count (a saddle, or a cap curved the same way all round) when the weaker is
+    // at least the ratio of the stronger; otherwise the surface is straight along some
+    // direction (a crease, a cylinder, flat): it closes no hole and makes no component.
+    const double low = std::abs(e.kLow), high = std::abs(e.kHigh);
+    if (!(high > 0.0 || low > 0.0) || std::min(low, high) < ratio * std::max(low, high)) return rMax;
+    return std::min(std::max(e.r - M_E, 0.0), rMax);
 }
 
 } // namespace vpi

@@ -34,6 +34,9 @@ void ParticleSettings::validate() const
     positive("--scale", scale);
     positive("--alpha", alpha);
     positive("--epsilon", epsilon);
+    nonNegative("probeReach", probeReach);
+    nonNegative("featureCap", featureCap);
+    nonNegative("bendRatio", bendRatio);
     positive("webRange", webRange);
     if (webRange < 2.0) refuse("webRange", webRange, "must be at least 2 (the paper's range)");
     positive("minDesiredRadius", minDesiredRadius);

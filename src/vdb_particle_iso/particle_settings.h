@@ -32,6 +32,31 @@ struct ParticleSettings
     /// Probe distance epsilon (voxels) for the normals around a particle. 2 voxels: at 1 voxel
     /// the trilinearly interpolated gradient is too noisy to resolve radii of ~20 voxels.
     double epsilon = 2.0;
+    /// Probe distance as a multiple of the particle's desired radius: particle i probes at
+    /// epsilon_i = max(epsilon, probeReach * sigma-hat_i), about where its web neighbours sit
+    /// (the hexagonal packing puts them near 2 sigma). The curvature is then measured over the
+    /// extent the particle covers: a particle whose radius is set by the gentle curvature at its
+    /// own position still sees a tight feature one neighbour away, shrinks, and draws particles
+    /// to it. With the fixed 2-voxel probe the particles beside the hydrogen ring's hole (a rim 2
+    /// voxels in radius) never saw the rim at scales of 3.5 and more: no particle came within 3
+    /// voxels of it, and the triangulation capped the hole (ring of genus 0). On a surface of
+    /// uniform curvature the estimate does not depend on the probe distance. 0: epsilon only.
+    double probeReach = 2.0;
+    /// Scale-independent bound on the desired radius: sigma-hat <= featureCap * the radius of
+    /// the feature the particle is on (featureRadius, curvature.h: at saddles, the rims of holes
+    /// and necks, the tightest curvature radius; on one-signed caps the gentler one; voxels).
+    /// At 0.5 the neighbour spacing (about 2 sigma-hat) stays within that radius, an arc of 60
+    /// degrees at most, whatever the scale: the level of detail coarsens the flat and gently
+    /// curved parts but keeps enough particles around every hole and neck, and on every small
+    /// closed component (a sphere keeps about 15), for the triangulation to keep the topology.
+    /// The paper's scale * c is below the bound at every radius r for scale <= 1
+    /// (ln(r + e) - 1 < r / 2), so it binds only at coarse scales. Without it (0, the paper)
+    /// the hydrogen ring came out of genus 0 from scale 3.5 on, the torus at scale 8, and the
+    /// two-spheres inputs refused at scale 8 (too few particles for a triangle).
+    double featureCap = 0.5;
+    /// featureRadius's test of a surface that bends in every direction (curvature.h): the weaker
+    /// extreme directional curvature at least this fraction of the stronger.
+    double bendRatio = 0.25;
     /// Smallest desired radius sigma-hat (voxels); the Euler update of sigma-hat is skipped when
     /// it would go below (paper, section 4). Half a voxel: finer than the data can resolve.
     double minDesiredRadius = 0.5;

@@ -40,6 +40,10 @@ struct State
 {
     std::vector<Vec3d> pos, grad, normal, force, curvaturePos;
     std::vector<double> F, sigma, sigmaHat, curvature, energy, dEnergy, speed, step;
+    // The last curvature estimate, unscaled: c = ln(r + e) - 1, the feature radius (voxels,
+    // featureRadius) and the reach it was probed at (voxels; 0: none yet). curvature holds the desired radius they give at the current scale
+    // (desiredFromCurvature).
+    std::vector<double> curvatureC, curvatureR, curvatureEps;
     std::vector<double> moved, dSigma, dSigmaHat;   // this iteration's changes (voxels / relative)
     std::vector<std::uint8_t> onBoundary, nearEq, lost, fate, accepted, rejected;
     std::vector<std::uint64_t> id;
@@ -52,7 +56,8 @@ struct State
     {
         f(a.pos, b.pos); f(a.grad, b.grad); f(a.normal, b.normal); f(a.force, b.force);
         f(a.curvaturePos, b.curvaturePos); f(a.F, b.F); f(a.sigma, b.sigma);
-        f(a.sigmaHat, b.sigmaHat); f(a.curvature, b.curvature); f(a.energy, b.energy);
+        f(a.sigmaHat, b.sigmaHat); f(a.curvature, b.curvature); f(a.curvatureC, b.curvatureC);
+        f(a.curvatureR, b.curvatureR); f(a.curvatureEps, b.curvatureEps); f(a.energy, b.energy);
         f(a.dEnergy, b.dEnergy); f(a.speed, b.speed); f(a.step, b.step); f(a.moved, b.moved);
         f(a.dSigma, b.dSigma); f(a.dSigmaHat, b.dSigmaHat); f(a.onBoundary, b.onBoundary);
         f(a.nearEq, b.nearEq); f(a.lost, b.lost); f(a.fate, b.fate); f(a.accepted, b.accepted);
@@ -150,6 +155,9 @@ public:
     void init(const Seeds& seeds);
     void run(const Progress& progress, const RunLimits& limits);
     void setScale(double scale);
+    /// Target of sigma-hat (voxels) from an unscaled estimate: scale * c (paper, section 4), at
+    /// most featureCap * r (particle_settings.h).
+    double desiredFromCurvature(double c, double r) const;
     long adjustPopulation(long change);
     std::size_t size() const { return mState.size(); }
     Particles output();
@@ -271,7 +279,7 @@ void System::init(const Seeds& seeds)
         st.normal[n] = outwardNormal(g, mField.outsideSign());
         st.force[n] = Vec3d(0.0);
         st.sigma[n] = st.sigmaHat[n] = sigma0;
-        st.curvature[n] = 0.0;
+        st.curvature[n] = st.curvatureC[n] = st.curvatureR[n] = st.curvatureEps[n] = 0.0;
         st.curvaturePos[n] = Vec3d(std::numeric_limits<double>::infinity());
         st.energy[n] = st.dEnergy[n] = st.speed[n] = 0.0;
         st.step[n] = mS.initialStep;
@@ -469,14 +477,21 @@ void System::motion()
         const double glen = res.gradient.length();
         if (glen > 0.0) st.normal[i] = res.gradient * (outside / glen);
 
-        // Desired radius from the curvature (paper, section 4). The estimate (8 gradient probes)
-        // is refreshed when the particle moved a tenth of a voxel since the last one: near
-        // equilibrium the particles barely move and the estimate would not change.
-        if (glen > 0.0 && (res.position - st.curvaturePos[i]).lengthSqr() > 0.01 * vox * vox) {
+        // Desired radius from the curvature (paper, section 4), probed at the particle's reach
+        // (settings.probeReach) and bounded by the feature radius (featureCap). The estimate (8
+        // gradient probes) is refreshed when the particle moved a tenth of a voxel since the
+        // last one or its reach changed by a tenth: near equilibrium neither changes and the
+        // estimate would not either.
+        const double reach = std::max(mS.epsilon, mS.probeReach * st.sigmaHat[i] / vox);
+        if (glen > 0.0 && ((res.position - st.curvaturePos[i]).lengthSqr() > 0.01 * vox * vox
+                           || std::abs(reach - st.curvatureEps[i]) > 0.1 * st.curvatureEps[i])) {
             st.curvaturePos[i] = res.position;
+            st.curvatureEps[i] = reach;
             const CurvatureEstimate ce = estimateCurvature(sampler, res.position,
-                res.gradient * (1.0 / glen), mS.epsilon, vox, mRMax);
-            st.curvature[i] = mS.scale * ce.c;
+                res.gradient * (1.0 / glen), mS.epsilon, vox, mRMax, reach, mField.levelSet());
+            st.curvatureC[i] = ce.c;
+            st.curvatureR[i] = mS.featureCap > 0.0 ? featureRadius(ce, mS.bendRatio, mRMax) : mRMax;
+            st.curvature[i] = desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
         }
         const double h0 = st.sigmaHat[i];
         const double target =
@@ -741,14 +756,23 @@ void System::run(const Progress& progress, const RunLimits& limits)
         throw Error(Error::Kind::Cancelled, "particles: cancelled");
 }
 
+double System::desiredFromCurvature(double c, double r) const
+{
+    const double paper = mS.scale * c;
+    return mS.featureCap > 0.0 ? std::min(paper, mS.featureCap * r) : paper;
+}
+
 void System::setScale(double scale)
 {
-    // The stored curvature is scale * c (paper, section 4): rescale it, and the desired radii
-    // relax toward the new values in the next run; the population follows by births and deaths
-    // (paper, section 8: "the system starts from the current particle configuration").
-    const double ratio = scale / mS.scale;
-    for (double& c : mState.curvature) c *= ratio;
+    // The stored curvature is the desired radius at the old scale (desiredFromCurvature): give
+    // it at the new one, and the desired radii relax toward the new values in the next run; the
+    // population follows by births and deaths (paper, section 8: "the system starts from the
+    // current particle configuration").
     mS.scale = scale;
+    State& st = mState;
+    for (std::size_t i = 0; i < st.size(); ++i)
+        if (st.curvatureEps[i] > 0.0)
+            st.curvature[i] = desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
     // A new run of the paper's loop: phi(t) starts again, so the steps are not held at the
     // small stability limit that the grown feedback term imposed at the end of the last run.
     mPhi = mS.phiStart;

@@ -16,8 +16,8 @@
 // result is bit-identical for any thread count.
 //
 // Input: the field and its seeds (seeding.h). Output: vpi::Particles (particles.h): world
-// positions, outward normals, sigma and sigma-hat in world units, curvature c = scale (ln r - 1)
-// in voxels, the boundary flag, and the final neighbor web recomputed at the final positions
+// positions, outward normals, sigma and sigma-hat in world units, the curvature's target of
+// sigma-hat (scale (ln r - 1), at most featureCap times the feature radius) in voxels, the boundary flag, and the final neighbor web recomputed at the final positions
 // (same sheet, distance under ParticleSettings::webRange * max(sigma_i, sigma_j) — 3 by
 // default, the paper's 2 is too tight, see particle_settings.h — nearest first, ties by id).
 //
@@ -84,7 +84,7 @@ public:
     /// iterations.
     /// @throw vpi::Error (Cancelled) when @a progress returns false (polled once per iteration).
     void run(const Progress& progress = {}, const RunLimits& limits = RunLimits{});
-    /// New global scale factor for the next run(): the curvatures (scale * c) are rescaled, the
+    /// New global scale factor for the next run(): the curvature targets are recomputed, the
     /// desired radii relax toward them, births and deaths follow; phi(t) restarts at phiStart.
     /// @throw vpi::Error (Settings) when @a scale is not a positive finite number.
     void setScale(double scale);

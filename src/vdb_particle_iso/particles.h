@@ -21,7 +21,9 @@ struct Particles
     std::vector<openvdb::math::Vec3d> normals;     ///< outward unit normals
     std::vector<double> radius;                    ///< repulsion radius sigma (world units)
     std::vector<double> desiredRadius;             ///< sigma-hat (world units)
-    std::vector<double> curvature;                 ///< c = scale * (ln(r) - 1), paper section 4
+    std::vector<double> curvature;                 ///< target of sigma-hat, voxels: scale * (ln(r) - 1)
+                                                   ///< (paper, section 4), at most featureCap * the
+                                                   ///< feature radius (particle_settings.h)
     std::vector<std::uint8_t> onBoundary;          ///< 1 when on the domain's boundary
     std::vector<std::vector<std::uint32_t>> neighbors;   ///< the web, nearest first
 
