@@ -235,9 +235,11 @@ TEST(ExtractContract, HydrogenThreeComponentsRingOfGenus1)
 // The hydrogen ring's hole is a rim 2 voxels in radius. With the curvature probed 2 voxels from
 // each particle only, no particle came within 3 voxels of the rim from scale 3.5 on, and the
 // triangulation capped the hole (ring of genus 0, 6-13 crossing pairs at scales 3.5-5); at scale
-// 8 the mesh had one component of 18 vertices, and the torus at scale 8 was of genus 0. The probes
-// now reach a neighbour's distance and the spacing stays within the radius of every feature
-// that bends in all directions (ParticleSettings::probeReach, featureCap).
+// 8 the mesh had one component of 18 vertices, and the torus at scale 8 was of genus 0; a thin
+// torus (tube radius 3, 17 voxels from the axis) was refused at scale 5 (its 85 particles made
+// no triangle). The probes now reach a neighbour's distance and the spacing stays within the
+// radius of every feature that bends in all directions (ParticleSettings::probeReach,
+// featureCap, bendRatio).
 TEST(ExtractContract, CoarseScalesKeepTheTopology)
 {
     openvdb::initialize();
@@ -252,6 +254,10 @@ TEST(ExtractContract, CoarseScalesKeepTheTopology)
         s.isovalue.reset();
         checkContract("torus" + at, extractIsosurface(torus, s), {{1}, {0}});
     }
+    ExtractSettings s;
+    s.particles.scale = 5.0;
+    checkContract("thin torus scale 5", extractIsosurface(makeVolume(samples::torus(20.0, 3.0), "thin"), s),
+                  {{1}, {0}});
 }
 
 TEST(ExtractContract, HyperboloidTwoOpenSheetsBorderOnTheFaces)

@@ -189,7 +189,7 @@ TEST(ParticleSystem, DesiredRadiusEvenAroundAGapKink)
               << worst << "; gap 6: " << apart.particles.size() << " particles\n";
     EXPECT_LT(worst, 1.5);
     // The particles a neighbour's distance from the gap see it too (ParticleSettings::probeReach)
-    // and are smaller: 97 particles against 57 (1.5x without the reach). The fault this guards
+    // and are smaller: 94 particles against 57 (1.5x without the reach). The fault this guards
     // against was 5.6x.
     EXPECT_LT(double(p.size()), 2.0 * double(apart.particles.size()));
 }

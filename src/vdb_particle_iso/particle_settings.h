@@ -56,7 +56,7 @@ struct ParticleSettings
     double featureCap = 0.5;
     /// featureRadius's test of a surface that bends in every direction (curvature.h): the weaker
     /// extreme directional curvature at least this fraction of the stronger.
-    double bendRatio = 0.25;
+    double bendRatio = 0.15;
     /// Smallest desired radius sigma-hat (voxels); the Euler update of sigma-hat is skipped when
     /// it would go below (paper, section 4). Half a voxel: finer than the data can resolve.
     double minDesiredRadius = 0.5;
