@@ -136,8 +136,11 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         std::ostringstream os;
         if (settings.targetVertices) os << "--target-verts " << *settings.targetVertices;
         else os << "--scale " << settings.particles.scale;
-        os << ": the particle system kept " << result.particles.size()
-           << " particles, too few to mesh the isosurface of grid '" << volume.gridName
+        // Under four particles no closed surface is possible; from four on, the particles were
+        // too far apart for every triangle the rules of triangulate.h allow.
+        os << ": the particle system kept " << result.particles.size() << " particles, "
+           << (result.particles.size() < 4 ? "too few to mesh" : "too sparse to make a triangle of")
+           << " the isosurface of grid '" << volume.gridName
            << "'; ask for more detail (a smaller --scale or a larger --target-verts)";
         throw Error(Error::Kind::Settings, os.str());
     }
