@@ -76,7 +76,8 @@ TEST(Curvature, ReachBeyondTheBandHalvesTheProbes)
     Vec3d g;
     ASSERT_TRUE(sampler.sample(p, F, g));
     const vpi::CurvatureEstimate c =
-        vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 24.0, true);
+        vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 24.0,
+                                0.5 * g.length());
     EXPECT_NEAR(c.r - M_E, 16.0, 0.15 * 16.0);
     // Normals diverge all round (convex along grad F): both extremes positive, about 1/R.
     EXPECT_GT(c.kLow, 0.5 / 16.0);
@@ -98,7 +99,8 @@ TEST(Curvature, FeatureRadiusOfASaddleACapAndACrease)
         Vec3d g;
         ASSERT_TRUE(sampler.sample(p, F, g));
         const vpi::CurvatureEstimate c =
-            vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 4.0, true);
+            vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 4.0,
+                                    0.5 * g.length());
         EXPECT_LT(c.kLow, 0.0);
         EXPECT_GT(c.kHigh, 0.0);
         const double f = vpi::featureRadius(c, 0.25, 1000.0);
@@ -108,7 +110,8 @@ TEST(Curvature, FeatureRadiusOfASaddleACapAndACrease)
     // A cube's face beside an edge: sharp across the edge, straight along it; and the middle of
     // a face: flat. Neither is a feature (rMax).
     {
-        auto cube = openvdb::tools::createLevelSetCube<openvdb::FloatGrid>(30.f, openvdb::Vec3f(0.f), 1.f, 3.f);
+        auto cube =
+            openvdb::tools::createLevelSetCube<openvdb::FloatGrid>(30.f, openvdb::Vec3f(0.f), 1.f, 3.f);
         const vpi::Volume vol = vpi::makeVolume(cube, "cube");
         const vpi::Field field(vol, 0.0);
         auto sampler = field.sampler();
@@ -117,7 +120,8 @@ TEST(Curvature, FeatureRadiusOfASaddleACapAndACrease)
             Vec3d g;
             ASSERT_TRUE(sampler.sample(p, F, g));
             const vpi::CurvatureEstimate c =
-                vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 8.0, true);
+                vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 8.0,
+                                        0.5 * g.length());
             EXPECT_EQ(vpi::featureRadius(c, 0.25, 1000.0), 1000.0) << p;
         }
     }

@@ -33,7 +33,7 @@ void tangentFrame(const Vec3d& n, Vec3d& u, Vec3d& v)
 
 CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const Vec3d& p, const Vec3d& n,
                                     double epsilon, double voxelLength, double rMax, double reach,
-                                    bool levelSet)
+                                    double minGradient)
 {
     Vec3d u, v;
     tangentFrame(n, u, v);
@@ -44,15 +44,7 @@ CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const Vec3d& p, con
     // radius it gives), with its angle and distance; and the extreme directional curvatures.
     double worst = 0.0, theta = 0.0, distance = start;
     double kLow = std::numeric_limits<double>::infinity(), kHigh = -kLow;
-    // On a level set (|grad F| = 1 but at kinks), a probe beyond epsilon whose gradient is under
-    // half the particle's is not used either: it straddles a kink of the field (the medial
-    // plane of a union, where the stencil averages two opposite gradients), not a bend of this
-    // sheet. A fog's gradient varies with the density's profile: no such test.
-    double minLength = 0.0;
-    if (levelSet && start > epsilon) {
-        Vec3d g0;
-        if (sampler.gradient(p, g0)) minLength = 0.5 * g0.length();
-    }
+    const double minLength = start > epsilon ? minGradient : 0.0;
     for (const Vec3d& d : dirs) {
         for (double sign : {1.0, -1.0}) {
             // From the reach inwards, halving, down to epsilon: the first usable probe counts.
@@ -66,9 +58,10 @@ CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const Vec3d& p, con
                         tilt = sign * d.dot(g) / len;
                     }
                 }
-                // A probe off the domain or the band, or whose normal is turned by more than 90
-                // degrees (another sheet, the web's test, or this one past a fold), says nothing
-                // about the curvature over that distance: try half of it.
+                // A probe off the domain or the band, with too short a gradient, or whose normal
+                // is turned by more than 90 degrees (another sheet, the web's test, or this one
+                // past a fold), says nothing about the curvature over that distance: try half of
+                // it.
                 if (dot > 0.0) {
                     const double t = std::acos(std::min(dot, 1.0));
                     const double k = std::tan(t) / h;
@@ -96,7 +89,8 @@ double featureRadius(const CurvatureEstimate& e, double ratio, double rMax)
     // at least the ratio of the stronger; otherwise the surface is straight along some
     // direction (a crease, a cylinder, flat): it closes no hole and makes no component.
     const double low = std::abs(e.kLow), high = std::abs(e.kHigh);
-    if (!(high > 0.0 || low > 0.0) || std::min(low, high) < ratio * std::max(low, high)) return rMax;
+    if (!(high > 0.0 || low > 0.0) || std::min(low, high) < ratio * std::max(low, high))
+        return rMax;
     return std::min(std::max(e.r - M_E, 0.0), rMax);
 }
 

@@ -47,12 +47,12 @@ CurvatureEstimate curvatureFromAngle(double theta, double epsilon, double rMax);
 /// starts at the reach and halves its distance, down to epsilon, until it is usable (in the
 /// domain and the band, turned by under 90 degrees); the estimate is then the probe that turned
 /// most per unit distance (the smallest epsilon_k / |tan theta_k|), reported with its angle and
-/// distance. With reach <= epsilon it is the formula above at epsilon. With @a levelSet, probes
-/// beyond epsilon whose gradient is under half of the particle's (a kink of the distance field
-/// between two sheets) are not usable either.
+/// distance. With reach <= epsilon it is the formula above at epsilon. With reach > epsilon, a
+/// probe whose gradient is shorter than @a minGradient (world units, as the sampler's) is not
+/// usable either.
 CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const openvdb::Vec3d& p,
                                     const openvdb::Vec3d& n, double epsilon, double voxelLength,
-                                    double rMax, double reach = 0.0, bool levelSet = false);
+                                    double rMax, double reach = 0.0, double minGradient = 0.0);
 
 /// The radius of the smallest feature the estimate @a e says the particle is on (voxels, at
 /// most @a rMax): what the spacing must stay within for the triangulation to keep the topology

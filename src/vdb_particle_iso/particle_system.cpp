@@ -39,11 +39,11 @@ double since(Clock::time_point t0)
 struct State
 {
     std::vector<Vec3d> pos, grad, normal, force, curvaturePos;
-    std::vector<double> F, sigma, sigmaHat, curvature, energy, dEnergy, speed, step;
+    std::vector<double> F, sigma, sigmaHat, energy, dEnergy, speed, step;
     // The last curvature estimate, unscaled: c = ln(r + e) - 1, the feature radius (voxels,
-    // featureRadius) and the reach it was probed at (voxels; 0: none yet). curvature holds the desired radius they give at the current scale
-    // (desiredFromCurvature).
-    std::vector<double> curvatureC, curvatureR, curvatureEps;
+    // featureRadius) and the reach it was probed at (voxels; 0: none yet). The target of
+    // sigma-hat they give at the current scale is desiredFromCurvature(c, r).
+    std::vector<double> curvatureC, curvatureR, curvatureReach;
     std::vector<double> moved, dSigma, dSigmaHat;   // this iteration's changes (voxels / relative)
     std::vector<std::uint8_t> onBoundary, nearEq, lost, fate, accepted, rejected;
     std::vector<std::uint64_t> id;
@@ -56,8 +56,8 @@ struct State
     {
         f(a.pos, b.pos); f(a.grad, b.grad); f(a.normal, b.normal); f(a.force, b.force);
         f(a.curvaturePos, b.curvaturePos); f(a.F, b.F); f(a.sigma, b.sigma);
-        f(a.sigmaHat, b.sigmaHat); f(a.curvature, b.curvature); f(a.curvatureC, b.curvatureC);
-        f(a.curvatureR, b.curvatureR); f(a.curvatureEps, b.curvatureEps); f(a.energy, b.energy);
+        f(a.sigmaHat, b.sigmaHat); f(a.curvatureC, b.curvatureC); f(a.curvatureR, b.curvatureR);
+        f(a.curvatureReach, b.curvatureReach); f(a.energy, b.energy);
         f(a.dEnergy, b.dEnergy); f(a.speed, b.speed); f(a.step, b.step); f(a.moved, b.moved);
         f(a.dSigma, b.dSigma); f(a.dSigmaHat, b.dSigmaHat); f(a.onBoundary, b.onBoundary);
         f(a.nearEq, b.nearEq); f(a.lost, b.lost); f(a.fate, b.fate); f(a.accepted, b.accepted);
@@ -279,7 +279,7 @@ void System::init(const Seeds& seeds)
         st.normal[n] = outwardNormal(g, mField.outsideSign());
         st.force[n] = Vec3d(0.0);
         st.sigma[n] = st.sigmaHat[n] = sigma0;
-        st.curvature[n] = st.curvatureC[n] = st.curvatureR[n] = st.curvatureEps[n] = 0.0;
+        st.curvatureC[n] = st.curvatureR[n] = st.curvatureReach[n] = 0.0;
         st.curvaturePos[n] = Vec3d(std::numeric_limits<double>::infinity());
         st.energy[n] = st.dEnergy[n] = st.speed[n] = 0.0;
         st.step[n] = mS.initialStep;
@@ -421,7 +421,8 @@ void System::motion()
         mTarget.resize(st.size());
         const double minimum = mS.minDesiredRadius;
         forEachSlot([&](std::size_t i) {
-            inv[i] = st.curvature[i] > 0.0 ? 1.0 / std::max(st.curvature[i], minimum) : 0.0;
+            const double c = desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
+            inv[i] = c > 0.0 ? 1.0 / std::max(c, minimum) : 0.0;
         });
         for (int pass = 0; pass < mS.targetSmoothing; ++pass) {
             forEachSlot([&](std::size_t i) {
@@ -481,21 +482,27 @@ void System::motion()
         // (settings.probeReach) and bounded by the feature radius (featureCap). The estimate (8
         // gradient probes) is refreshed when the particle moved a tenth of a voxel since the
         // last one or its reach changed by a tenth: near equilibrium neither changes and the
-        // estimate would not either.
+        // estimate would not either. On a level set (|grad F| = 1 but at kinks) a probe beyond
+        // epsilon whose gradient is under half the particle's is not used: it straddles a kink
+        // of the field (the medial plane of a union, where the stencil averages two opposite
+        // gradients), not a bend of this sheet. A fog's gradient varies with the density's
+        // profile: no such test.
         const double reach = std::max(mS.epsilon, mS.probeReach * st.sigmaHat[i] / vox);
         if (glen > 0.0 && ((res.position - st.curvaturePos[i]).lengthSqr() > 0.01 * vox * vox
-                           || std::abs(reach - st.curvatureEps[i]) > 0.1 * st.curvatureEps[i])) {
+                           || std::abs(reach - st.curvatureReach[i])
+                                  > 0.1 * st.curvatureReach[i])) {
             st.curvaturePos[i] = res.position;
-            st.curvatureEps[i] = reach;
+            st.curvatureReach[i] = reach;
             const CurvatureEstimate ce = estimateCurvature(sampler, res.position,
-                res.gradient * (1.0 / glen), mS.epsilon, vox, mRMax, reach, mField.levelSet());
+                res.gradient * (1.0 / glen), mS.epsilon, vox, mRMax, reach,
+                mField.levelSet() ? 0.5 * glen : 0.0);
             st.curvatureC[i] = ce.c;
-            st.curvatureR[i] = mS.featureCap > 0.0 ? featureRadius(ce, mS.bendRatio, mRMax) : mRMax;
-            st.curvature[i] = desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
+            st.curvatureR[i] = featureRadius(ce, mS.bendRatio, mRMax);
         }
         const double h0 = st.sigmaHat[i];
-        const double target =
-            targeted && mTarget[i] > 0.0 ? mTarget[i] : st.curvature[i];
+        const double target = targeted && mTarget[i] > 0.0
+                                  ? mTarget[i]
+                                  : desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
         const double h1 = relaxDesiredRadius(h0, target * vox, mS.minDesiredRadius * vox,
                                              mS.radiusStep);
         st.sigmaHat[i] = h1;
@@ -764,15 +771,11 @@ double System::desiredFromCurvature(double c, double r) const
 
 void System::setScale(double scale)
 {
-    // The stored curvature is the desired radius at the old scale (desiredFromCurvature): give
-    // it at the new one, and the desired radii relax toward the new values in the next run; the
-    // population follows by births and deaths (paper, section 8: "the system starts from the
-    // current particle configuration").
+    // The estimates are stored unscaled: the targets (desiredFromCurvature) follow the new
+    // scale, the desired radii relax toward them in the next run, and the population follows by
+    // births and deaths (paper, section 8: "the system starts from the current particle
+    // configuration").
     mS.scale = scale;
-    State& st = mState;
-    for (std::size_t i = 0; i < st.size(); ++i)
-        if (st.curvatureEps[i] > 0.0)
-            st.curvature[i] = desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
     // A new run of the paper's loop: phi(t) starts again, so the steps are not held at the
     // small stability limit that the grown feedback term imposed at the end of the last run.
     mPhi = mS.phiStart;
@@ -792,7 +795,9 @@ Particles System::output()
     out.normals = st.normal;
     out.radius = st.sigma;
     out.desiredRadius = st.sigmaHat;
-    out.curvature = st.curvature;
+    out.curvature.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+        out.curvature[i] = desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
     out.onBoundary = st.onBoundary;
     out.neighbors.resize(n);
     const WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), 0.0, mS.webRange, 0.0};

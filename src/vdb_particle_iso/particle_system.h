@@ -17,7 +17,8 @@
 //
 // Input: the field and its seeds (seeding.h). Output: vpi::Particles (particles.h): world
 // positions, outward normals, sigma and sigma-hat in world units, the curvature's target of
-// sigma-hat (scale (ln r - 1), at most featureCap times the feature radius) in voxels, the boundary flag, and the final neighbor web recomputed at the final positions
+// sigma-hat (scale (ln r - 1), at most featureCap times the feature radius) in voxels, the
+// boundary flag, and the final neighbor web recomputed at the final positions
 // (same sheet, distance under ParticleSettings::webRange * max(sigma_i, sigma_j) — 3 by
 // default, the paper's 2 is too tight, see particle_settings.h — nearest first, ties by id).
 //
