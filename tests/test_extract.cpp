@@ -258,6 +258,11 @@ TEST(ExtractContract, CoarseScalesKeepTheTopology)
     s.particles.scale = 5.0;
     checkContract("thin torus scale 5", extractIsosurface(makeVolume(samples::torus(20.0, 3.0), "thin"), s),
                   {{1}, {0}});
+    // A neck 1.5 voxels in radius. Its particles keep their curvature estimates once births and
+    // deaths stop (particle_system.cpp, System::motion); refreshed, the desired radii there
+    // doubled and the particles drained out of the neck: two spheres.
+    checkContract("thin neck 1.5 scale 5", extractIsosurface(makeVolume(samples::thinNeck(1.5), "neck"), s),
+                  {{0}, {0}});
 }
 
 TEST(ExtractContract, HyperboloidTwoOpenSheetsBorderOnTheFaces)
@@ -299,6 +304,13 @@ TEST(ExtractContract, HyperboloidCoarseScalesBorderOnTheFaces) { checkHyperboloi
 // target clamped to the minimum (particle_system.cpp, System::motion): ~70 particles, 2
 // components, none under 30 degrees.
 TEST(ExtractContract, HyperboloidScale3) { checkHyperboloidAtScales({3.0}); }
+
+// Scale 8: 63 particles that churned (45-63) to the iteration cap, a child born just before it
+// 2.7 voxels from its neighbours (sigma-hat ~5): 7.5% of the triangles under 30 degrees (min
+// 21.0) after the quality repair had spent its 10% of the particles. Births and deaths now stop
+// by settings.populationDeadline and the rest of the run relaxes them: 45 particles, none under
+// 30 degrees.
+TEST(ExtractContract, HyperboloidScale8) { checkHyperboloidAtScales({8.0}); }
 
 TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
 {

@@ -74,6 +74,11 @@ TEST(ParticleSettings, RefusesOtherNonsense)
     s = {};
     s.tolerance = 0.0;
     EXPECT_NE(refusal(s).find("tolerance"), std::string::npos);
+    for (double deadline : {0.0, 1.5}) {
+        s = {};
+        s.populationDeadline = deadline;
+        EXPECT_NE(refusal(s).find("populationDeadline"), std::string::npos) << deadline;
+    }
 }
 
 } // namespace

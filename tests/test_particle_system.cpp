@@ -148,6 +148,30 @@ TEST(ParticleSystem, HyperboloidSheetsApartReachFacesAndCount)
     EXPECT_LT(p.size(), 354u * 2);
 }
 
+// settings.populationDeadline: births and deaths stop after that share of maxIterations at the
+// latest. The hyperboloid at scale 8 never keeps quiet for populationSettle iterations (45-63
+// particles, births and deaths to the cap), so only the deadline stops them. The system is
+// deterministic: a run with the deadline at iteration 100 and a run that ends there have
+// made the same births and deaths.
+TEST(ParticleSystem, BirthsAndDeathsStopAtTheDeadline)
+{
+    vpi::ParticleSettings s;
+    s.scale = 8.0;
+    s.populationDeadline = 1.0;   // none
+    s.maxIterations = 100;
+    const Outcome first = run(vpi::samples::hyperboloid(), vpi::samples::kHyperboloidIso, s);
+    s.maxIterations = 200;
+    const Outcome free = run(vpi::samples::hyperboloid(), vpi::samples::kHyperboloidIso, s);
+    s.populationDeadline = 0.5;
+    const Outcome stopped = run(vpi::samples::hyperboloid(), vpi::samples::kHyperboloidIso, s);
+    // Without the deadline the churn goes on after iteration 100 ...
+    ASSERT_GT(free.stats.births + free.stats.deaths, first.stats.births + first.stats.deaths);
+    // ... with it, nothing is born or dies from there on.
+    EXPECT_EQ(stopped.stats.births, first.stats.births);
+    EXPECT_EQ(stopped.stats.deaths, first.stats.deaths);
+    EXPECT_EQ(stopped.particles.size(), first.particles.size());
+}
+
 TEST(ParticleSystem, DoublingTheScaleQuartersTheCount)
 {
     vpi::ParticleSettings s;

@@ -65,6 +65,8 @@ void ParticleSettings::validate() const
     positive("radiusTolerance", radiusTolerance);
     if (targetSmoothing < 0) refuse("targetSmoothing", targetSmoothing, "must be at least 0");
     if (populationSettle < 0) refuse("populationSettle", populationSettle, "must be at least 0");
+    if (!(populationDeadline > 0.0 && populationDeadline <= 1.0))
+        refuse("populationDeadline", populationDeadline, "must be in (0, 1]");
     if (quietIterations < 1) refuse("quietIterations", quietIterations, "must be at least 1");
     if (maxIterations < 0) refuse("--max-iterations", maxIterations, "must be zero or positive");
     if (!(binCapFactor >= 1.0)) refuse("binCapFactor", binCapFactor, "must be at least 1");

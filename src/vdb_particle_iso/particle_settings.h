@@ -112,6 +112,16 @@ struct ParticleSettings
     /// churn that otherwise keeps the particles creeping. 0: never stop (W&H). Every run()
     /// starts with births and deaths allowed again.
     int populationSettle = 50;
+    /// ... and at the latest after this share of maxIterations iterations of a run (with the
+    /// default cap: after 300). On a small population one birth or death per iteration is
+    /// already more than populationTolerance, and some systems never keep quiet for
+    /// populationSettle iterations: the hyperboloid at scale 8 churned between 45 and 63
+    /// particles for all 600 iterations, and a child born just before the cap, 2.7 voxels from
+    /// its neighbours at a sigma-hat of ~5, gave 7.5% of the triangles under 30 degrees. With
+    /// the deadline the remaining iterations relax a fixed population (45 particles, equilibrium
+    /// after 388 iterations, none under 30). A run with limits.maxIterations below the deadline
+    /// (the vertex budget's rounds) never reaches it. 1: no deadline. Must be in (0, 1].
+    double populationDeadline = 0.5;
 
     // --- motion (paper, section 5) ----------------------------------------------------------
     /// Feedback phi(t) of the velocity equation: phiStart, plus phiIncrement every iteration.

@@ -208,6 +208,7 @@ private:
     std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
     bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
+    bool mEstimatesKept = false;    // this run settled its population: curvature estimates kept
     // The tasks of forEachLeaf: pieces of the bins' leaves (cutPieces()).
     struct Piece
     {
@@ -482,15 +483,21 @@ void System::motion()
         // (settings.probeReach) and bounded by the feature radius (featureCap). The estimate (8
         // gradient probes) is refreshed when the particle moved a tenth of a voxel since the
         // last one or its reach changed by a tenth: near equilibrium neither changes and the
-        // estimate would not either. On a level set (|grad F| = 1 but at kinks) a probe beyond
+        // estimate would not either. Once this run's births and deaths have stopped it is kept:
+        // the reach follows sigma-hat and the estimate follows the reach, and without births to
+        // hold the radii down that loop ran away where the particles are far apart for their
+        // curvature. In a neck 1.5 voxels in radius at scale 5, sigma-hat grew from 0.9 to 1.8
+        // voxels in 150 iterations and the particles drained out of the neck (18 to 4 within
+        // 3 voxels of its middle) until the mesh came apart in two. On a level set (|grad F| = 1 but at kinks) a probe beyond
         // epsilon whose gradient is under half the particle's is not used: it straddles a kink
         // of the field (the medial plane of a union, where the stencil averages two opposite
         // gradients), not a bend of this sheet. A fog's gradient varies with the density's
         // profile: no such test.
         const double reach = std::max(mS.epsilon, mS.probeReach * st.sigmaHat[i] / vox);
-        if (glen > 0.0 && ((res.position - st.curvaturePos[i]).lengthSqr() > 0.01 * vox * vox
-                           || std::abs(reach - st.curvatureReach[i])
-                                  > 0.1 * st.curvatureReach[i])) {
+        const bool refresh = !mEstimatesKept || !(st.curvatureReach[i] > 0.0);
+        if (glen > 0.0 && refresh
+            && ((res.position - st.curvaturePos[i]).lengthSqr() > 0.01 * vox * vox
+                || std::abs(reach - st.curvatureReach[i]) > 0.1 * st.curvatureReach[i])) {
             st.curvaturePos[i] = res.position;
             st.curvatureReach[i] = reach;
             const CurvatureEstimate ce = estimateCurvature(sampler, res.position,
@@ -713,16 +720,24 @@ void System::run(const Progress& progress, const RunLimits& limits)
     State& st = mState;
     int quiet = 0;
     mPopulationQuiet = 0;
-    // Every run starts with births and deaths allowed, unless the population is fixed.
+    // Every run starts with births and deaths allowed, unless the population is fixed, and
+    // with the curvature estimates refreshed as the particles move.
     mPopulationSettled = limits.fixedPopulation;
+    mEstimatesKept = false;
     mStats.stopReason = "iteration cap";
     const int maxIterations = limits.maxIterations > 0 ? limits.maxIterations : mS.maxIterations;
+    // Births and deaths stop at this iteration at the latest (settings.populationDeadline).
+    const int deadline = mS.populationDeadline < 1.0
+                             ? int(std::ceil(mS.populationDeadline * double(mS.maxIterations)))
+                             : std::numeric_limits<int>::max();
     for (int it = 0; it < maxIterations; ++it) {
         if (progress && !progress("particles", double(it) / double(std::max(1, maxIterations))))
             throw Error(Error::Kind::Cancelled, "particles: cancelled");
         mLastChanges = 0;
+        if (it >= deadline && !mPopulationSettled) mPopulationSettled = mEstimatesKept = true;
         // Split or kill particles; not in the very first iteration, which has no forces yet.
-        // Once the population has settled (settings.populationSettle) it stays as it is.
+        // Once the population has settled (settings.populationSettle, populationDeadline) it
+        // stays as it is.
         if (mIteration > 0 && !mPopulationSettled) population(mIteration);
         ++mIteration;
         if (st.size() == 0) { mStats.stopReason = "all particles died"; break; }
@@ -752,7 +767,7 @@ void System::run(const Progress& progress, const RunLimits& limits)
         if (mS.populationSettle > 0 && !mPopulationSettled) {
             const bool calm = double(mLastChanges) <= mS.populationTolerance * count;
             mPopulationQuiet = calm ? mPopulationQuiet + 1 : 0;
-            mPopulationSettled = mPopulationQuiet >= mS.populationSettle;
+            mPopulationSettled = mEstimatesKept = mPopulationQuiet >= mS.populationSettle;
         }
         mPhi += mS.phiIncrement;                               // phi(t) incremented every step
         if (quiet >= mS.quietIterations) { mStats.stopReason = "equilibrium"; break; }
