@@ -87,10 +87,13 @@ BENCHMARK(BM_Model200)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 // The same level set for a fixed 100 iterations (it reaches equilibrium at ~140): the time to
 // equilibrium moves with anything that changes the particles (their numbering, a tie-break), so
 // the per-step rate of a fixed amount of work is the steadier measure for comparing versions.
+// No population deadline: the same 100 iterations as the free run's first 100 (at the default
+// deadline, births and deaths would stop at 50 here).
 void BM_Model_Fixed100(benchmark::State& state)
 {
     vpi::ParticleSettings settings;
     settings.maxIterations = 100;
+    settings.populationDeadline = 1.0;
     runOn(state, model200(state), settings);
 }
 BENCHMARK(BM_Model_Fixed100)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();

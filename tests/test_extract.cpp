@@ -261,8 +261,8 @@ TEST(ExtractContract, CoarseScalesKeepTheTopology)
     // A neck 1.5 voxels in radius. Its particles keep their curvature estimates once births and
     // deaths stop (particle_system.cpp, System::motion); refreshed, the desired radii there
     // doubled and the particles drained out of the neck: two spheres.
-    checkContract("thin neck 1.5 scale 5", extractIsosurface(makeVolume(samples::thinNeck(1.5), "neck"), s),
-                  {{0}, {0}});
+    checkContract("thin neck 1.5 scale 5",
+                  extractIsosurface(makeVolume(samples::thinNeck(1.5), "neck"), s), {{0}, {0}});
 }
 
 TEST(ExtractContract, HyperboloidTwoOpenSheetsBorderOnTheFaces)

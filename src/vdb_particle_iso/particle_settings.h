@@ -109,8 +109,9 @@ struct ParticleSettings
     int targetSmoothing = 4;
     /// Births and deaths stop once births + deaths stayed at most populationTolerance * count
     /// for this many consecutive iterations; the positions and radii then relax without the
-    /// churn that otherwise keeps the particles creeping. 0: never stop (W&H). Every run()
-    /// starts with births and deaths allowed again.
+    /// churn that otherwise keeps the particles creeping. 0: only populationDeadline stops them
+    /// (with populationDeadline = 1 as well they never stop, as in W&H). Every run() starts with
+    /// births and deaths allowed again.
     int populationSettle = 50;
     /// ... and at the latest after this share of maxIterations iterations of a run (with the
     /// default cap: after 300). On a small population one birth or death per iteration is
@@ -119,8 +120,9 @@ struct ParticleSettings
     /// particles for all 600 iterations, and a child born just before the cap, 2.7 voxels from
     /// its neighbours at a sigma-hat of ~5, gave 7.5% of the triangles under 30 degrees. With
     /// the deadline the remaining iterations relax a fixed population (45 particles, equilibrium
-    /// after 388 iterations, none under 30). A run with limits.maxIterations below the deadline
-    /// (the vertex budget's rounds) never reaches it. 1: no deadline. Must be in (0, 1].
+    /// after 388 iterations, none under 30). The deadline counts in this maxIterations, also in
+    /// a run with a smaller RunLimits::maxIterations: the vertex budget's 150-iteration rounds
+    /// never reach it at the default cap. 1: no deadline. Must be in (0, 1].
     double populationDeadline = 0.5;
 
     // --- motion (paper, section 5) ----------------------------------------------------------

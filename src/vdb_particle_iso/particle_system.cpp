@@ -483,16 +483,18 @@ void System::motion()
         // (settings.probeReach) and bounded by the feature radius (featureCap). The estimate (8
         // gradient probes) is refreshed when the particle moved a tenth of a voxel since the
         // last one or its reach changed by a tenth: near equilibrium neither changes and the
-        // estimate would not either. Once this run's births and deaths have stopped it is kept:
-        // the reach follows sigma-hat and the estimate follows the reach, and without births to
-        // hold the radii down that loop ran away where the particles are far apart for their
-        // curvature. In a neck 1.5 voxels in radius at scale 5, sigma-hat grew from 0.9 to 1.8
-        // voxels in 150 iterations and the particles drained out of the neck (18 to 4 within
-        // 3 voxels of its middle) until the mesh came apart in two. On a level set (|grad F| = 1 but at kinks) a probe beyond
+        // estimate would not either. On a level set (|grad F| = 1 but at kinks) a probe beyond
         // epsilon whose gradient is under half the particle's is not used: it straddles a kink
         // of the field (the medial plane of a union, where the stencil averages two opposite
         // gradients), not a bend of this sheet. A fog's gradient varies with the density's
         // profile: no such test.
+        // Once this run's births and deaths have stopped (populationSettle, populationDeadline;
+        // not in a run started with a fixed population) the estimates are kept, a child born
+        // just before with its parent's: the reach follows sigma-hat and the estimate follows
+        // the reach, and without births to hold the radii down that loop ran away where the
+        // particles are far apart for their curvature. In a neck 1.5 voxels in radius at scale
+        // 5, sigma-hat grew from 0.9 to 1.8 voxels in 150 iterations and the particles drained
+        // out of the neck (18 to 4 within 3 voxels of its middle) until the mesh came apart.
         const double reach = std::max(mS.epsilon, mS.probeReach * st.sigmaHat[i] / vox);
         const bool refresh = !mEstimatesKept || !(st.curvatureReach[i] > 0.0);
         if (glen > 0.0 && refresh
