@@ -26,6 +26,20 @@ TEST(Curvature, FormulaFromAngle)
     EXPECT_GT(vpi::curvatureFromAngle(0.05, 2.0, 1e3).c, vpi::curvatureFromAngle(0.2, 2.0, 1e3).c);
 }
 
+/// estimateCurvature at @a p with the particle system's arguments (epsilon 2 voxels, voxel 1,
+/// rMax 1000, probes from @a reach voxels, the level-set gradient floor of half |grad F|); false
+/// when the field cannot be sampled at @a p.
+bool estimateAt(vpi::Field::Sampler& sampler, const Vec3d& p, double reach,
+                vpi::CurvatureEstimate& out)
+{
+    double F;
+    Vec3d g;
+    if (!sampler.sample(p, F, g)) return false;
+    out = vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, reach,
+                                 0.5 * g.length());
+    return true;
+}
+
 TEST(Curvature, SphereRadiusRecovered)
 {
     vpi::initialize();
@@ -36,12 +50,8 @@ TEST(Curvature, SphereRadiusRecovered)
         const Vec3d dirs[] = {Vec3d(1, 0, 0), Vec3d(0.3, 0.5, -0.8), Vec3d(-0.6, 0.6, 0.5)};
         for (Vec3d d : dirs) {
             d.normalize();
-            const Vec3d p = d * R;
-            double F;
-            Vec3d g;
-            ASSERT_TRUE(sampler.sample(p, F, g));
-            const vpi::CurvatureEstimate c =
-                vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0);
+            vpi::CurvatureEstimate c;
+            ASSERT_TRUE(estimateAt(sampler, d * R, 0.0, c));   // at epsilon only
             // r - e is the sphere radius within 15% (trilinear gradients)
             EXPECT_NEAR(c.r - M_E, R, 0.15 * R) << "R = " << R;
             EXPECT_GT(c.c, 0.0);
@@ -72,12 +82,8 @@ TEST(Curvature, ReachBeyondTheBandHalvesTheProbes)
     const vpi::Field field(vol, 0.0);
     auto sampler = field.sampler();
     const Vec3d p = surfacePoint(sampler, Vec3d(0.3, 0.5, -0.8), 40.0);
-    double F;
-    Vec3d g;
-    ASSERT_TRUE(sampler.sample(p, F, g));
-    const vpi::CurvatureEstimate c =
-        vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 24.0,
-                                0.5 * g.length());
+    vpi::CurvatureEstimate c;
+    ASSERT_TRUE(estimateAt(sampler, p, 24.0, c));
     EXPECT_NEAR(c.r - M_E, 16.0, 0.15 * 16.0);
     // Normals diverge all round (convex along grad F): both extremes positive, about 1/R.
     EXPECT_GT(c.kLow, 0.5 / 16.0);
@@ -94,13 +100,8 @@ TEST(Curvature, FeatureRadiusOfASaddleACapAndACrease)
         const vpi::Volume vol = vpi::makeVolume(vpi::samples::torus(12.0, 5.0), "torus");
         const vpi::Field field(vol, 0.0);
         auto sampler = field.sampler();
-        const Vec3d p(7.0, 0.0, 0.0);
-        double F;
-        Vec3d g;
-        ASSERT_TRUE(sampler.sample(p, F, g));
-        const vpi::CurvatureEstimate c =
-            vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 4.0,
-                                    0.5 * g.length());
+        vpi::CurvatureEstimate c;
+        ASSERT_TRUE(estimateAt(sampler, Vec3d(7.0, 0.0, 0.0), 4.0, c));
         EXPECT_LT(c.kLow, 0.0);
         EXPECT_GT(c.kHigh, 0.0);
         const double f = vpi::featureRadius(c, 0.25, 1000.0);
@@ -116,12 +117,8 @@ TEST(Curvature, FeatureRadiusOfASaddleACapAndACrease)
         const vpi::Field field(vol, 0.0);
         auto sampler = field.sampler();
         for (const Vec3d& p : {Vec3d(15.0, 13.5, 0.0), Vec3d(15.0, 2.0, 3.0)}) {
-            double F;
-            Vec3d g;
-            ASSERT_TRUE(sampler.sample(p, F, g));
-            const vpi::CurvatureEstimate c =
-                vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, 8.0,
-                                        0.5 * g.length());
+            vpi::CurvatureEstimate c;
+            ASSERT_TRUE(estimateAt(sampler, p, 8.0, c)) << p;
             EXPECT_EQ(vpi::featureRadius(c, 0.25, 1000.0), 1000.0) << p;
         }
     }

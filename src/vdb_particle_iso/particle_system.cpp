@@ -189,7 +189,8 @@ private:
     void updateBins(bool force);
     void adoptBinOrder();   // after every Bins::build: slots in the bins' order
     void webAndForces(bool forcesToo);
-    void motion();
+    /// @a keepEstimates: leave the curvature estimates as they are (see the body).
+    void motion(bool keepEstimates);
 
     const Field& mField;
     ParticleSettings mS;   // a copy: setScale() changes the scale between runs
@@ -208,7 +209,6 @@ private:
     std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
     bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
-    bool mEstimatesKept = false;    // this run settled its population: curvature estimates kept
     // The tasks of forEachLeaf: pieces of the bins' leaves (cutPieces()).
     struct Piece
     {
@@ -396,7 +396,7 @@ void System::webAndForces(bool forcesToo)
     mStats.secondsWebForces += since(t0);
 }
 
-void System::motion()
+void System::motion(bool keepEstimates)
 {
     const auto t0 = Clock::now();
     State& st = mState;
@@ -496,7 +496,7 @@ void System::motion()
         // 5, sigma-hat grew from 0.9 to 1.8 voxels in 150 iterations and the particles drained
         // out of the neck (18 to 4 within 3 voxels of its middle) until the mesh came apart.
         const double reach = std::max(mS.epsilon, mS.probeReach * st.sigmaHat[i] / vox);
-        const bool refresh = !mEstimatesKept || !(st.curvatureReach[i] > 0.0);
+        const bool refresh = !keepEstimates || !(st.curvatureReach[i] > 0.0);
         if (glen > 0.0 && refresh
             && ((res.position - st.curvaturePos[i]).lengthSqr() > 0.01 * vox * vox
                 || std::abs(reach - st.curvatureReach[i]) > 0.1 * st.curvatureReach[i])) {
@@ -722,10 +722,8 @@ void System::run(const Progress& progress, const RunLimits& limits)
     State& st = mState;
     int quiet = 0;
     mPopulationQuiet = 0;
-    // Every run starts with births and deaths allowed, unless the population is fixed, and
-    // with the curvature estimates refreshed as the particles move.
+    // Every run starts with births and deaths allowed, unless the population is fixed.
     mPopulationSettled = limits.fixedPopulation;
-    mEstimatesKept = false;
     mStats.stopReason = "iteration cap";
     const int maxIterations = limits.maxIterations > 0 ? limits.maxIterations : mS.maxIterations;
     // Births and deaths stop at this iteration at the latest (settings.populationDeadline).
@@ -736,7 +734,7 @@ void System::run(const Progress& progress, const RunLimits& limits)
         if (progress && !progress("particles", double(it) / double(std::max(1, maxIterations))))
             throw Error(Error::Kind::Cancelled, "particles: cancelled");
         mLastChanges = 0;
-        if (it >= deadline && !mPopulationSettled) mPopulationSettled = mEstimatesKept = true;
+        if (it >= deadline) mPopulationSettled = true;
         // Split or kill particles; not in the very first iteration, which has no forces yet.
         // Once the population has settled (settings.populationSettle, populationDeadline) it
         // stays as it is.
@@ -745,7 +743,8 @@ void System::run(const Progress& progress, const RunLimits& limits)
         if (st.size() == 0) { mStats.stopReason = "all particles died"; break; }
         updateBins(false);                                     // adjust bin size
         webAndForces(true);                                    // web connections, repulsion
-        motion();                                              // radii, velocities, positions
+        // Curvature estimates are kept once this run has settled its population itself.
+        motion(mPopulationSettled && !limits.fixedPopulation);  // radii, velocities, positions
         ++mStats.iterations;
 
         // Paper, section 5: equilibrium when the changes in radii, positions and population are
@@ -769,7 +768,7 @@ void System::run(const Progress& progress, const RunLimits& limits)
         if (mS.populationSettle > 0 && !mPopulationSettled) {
             const bool calm = double(mLastChanges) <= mS.populationTolerance * count;
             mPopulationQuiet = calm ? mPopulationQuiet + 1 : 0;
-            mPopulationSettled = mEstimatesKept = mPopulationQuiet >= mS.populationSettle;
+            mPopulationSettled = mPopulationQuiet >= mS.populationSettle;
         }
         mPhi += mS.phiIncrement;                               // phi(t) incremented every step
         if (quiet >= mS.quietIterations) { mStats.stopReason = "equilibrium"; break; }
