@@ -208,14 +208,15 @@ TEST_F(CliTest, NonsenseOptionValues)
     const std::string obj = path("coarse.obj");
     expectRefused(ramp + " --scale 30 -o " + obj, {"--scale 30", "too few", "ramp"}, {obj});
     // Enough particles for a closed surface but too far apart for any triangle the rules allow:
-    // OpenVDB's icosahedron at scale 8 keeps 16 (its flat faces and creases are not bounded).
+    // OpenVDB's icosahedron at scale 10 keeps 10 (its flat faces and creases are not bounded;
+    // sigma-hat is about as large as the solid; at scale 8 it keeps 76 and is meshed).
     const std::string ico = path("ico.vdb");
     {
         auto g = openvdb::tools::createLevelSetIcosahedron<openvdb::FloatGrid>(30.f, openvdb::Vec3f(0.f), 1.f, 3.f);
         g->setName("ico");
         write(ico, {g});
     }
-    expectRefused(ico + " --scale 8 -o " + obj, {"--scale 8", "too sparse", "ico"}, {obj});
+    expectRefused(ico + " --scale 10 -o " + obj, {"--scale 10", "too sparse", "ico"}, {obj});
     const RunResult coarse = run(sphere + " --scale 30 -q -o " + obj);
     ASSERT_EQ(coarse.status, 0) << coarse.err;
     const vpi::TopologyReport topo = vpi::analyzeTopology(vpi::readMesh(obj));

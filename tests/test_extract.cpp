@@ -245,12 +245,15 @@ TEST(ExtractContract, CoarseScalesKeepTheTopology)
     openvdb::initialize();
     const Volume hydrogen = makeVolume(samples::hydrogen(), "hydrogen");
     const Volume torus = makeVolume(samples::torus(), "torus");
-    for (double scale : {4.0, 8.0}) {
+    // Hydrogen at scale 7: with the web's labelled bin search but the smoothed targets left
+    // above the feature bound at saddles (System::motion), the ring's hole closed (genus 0).
+    for (double scale : {4.0, 7.0, 8.0}) {
         ExtractSettings s;
         s.particles.scale = scale;
         s.isovalue = samples::kHydrogenIso;
         const std::string at = " scale " + std::to_string(scale);
         checkContract("hydrogen" + at, extractIsosurface(hydrogen, s), {{1, 0, 0}, {0, 0, 0}});
+        if (scale == 7.0) continue;
         s.isovalue.reset();
         checkContract("torus" + at, extractIsosurface(torus, s), {{1}, {0}});
     }
@@ -398,6 +401,22 @@ TEST(ExtractContract, PolyhedraWithFlatFacesAndSharpEdges)
         const ExtractResult r = extractIsosurface(volume, ExtractSettings{});
         checkContract("platonic, " + std::to_string(faces) + " faces", r, {{0}, {0}});
     }
+}
+
+// The icosahedron at scale 8: the seeds die off faster than the survivors' radii grow, and the
+// 16 left sat at the radius cap with too little energy to split, 20-27 voxels apart with
+// radii of 7-9: no triangle was allowed and the extraction was refused. With the bin search of
+// every particle after every rebuild (neighbor_web.h), whose web holds every particle in range,
+// the run ends with 76 particles (12,866 seeds, 12,904 deaths, 114 births) and is meshed.
+TEST(ExtractContract, IcosahedronAtACoarseScale)
+{
+    openvdb::initialize();
+    const Volume volume = makeVolume(
+        openvdb::tools::createLevelSetPlatonic<openvdb::FloatGrid>(20, 30.0f, openvdb::Vec3f(0.0f), 1.0f),
+        "icosahedron");
+    ExtractSettings s;
+    s.particles.scale = 8.0;
+    checkContract("icosahedron scale 8", extractIsosurface(volume, s), {{0}, {0}});
 }
 
 TEST(ExtractContract, MeshByteIdenticalForOneAndTwoThreads)

@@ -32,6 +32,20 @@ struct Sheets
     vpi::WebInput input() const { return {pos.data(), nrm.data(), sigma.data(), 0.6}; }
 };
 
+/// The sheets in bins of 1.2 with an empty web and its scratch.
+struct SheetsInBins
+{
+    Sheets s;
+    vpi::Bins bins;
+    vpi::WebScratch scratch;
+    vpi::NeighborWeb web;
+    SheetsInBins()
+    {
+        bins.build(s.pos, 1.2);
+        web.resize(s.pos.size());
+    }
+};
+
 TEST(NeighborWeb, BinsHoldEveryParticleOnce)
 {
     Sheets s;
@@ -126,12 +140,11 @@ TEST(NeighborWeb, SearchKeepsSheetsApartAndSortsByDistance)
 
 TEST(NeighborWeb, UpdateFindsParticlesThatCameIntoRange)
 {
-    Sheets s;
-    vpi::Bins bins;
-    bins.build(s.pos, 1.2);
-    vpi::WebScratch scratch;
-    vpi::NeighborWeb web;
-    web.resize(s.pos.size());
+    SheetsInBins w;
+    Sheets& s = w.s;
+    vpi::NeighborWeb& web = w.web;
+    vpi::WebScratch& scratch = w.scratch;
+    const vpi::Bins& bins = w.bins;
     vpi::WebInput in = s.input();
     for (std::uint32_t i = 0; i < s.pos.size(); ++i)
         web.count[i] = std::uint8_t(vpi::searchNeighbors(i, in, bins, scratch, web.list(i)));
@@ -159,8 +172,9 @@ TEST(NeighborWeb, UpdateFindsParticlesThatCameIntoRange)
 /// The web update by its definition (neighbor_web.h): every old neighbor on the same sheet and
 /// every neighbors' neighbor in range and on the same sheet, sorted by (distance, id) with
 /// duplicates merged; kept when in range, or when old and among the first kKeepNeighbors.
+/// With in.label, also every particle in range, on the same sheet and with i's label.
 std::vector<std::uint32_t> referenceUpdate(std::uint32_t i, const vpi::WebInput& in,
-                                           const vpi::NeighborWeb& old)
+                                           const vpi::NeighborWeb& old, std::size_t count = 0)
 {
     struct C { double d2; std::uint32_t id; bool old; };
     std::vector<C> c;
@@ -174,6 +188,10 @@ std::vector<std::uint32_t> referenceUpdate(std::uint32_t i, const vpi::WebInput&
             if (k != i && vpi::inWebRange(in, i, k, d2(k)) && same(k)) c.push_back({d2(k), k, false});
         }
     }
+    if (in.label)
+        for (std::uint32_t k = 0; k < count; ++k)
+            if (k != i && in.label[k] == in.label[i] && vpi::inWebRange(in, i, k, d2(k)) && same(k))
+                c.push_back({d2(k), k, false});
     std::sort(c.begin(), c.end(), [](const C& a, const C& b) {
         return a.d2 < b.d2 || (a.d2 == b.d2 && a.id < b.id);
     });
@@ -189,36 +207,141 @@ std::vector<std::uint32_t> referenceUpdate(std::uint32_t i, const vpi::WebInput&
     return out;
 }
 
-TEST(NeighborWeb, UpdateEqualsItsDefinitionOnACrowdedWeb)
+/// A crowded cloud with both normal orientations, varied radii, old lists that share most
+/// members (each id reaches the update many times) and are sometimes full.
+struct Crowd
 {
-    // A crowded cloud with both normal orientations, varied radii, old lists that share most
-    // members (each id reaches the update many times) and are sometimes full.
-    std::mt19937 rng(21);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    const int count = 400;
+    static constexpr int count = 400;
     std::vector<Vec3d> pos, nrm;
     std::vector<double> sigma;
-    for (int k = 0; k < count; ++k) {
-        pos.emplace_back(4.0 * u(rng), 4.0 * u(rng), 0.5 * u(rng));
-        nrm.emplace_back(0.3 * u(rng), 0.3 * u(rng), u(rng) < 0.8 ? 1.0 : -1.0);
-        sigma.push_back(0.2 + 0.3 * u(rng));
-    }
     vpi::NeighborWeb old;
-    old.resize(count);
-    std::uniform_int_distribution<int> any(0, count - 1), len(vpi::kSearchBelow, vpi::kMaxNeighbors);
-    for (int k = 0; k < count; ++k) {
-        const int n = len(rng);
-        std::vector<std::uint32_t> l;
-        while (int(l.size()) < n) {
-            // Mostly near particles (a web), some far ones (stale members out of range).
-            std::uint32_t j = std::uint32_t(any(rng));
-            for (int t = 0; t < 20 && (pos[j] - pos[k]).length() > 0.8 && u(rng) < 0.9; ++t)
-                j = std::uint32_t(any(rng));
-            if (j != std::uint32_t(k) && std::find(l.begin(), l.end(), j) == l.end()) l.push_back(j);
+    Crowd()
+    {
+        std::mt19937 rng(21);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        for (int k = 0; k < count; ++k) {
+            pos.emplace_back(4.0 * u(rng), 4.0 * u(rng), 0.5 * u(rng));
+            nrm.emplace_back(0.3 * u(rng), 0.3 * u(rng), u(rng) < 0.8 ? 1.0 : -1.0);
+            sigma.push_back(0.2 + 0.3 * u(rng));
         }
-        std::copy(l.begin(), l.end(), old.list(k));
-        old.count[k] = std::uint8_t(n);
+        old.resize(count);
+        std::uniform_int_distribution<int> any(0, count - 1), len(vpi::kSearchBelow, vpi::kMaxNeighbors);
+        for (int k = 0; k < count; ++k) {
+            const int n = len(rng);
+            std::vector<std::uint32_t> l;
+            while (int(l.size()) < n) {
+                // Mostly near particles (a web), some far ones (stale members out of range).
+                std::uint32_t j = std::uint32_t(any(rng));
+                for (int t = 0; t < 20 && (pos[j] - pos[k]).length() > 0.8 && u(rng) < 0.9; ++t)
+                    j = std::uint32_t(any(rng));
+                if (j != std::uint32_t(k) && std::find(l.begin(), l.end(), j) == l.end()) l.push_back(j);
+            }
+            std::copy(l.begin(), l.end(), old.list(k));
+            old.count[k] = std::uint8_t(n);
+        }
     }
+};
+
+TEST(NeighborWeb, UpdateWithLabelsEqualsItsDefinition)
+{
+    // The same crowd, labelled in three arbitrary groups: the update adds every particle in
+    // range of the particle's own group, and no other from the bins.
+    const Crowd c;
+    std::vector<std::uint32_t> label(Crowd::count);
+    for (int k = 0; k < Crowd::count; ++k) label[k] = std::uint32_t(k % 3);
+    vpi::Bins bins;
+    bins.build(c.pos, 2.0);
+    vpi::WebInput in{c.pos.data(), c.nrm.data(), c.sigma.data(), 0.5, 2.0, 0.0};
+    in.label = label.data();
+    vpi::WebScratch scratch;
+    int added = 0;
+    for (std::uint32_t i = 0; i < std::uint32_t(Crowd::count); ++i) {
+        std::uint32_t list[vpi::kMaxNeighbors];
+        const int n = vpi::updateNeighbors(i, in, c.old, bins, scratch, list);
+        ASSERT_EQ(std::vector<std::uint32_t>(list, list + n), referenceUpdate(i, in, c.old, Crowd::count))
+            << "particle " << i;
+        vpi::WebInput plain = in;
+        plain.label = nullptr;
+        added += n != int(referenceUpdate(i, plain, c.old).size());
+    }
+    EXPECT_GT(added, 0) << "the labelled search found nothing the update had not: the test is too dense";
+}
+
+TEST(NeighborWeb, ComponentsAreLabelledByTheirSmallestIndex)
+{
+    // Links 4-2, 2-7 and 5-1 (one direction only), 0, 3, 6 alone.
+    vpi::NeighborWeb web;
+    web.resize(8);
+    auto link = [&](std::uint32_t i, std::uint32_t j) { web.list(i)[web.count[i]++] = j; };
+    link(7, 2);
+    link(4, 2);
+    link(1, 5);
+    std::vector<std::uint32_t> label;
+    vpi::labelComponents(web, label);
+    EXPECT_EQ(label, (std::vector<std::uint32_t>{0, 1, 2, 3, 2, 1, 6, 2}));
+}
+
+TEST(NeighborWeb, LabelledSearchKeepsDisconnectedSheetsApart)
+{
+    // Two parallel sheets 0.4 apart with the same normal (a saddle-shaped gap, where the sheet
+    // test cannot tell them apart), each with its own web: after a labelled update no list
+    // crosses, and a particle missing from a list comes back.
+    SheetsInBins w;
+    Sheets& s = w.s;
+    vpi::NeighborWeb& web = w.web;
+    vpi::WebScratch& scratch = w.scratch;
+    const vpi::Bins& bins = w.bins;
+    for (Vec3d& n : s.nrm) n = Vec3d(0, 0, 1);
+    vpi::WebInput in = s.input();
+    // Each sheet's web from a search of its own particles: the other sheet's moved far away.
+    for (int sheet = 0; sheet < 2; ++sheet) {
+        std::vector<Vec3d> apart = s.pos;
+        for (std::size_t k = 0; k < apart.size(); ++k)
+            if (int(k / 64) != sheet) apart[k][2] += 100.0;
+        vpi::Bins own;
+        own.build(apart, 1.2);
+        vpi::WebInput oin = in;
+        oin.positions = apart.data();
+        for (std::uint32_t i = 64 * sheet; i < 64u * (sheet + 1); ++i)
+            web.count[i] = std::uint8_t(vpi::searchNeighbors(i, oin, own, scratch, web.list(i)));
+    }
+    // Particle 9 loses its neighbour 10.
+    std::uint32_t* l9 = web.list(9);
+    const int c9 = web.count[9];
+    std::uint32_t* end = std::remove(l9, l9 + c9, 10u);
+    web.count[9] = std::uint8_t(end - l9);
+    std::vector<std::uint32_t> label;
+    vpi::labelComponents(web, label);
+    ASSERT_EQ(label[0], 0u);
+    ASSERT_EQ(label[64], 64u);
+    in.label = label.data();
+    // (The corners, with two neighbours, search all the bins: the paper's rule.)
+    for (std::uint32_t i = 0; i < s.pos.size(); ++i) {
+        if (web.count[i] < vpi::kSearchBelow) continue;
+        std::uint32_t list[vpi::kMaxNeighbors];
+        const int n = vpi::updateNeighbors(i, in, web, bins, scratch, list);
+        for (int k = 0; k < n; ++k) EXPECT_EQ(list[k] / 64, i / 64) << "particle " << i;
+        if (i == 9) { EXPECT_NE(std::find(list, list + n, 10u), list + n); }
+    }
+    // Without labels 10 stays missing (no neighbour of 9 has it), and a particle with under
+    // three neighbours takes the other sheet's.
+    in.label = nullptr;
+    std::uint32_t list[vpi::kMaxNeighbors];
+    int n = vpi::updateNeighbors(9, in, web, bins, scratch, list);
+    EXPECT_EQ(std::find(list, list + n, 10u), list + n);
+    web.count[9] = 2;
+    n = vpi::updateNeighbors(9, in, web, bins, scratch, list);
+    EXPECT_NE(std::find_if(list, list + n, [](std::uint32_t j) { return j >= 64; }), list + n);
+}
+
+TEST(NeighborWeb, UpdateEqualsItsDefinitionOnACrowdedWeb)
+{
+    const Crowd c;
+    const std::vector<Vec3d>& pos = c.pos;
+    const std::vector<Vec3d>& nrm = c.nrm;
+    const std::vector<double>& sigma = c.sigma;
+    const vpi::NeighborWeb& old = c.old;
+    const int count = Crowd::count;
     vpi::Bins bins;
     bins.build(pos, 2.0);
     const vpi::WebInput in{pos.data(), nrm.data(), sigma.data(), 0.5, 2.0, 0.0};

@@ -128,7 +128,8 @@ void printRounds(const vpi::ExtractResult& r)
     for (const vpi::BudgetRound& b : r.budget.rounds)
         std::cout << "  scale " << b.scale << ": " << b.vertices << " vertices, " << b.iterations
                   << " iterations (" << b.stopReason << "), population change "
-                  << b.populationChange << (b.restarted ? ", restarted from the seeds" : "") << "\n";
+                  << b.populationChange << (b.restarted ? ", restarted from the seeds" : "")
+                  << (b.topologyKept ? "" : ", topology lost") << "\n";
 }
 
 /// @a grid meshed to @a target vertices (at @a isovalue when given), its rounds printed.
@@ -268,6 +269,32 @@ TEST(VertexBudget, FineTuningReachesTheBudgetsTheStaircaseMissed)
         EXPECT_GE(q.minAngleDeg, 20.0) << name;
         EXPECT_LE(q.fractionUnder30, 0.02) << name;
     }
+}
+
+/// Below the count that the feature bound keeps at every scale (hydrogen: about 600 vertices
+/// from scale 3 on; ParticleSettings::featureCap): the scale search alone went on to scale 59
+/// and missed the budget. Once a coarser scale no longer lowers the count
+/// (VertexBudget::floorExponent) the rounds fine-tune. The first fine-tuning (620 -> 204)
+/// closes the ring's hole; the round after it regrows the population at that scale (here from
+/// the seeds) and the next fine-tuning keeps the hole.
+TEST(VertexBudget, BudgetBelowTheFeatureFloorIsReachedByFineTuning)
+{
+    vpi::initialize();
+    const vpi::ExtractResult r =
+        extractToBudget(vpi::samples::hydrogen(), "hydrogen", 200, vpi::samples::kHydrogenIso);
+    EXPECT_TRUE(r.budget.reached);
+    EXPECT_LE(std::abs(double(r.mesh.vertices.size()) - 200.0), 0.05 * 200.0);
+    EXPECT_TRUE(r.budget.rounds[std::size_t(r.budget.chosenRound)].topologyKept);
+    EXPECT_LT(r.budget.rounds.size(), 12u);
+    const vpi::TopologyReport t = vpi::analyzeTopology(r.mesh);
+    EXPECT_TRUE(t.closedManifold());
+    std::vector<int> genus;
+    for (const auto& comp : t.components) genus.push_back(comp.genus);
+    std::sort(genus.begin(), genus.end());
+    EXPECT_EQ(genus, (std::vector<int>{0, 0, 1}));
+    const vpi::TriangleQuality q = vpi::triangleQuality(r.mesh);
+    EXPECT_GE(q.minAngleDeg, 20.0);
+    EXPECT_LE(q.fractionUnder30, 0.02);
 }
 
 /// The real model at a budget far below the free run's count (17.6k vertices at scale 1): the

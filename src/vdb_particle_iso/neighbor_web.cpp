@@ -331,7 +331,10 @@ inline void addCandidate(std::uint32_t i, std::uint32_t j, bool old, const WebIn
     s.candidates.push_back({(in.positions[i] - in.positions[j]).lengthSqr(), j, old});
 }
 
-void addFromBins(std::uint32_t i, const WebInput& in, const Bins& bins, WebScratch& s)
+/// The bins' candidates for i: in range, on i's sheet, and with @a label i's label (null: any).
+/// With @a seenValid, the particles already tested in this update (s.seen) are skipped.
+void addFromBins(std::uint32_t i, const WebInput& in, const Bins& bins, WebScratch& s,
+                 const std::uint32_t* label, bool seenValid)
 {
     // Rings of bins needed to cover range * sigma_max around i, plus the drift of both particles
     // since the bins were built (1 ring unless the bins were capped or are getting old).
@@ -342,7 +345,9 @@ void addFromBins(std::uint32_t i, const WebInput& in, const Bins& bins, WebScrat
     s.binHits.clear();
     bins.gather(in.positions[i], rings, s.binHits, reach);
     for (std::uint32_t j : s.binHits) {
-        if (j == i || !sameSheet(in, i, j)) continue;
+        if (j == i || (seenValid && s.seen[j] == s.stamp) || (label && label[j] != label[i]) ||
+            !sameSheet(in, i, j))
+            continue;
         const double d2 = (in.positions[i] - in.positions[j]).lengthSqr();
         if (inWebRange(in, i, j, d2)) s.candidates.push_back({d2, j, false});
     }
@@ -386,7 +391,7 @@ int searchNeighbors(std::uint32_t i, const WebInput& in, const Bins& bins, WebSc
                     std::uint32_t* out)
 {
     s.candidates.clear();
-    addFromBins(i, in, bins, s);
+    addFromBins(i, in, bins, s, nullptr, false);
     return select(i, in, s, out);
 }
 
@@ -431,8 +436,36 @@ int updateNeighbors(std::uint32_t i, const WebInput& in, const NeighborWeb& old,
             if (inWebRange(in, i, k, d2) && sameSheet(in, i, k)) s.candidates.push_back({d2, k, false});
         }
     }
-    if (n < kSearchBelow) addFromBins(i, in, bins, s);
+    // A particle with few neighbours searches all the bins (the paper); after a rebuild every
+    // particle searches them among its own component (WebInput::label).
+    if (n < kSearchBelow) addFromBins(i, in, bins, s, nullptr, true);
+    else if (in.label) addFromBins(i, in, bins, s, in.label, true);
     return select(i, in, s, out);
+}
+
+void labelComponents(const NeighborWeb& web, std::vector<std::uint32_t>& label)
+{
+    // Union-find whose root is always the smallest index of its set (the larger root is linked
+    // under the smaller), with path halving: the labels do not depend on the order of the links.
+    const std::size_t n = web.size();
+    label.resize(n);
+    for (std::size_t i = 0; i < n; ++i) label[i] = std::uint32_t(i);
+    auto find = [&](std::uint32_t x) {
+        while (label[x] != x) {
+            label[x] = label[label[x]];
+            x = label[x];
+        }
+        return x;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::uint32_t* list = web.list(i);
+        for (int k = 0; k < web.count[i]; ++k) {
+            const std::uint32_t a = find(std::uint32_t(i)), b = find(list[k]);
+            if (a < b) label[b] = a;
+            else if (b < a) label[a] = b;
+        }
+    }
+    for (std::size_t i = 0; i < n; ++i) label[i] = find(std::uint32_t(i));
 }
 
 } // namespace vpi

@@ -16,6 +16,12 @@
 // neighbors' old lists (particles that came into range); members beyond the nearest six are
 // dropped when out of range; newcomers join only when in range; with fewer than three
 // neighbors the 3x3x3 bins (more rings for particles larger than a bin) are searched again.
+// After every rebuild of the bins, every particle also searches them, among the particles of
+// its own web component (labelComponents): the web the incremental update missed (particles
+// that slid past each other, a child's neighbours beyond its parent's), and nothing that joins
+// two disconnected sheets lying within range of each other: that they are disconnected in the
+// web is all that tells them apart where their normals agree (a saddle-shaped gap between the
+// hydrogen sample's lobes and its ring).
 // Reads other particles' old state only, so lists can be rebuilt in parallel deterministically.
 #pragma once
 
@@ -116,7 +122,14 @@ struct WebInput
     double sigmaMax;       ///< largest sigma in the system (world)
     double range = 2.0;    ///< j is in range of i when |r_ij| < range * max(sigma_i, sigma_j)
     double drift = 0.0;    ///< largest distance any particle moved since the bins were built
+    /// Set: updateNeighbors also searches the bins for every particle, accepting only particles
+    /// with the same label (labelComponents of the old web). Null: the paper's rule only.
+    const std::uint32_t* label = nullptr;
 };
+
+/// Component labels of the web taken as undirected (j in i's list links i and j):
+/// @a label[i] = the smallest index of i's component. Serial, O(links).
+void labelComponents(const NeighborWeb& web, std::vector<std::uint32_t>& label);
 
 /// Initial list of particle @a i by searching the bins (paper, section 3, "Initially...").
 int searchNeighbors(std::uint32_t i, const WebInput& in, const Bins& bins, WebScratch& scratch,

@@ -53,6 +53,9 @@ struct ParticleSettings
     /// (ln(r + e) - 1 < r / 2), so it binds only at coarse scales. Without it (0, the paper)
     /// the hydrogen ring came out of genus 0 from scale 3.5 on, the torus at scale 8, and the
     /// two-spheres inputs refused at scale 8 (too few particles for a triangle).
+    /// At saddles the bound applies again after the smoothing of the targets
+    /// (targetSmoothing), which can raise a target above it; on caps it does not
+    /// (particle_system.cpp, System::motion).
     double featureCap = 0.5;
     /// featureRadius's test of a surface that bends in every direction (curvature.h): the weaker
     /// extreme directional curvature at least this fraction of the stronger.

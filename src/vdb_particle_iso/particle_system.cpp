@@ -46,6 +46,7 @@ struct State
     std::vector<double> curvatureC, curvatureR, curvatureReach;
     std::vector<double> moved, dSigma, dSigmaHat;   // this iteration's changes (voxels / relative)
     std::vector<std::uint8_t> onBoundary, nearEq, lost, fate, accepted, rejected;
+    std::vector<std::uint8_t> saddle;   // the last estimate saw a saddle (turns of both signs)
     std::vector<std::uint64_t> id;
     NeighborWeb web, nextWeb;
 
@@ -61,7 +62,7 @@ struct State
         f(a.dEnergy, b.dEnergy); f(a.speed, b.speed); f(a.step, b.step); f(a.moved, b.moved);
         f(a.dSigma, b.dSigma); f(a.dSigmaHat, b.dSigmaHat); f(a.onBoundary, b.onBoundary);
         f(a.nearEq, b.nearEq); f(a.lost, b.lost); f(a.fate, b.fate); f(a.accepted, b.accepted);
-        f(a.rejected, b.rejected); f(a.id, b.id);
+        f(a.rejected, b.rejected); f(a.id, b.id); f(a.saddle, b.saddle);
     }
 
     void resize(std::size_t n)
@@ -205,6 +206,8 @@ private:
     Bins mBins;
     std::size_t mLastChanges = 0;
     double mDrift = 0.0;            // largest |pos - mBins.positions()|
+    bool mRebuilt = false;          // the bins were rebuilt since the last web update
+    std::vector<std::uint32_t> mLabel;   // web components at the last rebuild (labelComponents)
     std::vector<double> mTarget;    // smoothed curvature radius (voxels), 0 where none yet
     std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
@@ -285,7 +288,7 @@ void System::init(const Seeds& seeds)
         st.energy[n] = st.dEnergy[n] = st.speed[n] = 0.0;
         st.step[n] = mS.initialStep;
         st.moved[n] = st.dSigma[n] = st.dSigmaHat[n] = 0.0;
-        st.onBoundary[n] = st.nearEq[n] = st.lost[n] = st.fate[n] = st.accepted[n] = st.rejected[n] = 0;
+        st.onBoundary[n] = st.nearEq[n] = st.lost[n] = st.fate[n] = st.accepted[n] = st.rejected[n] = st.saddle[n] = 0;
         st.id[n] = n;
         ++n;
     }
@@ -301,6 +304,7 @@ void System::init(const Seeds& seeds)
     forEachLeaf([&](std::uint32_t i, Field::Sampler&, WebScratch& scratch) {
         st.web.count[i] = std::uint8_t(searchNeighbors(i, in, mBins, scratch, st.web.list(i)));
     });
+    mRebuilt = false;   // the initial web is a complete search already
     mPhi = mS.phiStart;
 }
 
@@ -349,6 +353,7 @@ void System::updateBins(bool force)
         adoptBinOrder();
         cutPieces();
         mDrift = 0.0;
+        mRebuilt = true;
         ++mStats.binRebuilds;
     }
     mStats.secondsBins += since(t0);
@@ -381,7 +386,16 @@ void System::webAndForces(bool forcesToo)
     const auto t0 = Clock::now();
     State& st = mState;
     const double sigmaMax = *std::max_element(st.sigma.begin(), st.sigma.end());
-    const WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), sigmaMax, mS.webRange, mDrift};
+    WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), sigmaMax, mS.webRange, mDrift};
+    // After a rebuild of the bins every particle searches them, within its web component
+    // (neighbor_web.h): the incremental update alone leaves holes in the web that the
+    // triangulation has to work around (a child's neighbours beyond its parent's, particles that
+    // slid past each other), and at coarse scales sparse particles that never met.
+    if (mRebuilt) {
+        labelComponents(st.web, mLabel);
+        in.label = mLabel.data();
+        mRebuilt = false;
+    }
     forEachLeaf([&](std::uint32_t i, Field::Sampler&, WebScratch& scratch) {
         std::uint32_t* list = st.nextWeb.list(i);
         const int count = updateNeighbors(i, in, st.web, mBins, scratch, list);
@@ -507,11 +521,23 @@ void System::motion(bool keepEstimates)
                 mField.levelSet() ? 0.5 * glen : 0.0);
             st.curvatureC[i] = ce.c;
             st.curvatureR[i] = featureRadius(ce, mS.bendRatio, mRMax);
+            st.saddle[i] = ce.kLow < 0.0 && ce.kHigh > 0.0;
         }
         const double h0 = st.sigmaHat[i];
-        const double target = targeted && mTarget[i] > 0.0
-                                  ? mTarget[i]
-                                  : desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
+        // At a saddle the smoothed target is bounded by the particle's own feature radius again
+        // (featureCap): the mean of the neighbours' targets can exceed it, and the rim of a
+        // hole or a neck then gets too few particles to stay open: the hydrogen ring's hole (a
+        // rim 2 voxels in radius, bound 1 voxel, smoothed 1.2-1.4) closed at scale 7. On a cap
+        // (one-signed turns) the smoothing is left to widen the bound: a bump next to gentler
+        // parts coarsens with them, which changes no topology (a small closed component has the
+        // same bound all round, so its mean is the bound), and bounding caps too raised the
+        // bunny's vertex count at coarse scales by about 1.8x (model_small at scale 8: 974 ->
+        // 1839, against 1549 at saddles only).
+        double target = targeted && mTarget[i] > 0.0
+                            ? mTarget[i]
+                            : desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
+        if (mS.featureCap > 0.0 && st.saddle[i])
+            target = std::min(target, mS.featureCap * st.curvatureR[i]);
         const double h1 = relaxDesiredRadius(h0, target * vox, mS.minDesiredRadius * vox,
                                              mS.radiusStep);
         st.sigmaHat[i] = h1;

@@ -111,6 +111,7 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
     long change = 0;   // forced population change of the next round (fine-tuning)
     std::vector<std::tuple<bool, int, std::size_t>> reference;   // the first round's topology
     bool bestKept = true;
+    bool floor = false;   // the count met its floor (VertexBudget::floorExponent)
     for (int round = 0;; ++round) {
         const auto t0 = std::chrono::steady_clock::now();
         long made = 0;
@@ -177,7 +178,11 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
             if (!outerHalf || fineTunes >= 2 || out.budget.chosenRound != round) break;
         }
         change = 0;
-        if (!empty && miss(r.vertices) <= budget.fineTuneRange * double(budget.target)) {
+        // A fine-tuning that lost the topology (the forced deaths emptied a rim or a neck) is
+        // not fine-tuned further: the next round lets the population regrow at this scale
+        // (births refill the feature) and fine-tunes again from there.
+        if (made != 0 && !r.topologyKept) continue;
+        if (!empty && (floor || miss(r.vertices) <= budget.fineTuneRange * double(budget.target))) {
             // Close: set the count directly instead of searching the staircase of the scale.
             change = long(budget.target) - long(r.vertices);
             continue;
@@ -186,6 +191,20 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
         std::vector<BudgetRound> natural;
         for (const BudgetRound& b : out.budget.rounds)
             if (b.populationChange == 0) natural.push_back(b);
+        // A floor: the count no longer follows the scale (VertexBudget::floorExponent). Coarser
+        // scales would give the same count again; set it directly.
+        if (!empty && natural.size() >= 2 && double(r.vertices) > double(budget.target)) {
+            const BudgetRound& a = natural[natural.size() - 2];
+            const BudgetRound& b = natural.back();
+            const double k = -std::log(double(std::max<std::size_t>(b.vertices, 1)) /
+                                       double(std::max<std::size_t>(a.vertices, 1))) /
+                             std::log(b.scale / a.scale);
+            if (b.scale > a.scale && double(a.vertices) > double(budget.target) && k < budget.floorExponent) {
+                floor = true;   // from now on every round fine-tunes from the last
+                change = long(budget.target) - long(r.vertices);
+                continue;
+            }
+        }
         const double next = nextScale(natural, budget);
         // The count is a step function of the scale: once the search has narrowed to a step of
         // the staircase that misses the budget, more rounds change nothing.

@@ -69,6 +69,14 @@ struct VertexBudget
     /// too little energy to split (W&H's fission test), kept them open. A fresh run at that
     /// scale meshes all but 1.
     double restartLeftOut = 0.01;
+    /// A floor of the count: when a round at a coarser scale than the last (both with too many
+    /// vertices) lowered the count by less than scale^-floorExponent (the free count falls about
+    /// as scale^-2), the next round fine-tunes to the target whatever the distance. The feature
+    /// bound (ParticleSettings::featureCap) keeps particles around every hole, neck and small
+    /// component at any scale, so a coarse budget meets a count that coarser scales no longer
+    /// lower: hydrogen 661, 613, 607 vertices at scales 3.1, 4.8, 7.0; the search went on to
+    /// scale 59 (12 rounds, each restarted from the seeds) and missed a budget of 425.
+    double floorExponent = 0.5;
 };
 
 /// One run of the particle system and the triangulation at one scale.
