@@ -406,8 +406,9 @@ TEST(ExtractContract, PolyhedraWithFlatFacesAndSharpEdges)
 // The icosahedron at scale 8: the seeds die off faster than the survivors' radii grow, and the
 // 16 left sat at the radius cap with too little energy to split, 20-27 voxels apart with
 // radii of 7-9: no triangle was allowed and the extraction was refused. With the bin search of
-// every particle after every rebuild (neighbor_web.h), whose web holds every particle in range,
-// the run ends with 76 particles (12,866 seeds, 12,904 deaths, 114 births) and is meshed.
+// every particle after every rebuild (neighbor_web.h: every particle in range within the web
+// component) the run ends with 76 particles (12,866 seeds, 12,904 deaths, 114 births) and is
+// meshed.
 TEST(ExtractContract, IcosahedronAtACoarseScale)
 {
     openvdb::initialize();

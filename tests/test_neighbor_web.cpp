@@ -172,7 +172,8 @@ TEST(NeighborWeb, UpdateFindsParticlesThatCameIntoRange)
 /// The web update by its definition (neighbor_web.h): every old neighbor on the same sheet and
 /// every neighbors' neighbor in range and on the same sheet, sorted by (distance, id) with
 /// duplicates merged; kept when in range, or when old and among the first kKeepNeighbors.
-/// With in.label, also every particle in range, on the same sheet and with i's label.
+/// Under kSearchBelow old neighbors, also every particle in range on the same sheet (the bins);
+/// else with in.label, every such particle with i's label. @a count: the particle count.
 std::vector<std::uint32_t> referenceUpdate(std::uint32_t i, const vpi::WebInput& in,
                                            const vpi::NeighborWeb& old, std::size_t count = 0)
 {
@@ -188,9 +189,11 @@ std::vector<std::uint32_t> referenceUpdate(std::uint32_t i, const vpi::WebInput&
             if (k != i && vpi::inWebRange(in, i, k, d2(k)) && same(k)) c.push_back({d2(k), k, false});
         }
     }
-    if (in.label)
+    const bool all = old.count[i] < vpi::kSearchBelow;
+    if (all || in.label)
         for (std::uint32_t k = 0; k < count; ++k)
-            if (k != i && in.label[k] == in.label[i] && vpi::inWebRange(in, i, k, d2(k)) && same(k))
+            if (k != i && (all || in.label[k] == in.label[i]) && vpi::inWebRange(in, i, k, d2(k)) &&
+                same(k))
                 c.push_back({d2(k), k, false});
     std::sort(c.begin(), c.end(), [](const C& a, const C& b) {
         return a.d2 < b.d2 || (a.d2 == b.d2 && a.id < b.id);
@@ -225,9 +228,11 @@ struct Crowd
             sigma.push_back(0.2 + 0.3 * u(rng));
         }
         old.resize(count);
+        // One list in ten under kSearchBelow entries: those particles search all the bins.
         std::uniform_int_distribution<int> any(0, count - 1), len(vpi::kSearchBelow, vpi::kMaxNeighbors);
+        std::uniform_int_distribution<int> few(0, vpi::kSearchBelow - 1);
         for (int k = 0; k < count; ++k) {
-            const int n = len(rng);
+            const int n = k % 10 == 0 ? few(rng) : len(rng);
             std::vector<std::uint32_t> l;
             while (int(l.size()) < n) {
                 // Mostly near particles (a web), some far ones (stale members out of range).
@@ -262,7 +267,7 @@ TEST(NeighborWeb, UpdateWithLabelsEqualsItsDefinition)
             << "particle " << i;
         vpi::WebInput plain = in;
         plain.label = nullptr;
-        added += n != int(referenceUpdate(i, plain, c.old).size());
+        added += n != int(referenceUpdate(i, plain, c.old, Crowd::count).size());
     }
     EXPECT_GT(added, 0) << "the labelled search found nothing the update had not: the test is too dense";
 }
@@ -279,6 +284,14 @@ TEST(NeighborWeb, ComponentsAreLabelledByTheirSmallestIndex)
     std::vector<std::uint32_t> label;
     vpi::labelComponents(web, label);
     EXPECT_EQ(label, (std::vector<std::uint32_t>{0, 1, 2, 3, 2, 1, 6, 2}));
+    // Sets of several members merged, a larger root under a smaller: 7-6, 5-4 (4 with 2 and 7
+    // already), 6-4, 4-1: everything but 0 and 3 is one component, labelled 1.
+    link(7, 6);
+    link(5, 4);
+    link(6, 4);
+    link(4, 1);
+    vpi::labelComponents(web, label);
+    EXPECT_EQ(label, (std::vector<std::uint32_t>{0, 1, 1, 3, 1, 1, 1, 1}));
 }
 
 TEST(NeighborWeb, LabelledSearchKeepsDisconnectedSheetsApart)
@@ -351,7 +364,7 @@ TEST(NeighborWeb, UpdateEqualsItsDefinitionOnACrowdedWeb)
     for (std::uint32_t i = 0; i < std::uint32_t(count); ++i) {
         std::uint32_t list[vpi::kMaxNeighbors];
         const int n = vpi::updateNeighbors(i, in, old, bins, scratch, list);
-        const std::vector<std::uint32_t> want = referenceUpdate(i, in, old);
+        const std::vector<std::uint32_t> want = referenceUpdate(i, in, old, std::size_t(count));
         ASSERT_EQ(std::vector<std::uint32_t>(list, list + n), want) << "particle " << i;
         full += n == vpi::kMaxNeighbors;
     }

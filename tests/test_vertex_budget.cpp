@@ -284,8 +284,11 @@ TEST(VertexBudget, BudgetBelowTheFeatureFloorIsReachedByFineTuning)
         extractToBudget(vpi::samples::hydrogen(), "hydrogen", 200, vpi::samples::kHydrogenIso);
     EXPECT_TRUE(r.budget.reached);
     EXPECT_LE(std::abs(double(r.mesh.vertices.size()) - 200.0), 0.05 * 200.0);
-    EXPECT_TRUE(r.budget.rounds[std::size_t(r.budget.chosenRound)].topologyKept);
-    EXPECT_LT(r.budget.rounds.size(), 12u);
+    const vpi::BudgetRound& chosen = r.budget.rounds[std::size_t(r.budget.chosenRound)];
+    EXPECT_TRUE(chosen.topologyKept);
+    // Fine-tuned (forced deaths) at the scale where the floor was seen, not found by the scale.
+    EXPECT_LT(chosen.populationChange, 0);
+    EXPECT_LT(chosen.scale, 8.0);
     const vpi::TopologyReport t = vpi::analyzeTopology(r.mesh);
     EXPECT_TRUE(t.closedManifold());
     std::vector<int> genus;

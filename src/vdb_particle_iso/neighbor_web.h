@@ -17,11 +17,15 @@
 // dropped when out of range; newcomers join only when in range; with fewer than three
 // neighbors the 3x3x3 bins (more rings for particles larger than a bin) are searched again.
 // After every rebuild of the bins, every particle also searches them, among the particles of
-// its own web component (labelComponents): the web the incremental update missed (particles
-// that slid past each other, a child's neighbours beyond its parent's), and nothing that joins
-// two disconnected sheets lying within range of each other: that they are disconnected in the
-// web is all that tells them apart where their normals agree (a saddle-shaped gap between the
-// hydrogen sample's lobes and its ring).
+// its own web component (labelComponents): it finds the links the incremental update missed
+// (particles that slid past each other, a child's neighbours beyond its parent's) without
+// joining two disconnected sheets within range of each other: where their normals agree (the
+// saddle-shaped gap between the hydrogen sample's lobes and its ring) that they are apart in
+// the web is all that tells them apart. The search of a particle under three neighbours is not
+// labelled (the paper's rule: a lone particle must find neighbours), so it can still link two
+// such sheets; one link joins their labels, and the next rebuild's search then links them
+// wherever they are in range. Not seen on the contract sweep's inputs (tools/contract_sweep:
+// hydrogen keeps its three components at all 17 scales measured from 0.5 to 20).
 // Reads other particles' old state only, so lists can be rebuilt in parallel deterministically.
 #pragma once
 
@@ -128,7 +132,7 @@ struct WebInput
 };
 
 /// Component labels of the web taken as undirected (j in i's list links i and j):
-/// @a label[i] = the smallest index of i's component. Serial, O(links).
+/// @a label[i] = the smallest index of i's component. Serial, near-linear in the links.
 void labelComponents(const NeighborWeb& web, std::vector<std::uint32_t>& label);
 
 /// Initial list of particle @a i by searching the bins (paper, section 3, "Initially...").

@@ -288,7 +288,8 @@ void System::init(const Seeds& seeds)
         st.energy[n] = st.dEnergy[n] = st.speed[n] = 0.0;
         st.step[n] = mS.initialStep;
         st.moved[n] = st.dSigma[n] = st.dSigmaHat[n] = 0.0;
-        st.onBoundary[n] = st.nearEq[n] = st.lost[n] = st.fate[n] = st.accepted[n] = st.rejected[n] = st.saddle[n] = 0;
+        st.onBoundary[n] = st.nearEq[n] = st.lost[n] = st.fate[n] = st.accepted[n] = 0;
+        st.rejected[n] = st.saddle[n] = 0;
         st.id[n] = n;
         ++n;
     }
@@ -388,9 +389,9 @@ void System::webAndForces(bool forcesToo)
     const double sigmaMax = *std::max_element(st.sigma.begin(), st.sigma.end());
     WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), sigmaMax, mS.webRange, mDrift};
     // After a rebuild of the bins every particle searches them, within its web component
-    // (neighbor_web.h): the incremental update alone leaves holes in the web that the
-    // triangulation has to work around (a child's neighbours beyond its parent's, particles that
-    // slid past each other), and at coarse scales sparse particles that never met.
+    // (neighbor_web.h): the incremental update alone misses particles of the same component that
+    // came into range without being a neighbour's neighbour (a child's neighbours beyond its
+    // parent's, particles that slid past each other).
     if (mRebuilt) {
         labelComponents(st.web, mLabel);
         in.label = mLabel.data();

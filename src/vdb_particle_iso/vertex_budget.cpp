@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <tuple>
 
 namespace vpi {
@@ -112,6 +113,10 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
     std::vector<std::tuple<bool, int, std::size_t>> reference;   // the first round's topology
     bool bestKept = true;
     bool floor = false;   // the count met its floor (VertexBudget::floorExponent)
+    // The round the current fine-tuning started from, and the one a fine-tuning that lost the
+    // topology started from: a natural round that repeats it would only repeat the loss.
+    struct Start { double scale; std::size_t vertices; bool restarted; };
+    std::optional<Start> tunedFrom, lostFrom;
     for (int round = 0;; ++round) {
         const auto t0 = std::chrono::steady_clock::now();
         long made = 0;
@@ -180,11 +185,23 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
         change = 0;
         // A fine-tuning that lost the topology (the forced deaths emptied a rim or a neck) is
         // not fine-tuned further: the next round lets the population regrow at this scale
-        // (births refill the feature) and fine-tunes again from there.
-        if (made != 0 && !r.topologyKept) continue;
+        // (births refill the feature) and fine-tunes again from there, unless that round is
+        // the one the lost fine-tuning started from again (the same count, or a restart from
+        // the seeds at the same scale, which is the same state): then the search stops.
+        if (made != 0 && !r.topologyKept) {
+            lostFrom = tunedFrom;
+            continue;
+        }
+        if (made == 0 && lostFrom && r.scale == lostFrom->scale &&
+            (r.vertices == lostFrom->vertices || (r.restarted && lostFrom->restarted)))
+            break;
+        auto fineTuneFromHere = [&] {
+            change = long(budget.target) - long(r.vertices);
+            tunedFrom = Start{r.scale, r.vertices, r.restarted};
+        };
         if (!empty && (floor || miss(r.vertices) <= budget.fineTuneRange * double(budget.target))) {
             // Close: set the count directly instead of searching the staircase of the scale.
-            change = long(budget.target) - long(r.vertices);
+            fineTuneFromHere();
             continue;
         }
         // The scale search reads the rounds whose count the natural population made.
@@ -192,17 +209,21 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
         for (const BudgetRound& b : out.budget.rounds)
             if (b.populationChange == 0) natural.push_back(b);
         // A floor: the count no longer follows the scale (VertexBudget::floorExponent). Coarser
-        // scales would give the same count again; set it directly.
-        if (!empty && natural.size() >= 2 && double(r.vertices) > double(budget.target)) {
+        // scales would give the same count again; set it directly. Only from a round that kept
+        // the topology: the fine-tuning stays at its scale.
+        const double target = double(budget.target);
+        if (!empty && r.topologyKept && natural.size() >= 2 && double(r.vertices) > target) {
             const BudgetRound& a = natural[natural.size() - 2];
             const BudgetRound& b = natural.back();
-            const double k = -std::log(double(std::max<std::size_t>(b.vertices, 1)) /
-                                       double(std::max<std::size_t>(a.vertices, 1))) /
-                             std::log(b.scale / a.scale);
-            if (b.scale > a.scale && double(a.vertices) > double(budget.target) && k < budget.floorExponent) {
-                floor = true;   // from now on every round fine-tunes from the last
-                change = long(budget.target) - long(r.vertices);
-                continue;
+            if (b.scale > a.scale && double(a.vertices) > target) {
+                const double k = -std::log(double(std::max<std::size_t>(b.vertices, 1)) /
+                                           double(std::max<std::size_t>(a.vertices, 1))) /
+                                 std::log(b.scale / a.scale);
+                if (k < budget.floorExponent) {
+                    floor = true;   // from now on every round fine-tunes from the last
+                    fineTuneFromHere();
+                    continue;
+                }
             }
         }
         const double next = nextScale(natural, budget);

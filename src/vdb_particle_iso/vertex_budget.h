@@ -17,7 +17,13 @@
 //     sigma / sigma-hat, ParticleSystem::adjustPopulation), in steps of at most fineTuneStep of
 //     the count with fineTuneRelax iterations between them, and the positions and radii then
 //     relax at that fixed population (RunLimits::fixedPopulation) to equilibrium. The scale is
-//     kept.
+//     kept;
+//   - at the count's floor (floorExponent: a coarser scale no longer lowers it), fine-tunes
+//     likewise however far the target, in every later round. A fine-tuning whose mesh lost the
+//     first round's topology is followed by a round at the same scale with births and deaths
+//     (the population regrows), then a fine-tuning from there; if that round is the one the
+//     lost fine-tuning started from (same count, or restarted from the seeds both times) the
+//     search stops.
 // Why not the scale alone: the count at a given scale is a staircase with wide steps (a particle
 // splits when sigma exceeds sigma-hat but dies only below delta = 0.7 sigma-hat, so a whole
 // range of populations is stable at one scale; torus: 427 vertices for every scale from 1.552
