@@ -21,7 +21,15 @@ import sys
 from collections import defaultdict
 
 # input name -> (components, sorted list of genera), or "hyperboloid"
+EXPECT_DIR = None   # the sweep's input directory (sweep.info): NAME.expect files there win
+
+
 def expect(name):
+    if EXPECT_DIR:
+        path = os.path.join(EXPECT_DIR, name + ".expect")
+        if os.path.exists(path):   # make_real.cpp: "components genus genus ..."
+            n, *genera = (int(x) for x in open(path).read().split())
+            return (n, sorted(genera))
     if name.startswith("pair_"):
         return (2, [0, 0])
     if name in ("torus", "thintorus"):
@@ -94,6 +102,12 @@ def main():
         print(__doc__, file=sys.stderr)
         return 2
     out = sys.argv[1]
+    global EXPECT_DIR
+    info = os.path.join(out, "sweep.info")
+    if os.path.exists(info):
+        for line in open(info):
+            if line.startswith("in "):
+                EXPECT_DIR = line[3:].strip()
     runs = []
     for rc_file in sorted(glob.glob(os.path.join(out, "*.rc"))):
         base = rc_file[:-3]

@@ -1,0 +1,79 @@
+// make_real OUTDIR MEMBER... — real inputs for the contract sweep: meshes from the CGAL data
+// archive (samples::kModelArchive, Debian package libcgal-demo) turned into level sets 200 voxels
+// across (levelSetFromMesh), written as OUTDIR/NAME.vdb, and the topology of each level set's
+// isosurface (OpenVDB volumeToMesh at adaptivity 0, components and genera) as
+// OUTDIR/NAME.expect ("components genus genus ..."), which check.py expects of our mesh.
+#include "vdb_particle_iso/mesh_analysis.h"
+#include "vdb_particle_iso/mesh_io.h"
+#include "vdb_particle_iso/mesh_to_volume.h"
+#include "vdb_particle_iso/samples.h"
+#include "vdb_particle_iso/volume.h"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/VolumeToMesh.h>
+
+#include <algorithm>
+#include <exception>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+vpi::TriangleMesh isosurface(const openvdb::FloatGrid& grid)
+{
+    std::vector<openvdb::Vec3s> points;
+    std::vector<openvdb::Vec3I> tris;
+    std::vector<openvdb::Vec4I> quads;
+    openvdb::tools::volumeToMesh(grid, points, tris, quads, 0.0, 0.0);
+    vpi::TriangleMesh mesh;
+    for (const auto& p : points) mesh.vertices.emplace_back(p[0], p[1], p[2]);
+    for (const auto& t : tris) mesh.triangles.push_back({t[0], t[1], t[2]});
+    for (const auto& q : quads) {
+        mesh.triangles.push_back({q[0], q[1], q[2]});
+        mesh.triangles.push_back({q[0], q[2], q[3]});
+    }
+    return mesh;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    if (argc < 3) {
+        std::cerr << "usage: make_real OUTDIR MEMBER...\n";
+        return 2;
+    }
+    const std::string dir = argv[1];
+    try {
+        vpi::initialize();
+        for (int a = 2; a < argc; ++a) {
+            const std::string member = argv[a];
+            std::string name = member.substr(member.find_last_of('/') + 1);
+            name = name.substr(0, name.find_last_of('.'));
+            std::istringstream bytes(vpi::samples::readTarGzMember(vpi::samples::kModelArchive, member));
+            const vpi::TriangleMesh mesh = vpi::readMesh(bytes, vpi::MeshFormat::Off, member);
+            openvdb::FloatGrid::Ptr grid = vpi::levelSetFromMesh(mesh, 200.0);
+            grid->setName(name);
+            openvdb::io::File file(dir + "/" + name + ".vdb");
+            file.write({grid});
+            file.close();
+            const vpi::TopologyReport topo = vpi::analyzeTopology(isosurface(*grid));
+            std::vector<int> genus;
+            for (const auto& c : topo.components) genus.push_back(c.genus);
+            std::sort(genus.begin(), genus.end());
+            std::ofstream expect(dir + "/" + name + ".expect");
+            expect << topo.components.size();
+            for (int g : genus) expect << " " << g;
+            expect << "\n";
+            std::cerr << name << ": " << topo.components.size() << " components, closed "
+                      << topo.closedManifold() << "\n";
+        }
+    } catch (const std::exception& e) {
+        std::cerr << "make_real: " << e.what() << "\n";
+        return 1;
+    }
+    return 0;
+}
