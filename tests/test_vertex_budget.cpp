@@ -8,6 +8,9 @@
 #include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/seeding.h"
 
+#include "scratch_dir.h"
+
+#include <openvdb/openvdb.h>
 #include <tbb/global_control.h>
 
 #include <gtest/gtest.h>
@@ -304,24 +307,46 @@ TEST(VertexBudget, BudgetBelowTheFeatureFloorIsReachedByFineTuning)
 /// redistribution from scale 2 to ~3.3 once left 1188 of 1510 particles out of the mesh (holes,
 /// 3 open pieces) and every later round inherited the holes (12 rounds, budget missed, min angle
 /// 20.2 degrees). Such a round now starts again from the seeds; the mesh is the bunny's.
+/// At 500, below the ~1600 the feature bound keeps, the forced deaths thinned a small feature
+/// until no repair passed (min angle 19.7 degrees); they now take the bounded particles last.
+/// The model as vdb_particle_iso_samples writes model.vdb (distances stored as half floats),
+/// the input on which the 19.7 degrees were seen.
 TEST(VertexBudget, RealModelFarBelowTheFreeCountKeepsTheSurface)
 {
     if (!vpi::samples::modelAvailable()) GTEST_SKIP() << "the real model's mesh is not installed";
-    const vpi::ExtractResult r = extractToBudget(vpi::samples::model(200.0), "model", 1500);
-    EXPECT_TRUE(r.budget.reached);
-    EXPECT_LE(std::abs(double(r.mesh.vertices.size()) - 1500.0), 0.05 * 1500.0);
-    const auto& chosen = r.budget.rounds[std::size_t(r.budget.chosenRound)];
-    EXPECT_TRUE(chosen.topologyKept);
-    // Every particle of the returned round is a vertex, but for a handful.
-    EXPECT_LE(double(r.particles.positions.size() - r.mesh.vertices.size()),
-              0.01 * double(r.particles.positions.size()));
-    const vpi::TopologyReport t = vpi::analyzeTopology(r.mesh);
-    EXPECT_TRUE(t.closedManifold());
-    ASSERT_EQ(t.components.size(), 1u);
-    EXPECT_EQ(t.components[0].genus, 0);
-    const vpi::TriangleQuality q = vpi::triangleQuality(r.mesh);
-    EXPECT_GE(q.minAngleDeg, 20.0);
-    EXPECT_LE(q.fractionUnder30, 0.02);
+    vpi::initialize();
+    const vpi_test::ScratchDir dir("budget");
+    openvdb::FloatGrid::Ptr grid;
+    {
+        openvdb::FloatGrid::Ptr model = vpi::samples::model(200.0);
+        model->setSaveFloatAsHalf(true);
+        openvdb::io::File out(dir.path("model.vdb"));
+        out.write({model});
+        out.close();
+        openvdb::io::File in(dir.path("model.vdb"));
+        in.open();
+        grid = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid("model"));
+        in.close();
+    }
+    ASSERT_TRUE(grid);
+    for (const double target : {1500.0, 500.0}) {
+        SCOPED_TRACE(target);
+        const vpi::ExtractResult r = extractToBudget(grid, "model", std::size_t(target));
+        EXPECT_TRUE(r.budget.reached);
+        EXPECT_LE(std::abs(double(r.mesh.vertices.size()) - target), 0.05 * target);
+        const auto& chosen = r.budget.rounds[std::size_t(r.budget.chosenRound)];
+        EXPECT_TRUE(chosen.topologyKept);
+        // Every particle of the returned round is a vertex, but for a handful.
+        EXPECT_LE(double(r.particles.positions.size() - r.mesh.vertices.size()),
+                  0.01 * double(r.particles.positions.size()));
+        const vpi::TopologyReport t = vpi::analyzeTopology(r.mesh);
+        EXPECT_TRUE(t.closedManifold());
+        ASSERT_EQ(t.components.size(), 1u);
+        EXPECT_EQ(t.components[0].genus, 0);
+        const vpi::TriangleQuality q = vpi::triangleQuality(r.mesh);
+        EXPECT_GE(q.minAngleDeg, 20.0);
+        EXPECT_LE(q.fractionUnder30, 0.02);
+    }
 }
 
 TEST(VertexBudget, SameRoundsAndMeshAtOneAndTwoThreads)

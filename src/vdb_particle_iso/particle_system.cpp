@@ -694,7 +694,13 @@ long System::adjustPopulation(long change)
     // Deterministic births (change > 0) at the particles whose repulsion radius is largest
     // relative to their desired radius (the sparsest, the next to split) or deaths (change < 0)
     // at the smallest ratio (the most crowded, the next to die): the natural population's own
-    // choice (population.h), without its thresholds. Per pass no two web neighbours change;
+    // choice (population.h), without its thresholds. Deaths take the particles whose target the
+    // feature bound holds down (featureCap: holes, necks, small bumps) only when no other is
+    // left: a budget far below the count the bound keeps (the 200-voxel bunny at 500 vertices,
+    // a thirtieth of its count at scale 1) otherwise thinned a small feature to a few particles at
+    // their largest radius, 5-10 voxels apart with normals 90 degrees apart, where no flip or
+    // removal of the quality repair passed (min angle 19.7 degrees); flat and gently curved
+    // parts, thinned first, triangulate well at any spacing. Per pass no two web neighbours change;
     // passes repeat on the updated web until the change is made or no candidate is left. Order:
     // the ratio, ties by id: the same at any thread count.
     const auto t0 = Clock::now();
@@ -711,7 +717,11 @@ long System::adjustPopulation(long change)
             order.push_back(std::uint32_t(i));
         }
         auto ratio = [&](std::uint32_t i) { return st.sigma[i] / st.sigmaHat[i]; };
+        auto bounded = [&](std::uint32_t i) {
+            return mS.featureCap > 0.0 && mS.scale * st.curvatureC[i] > mS.featureCap * st.curvatureR[i];
+        };
         std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+            if (!grow && bounded(a) != bounded(b)) return bounded(b);
             const double ra = ratio(a), rb = ratio(b);
             if (ra != rb) return grow ? ra > rb : ra < rb;
             return st.id[a] < st.id[b];

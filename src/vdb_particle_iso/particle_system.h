@@ -97,7 +97,8 @@ public:
 
     /// Deterministic population change for fine-tuning a budget (paper, section 8): @a change > 0
     /// splits that many particles, those with the largest sigma / sigma-hat (the sparsest), < 0
-    /// kills those with the smallest (the most crowded); no two web neighbours in one pass,
+    /// kills those with the smallest (the most crowded), those whose desired radius the feature
+    /// bound holds down (ParticleSettings::featureCap) last; no two web neighbours in one pass,
     /// passes repeat until done or no candidate is left. The next run() settles the positions.
     /// Counted in the stats' births and deaths. Returns the change made.
     long adjustPopulation(long change);
