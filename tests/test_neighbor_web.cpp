@@ -263,13 +263,15 @@ TEST(NeighborWeb, UpdateWithLabelsEqualsItsDefinition)
     for (std::uint32_t i = 0; i < std::uint32_t(Crowd::count); ++i) {
         std::uint32_t list[vpi::kMaxNeighbors];
         const int n = vpi::updateNeighbors(i, in, c.old, bins, scratch, list);
-        ASSERT_EQ(std::vector<std::uint32_t>(list, list + n), referenceUpdate(i, in, c.old, Crowd::count))
+        ASSERT_EQ(std::vector<std::uint32_t>(list, list + n),
+                  referenceUpdate(i, in, c.old, Crowd::count))
             << "particle " << i;
         vpi::WebInput plain = in;
         plain.label = nullptr;
         added += n != int(referenceUpdate(i, plain, c.old, Crowd::count).size());
     }
-    EXPECT_GT(added, 0) << "the labelled search found nothing the update had not: the test is too dense";
+    EXPECT_GT(added, 0)
+        << "the labelled search found nothing the update had not: the test is too dense";
 }
 
 TEST(NeighborWeb, ComponentsAreLabelledByTheirSmallestIndex)

@@ -718,7 +718,8 @@ long System::adjustPopulation(long change)
         }
         auto ratio = [&](std::uint32_t i) { return st.sigma[i] / st.sigmaHat[i]; };
         auto bounded = [&](std::uint32_t i) {
-            return mS.featureCap > 0.0 && mS.scale * st.curvatureC[i] > mS.featureCap * st.curvatureR[i];
+            return mS.featureCap > 0.0 &&
+                   mS.scale * st.curvatureC[i] > mS.featureCap * st.curvatureR[i];
         };
         std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
             if (!grow && bounded(a) != bounded(b)) return bounded(b);
