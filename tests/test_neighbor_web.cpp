@@ -141,10 +141,7 @@ TEST(NeighborWeb, SearchKeepsSheetsApartAndSortsByDistance)
 TEST(NeighborWeb, UpdateFindsParticlesThatCameIntoRange)
 {
     SheetsInBins w;
-    Sheets& s = w.s;
-    vpi::NeighborWeb& web = w.web;
-    vpi::WebScratch& scratch = w.scratch;
-    const vpi::Bins& bins = w.bins;
+    auto& [s, bins, scratch, web] = w;
     vpi::WebInput in = s.input();
     for (std::uint32_t i = 0; i < s.pos.size(); ++i)
         web.count[i] = std::uint8_t(vpi::searchNeighbors(i, in, bins, scratch, web.list(i)));
@@ -302,10 +299,7 @@ TEST(NeighborWeb, LabelledSearchKeepsDisconnectedSheetsApart)
     // test cannot tell them apart), each with its own web: after a labelled update no list
     // crosses, and a particle missing from a list comes back.
     SheetsInBins w;
-    Sheets& s = w.s;
-    vpi::NeighborWeb& web = w.web;
-    vpi::WebScratch& scratch = w.scratch;
-    const vpi::Bins& bins = w.bins;
+    auto& [s, bins, scratch, web] = w;
     for (Vec3d& n : s.nrm) n = Vec3d(0, 0, 1);
     vpi::WebInput in = s.input();
     // Each sheet's web from a search of its own particles: the other sheet's moved far away.

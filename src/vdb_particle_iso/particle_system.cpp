@@ -159,6 +159,11 @@ public:
     /// Target of sigma-hat (voxels) from an unscaled estimate: scale * c (paper, section 4), at
     /// most featureCap * r (particle_settings.h).
     double desiredFromCurvature(double c, double r) const;
+    /// True when featureCap * r, not scale * c, is that target (the feature bound holds it down).
+    bool featureBounded(double c, double r) const
+    {
+        return mS.featureCap > 0.0 && mS.scale * c > mS.featureCap * r;
+    }
     long adjustPopulation(long change);
     std::size_t size() const { return mState.size(); }
     Particles output();
@@ -718,8 +723,7 @@ long System::adjustPopulation(long change)
         }
         auto ratio = [&](std::uint32_t i) { return st.sigma[i] / st.sigmaHat[i]; };
         auto bounded = [&](std::uint32_t i) {
-            return mS.featureCap > 0.0 &&
-                   mS.scale * st.curvatureC[i] > mS.featureCap * st.curvatureR[i];
+            return featureBounded(st.curvatureC[i], st.curvatureR[i]);
         };
         std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
             if (!grow && bounded(a) != bounded(b)) return bounded(b);
@@ -819,8 +823,7 @@ void System::run(const Progress& progress, const RunLimits& limits)
 
 double System::desiredFromCurvature(double c, double r) const
 {
-    const double paper = mS.scale * c;
-    return mS.featureCap > 0.0 ? std::min(paper, mS.featureCap * r) : paper;
+    return featureBounded(c, r) ? mS.featureCap * r : mS.scale * c;
 }
 
 void System::setScale(double scale)

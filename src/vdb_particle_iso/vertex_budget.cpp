@@ -26,12 +26,22 @@ bool withinBudget(std::size_t vertices, const VertexBudget& b)
     return std::abs(double(vertices) - t) <= b.tolerance * t;
 }
 
+namespace {
+
+double logCount(const BudgetRound& r) { return std::log(double(std::max<std::size_t>(r.vertices, 1))); }
+
+/// The count's local exponent from round @a prev to round @a last: -d log(vertices) / d log(scale)
+/// (about 2 for a surface sampled at a spacing proportional to the scale). The scales must differ.
+double countExponent(const BudgetRound& prev, const BudgetRound& last)
+{
+    return -(logCount(last) - logCount(prev)) / std::log(last.scale / prev.scale);
+}
+
+} // namespace
+
 double nextScale(const std::vector<BudgetRound>& rounds, const VertexBudget& b)
 {
     const double target = double(b.target);
-    auto logCount = [](const BudgetRound& r) {
-        return std::log(double(std::max<std::size_t>(r.vertices, 1)));
-    };
     // The bracket: the largest scale that gave too many vertices and the smallest that gave too
     // few. Inside it, interpolate log(count) linearly in log(scale) (count ~ A scale^-k locally),
     // kept away from the ends so that every round shrinks the bracket.
@@ -54,9 +64,10 @@ double nextScale(const std::vector<BudgetRound>& rounds, const VertexBudget& b)
     double k = 2.0;
     if (rounds.size() >= 2) {
         const BudgetRound& prev = rounds[rounds.size() - 2];
-        const double ds = std::log(last.scale / prev.scale);
-        const double dv = logCount(last) - logCount(prev);
-        if (std::abs(ds) > 1e-6 && -dv / ds > 0.0) k = std::clamp(-dv / ds, 1.0, 4.0);
+        if (std::abs(std::log(last.scale / prev.scale)) > 1e-6) {
+            const double local = countExponent(prev, last);
+            if (local > 0.0) k = std::clamp(local, 1.0, 4.0);
+        }
     }
     const double ratio = std::clamp(double(std::max<std::size_t>(last.vertices, 1)) / target, 0.25, 4.0);
     return last.scale * std::pow(ratio, 1.0 / k);
@@ -215,15 +226,11 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
         if (!empty && r.topologyKept && natural.size() >= 2 && double(r.vertices) > target) {
             const BudgetRound& a = natural[natural.size() - 2];
             const BudgetRound& b = natural.back();
-            if (b.scale > a.scale && double(a.vertices) > target) {
-                const double k = -std::log(double(std::max<std::size_t>(b.vertices, 1)) /
-                                           double(std::max<std::size_t>(a.vertices, 1))) /
-                                 std::log(b.scale / a.scale);
-                if (k < budget.floorExponent) {
-                    floor = true;   // from now on every round fine-tunes from the last
-                    fineTuneFromHere();
-                    continue;
-                }
+            if (b.scale > a.scale && double(a.vertices) > target &&
+                countExponent(a, b) < budget.floorExponent) {
+                floor = true;   // from now on every round fine-tunes from the last
+                fineTuneFromHere();
+                continue;
             }
         }
         const double next = nextScale(natural, budget);

@@ -3,6 +3,7 @@
 // across (levelSetFromMesh), written as OUTDIR/NAME.vdb, and the topology of each level set's
 // isosurface (OpenVDB volumeToMesh at adaptivity 0, components and genera) as
 // OUTDIR/NAME.expect ("components genus genus ..."), which check.py expects of our mesh.
+#include "compare/peers.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/mesh_io.h"
 #include "vdb_particle_iso/mesh_to_volume.h"
@@ -10,7 +11,6 @@
 #include "vdb_particle_iso/volume.h"
 
 #include <openvdb/openvdb.h>
-#include <openvdb/tools/VolumeToMesh.h>
 
 #include <algorithm>
 #include <exception>
@@ -19,26 +19,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-namespace {
-
-vpi::TriangleMesh isosurface(const openvdb::FloatGrid& grid)
-{
-    std::vector<openvdb::Vec3s> points;
-    std::vector<openvdb::Vec3I> tris;
-    std::vector<openvdb::Vec4I> quads;
-    openvdb::tools::volumeToMesh(grid, points, tris, quads, 0.0, 0.0);
-    vpi::TriangleMesh mesh;
-    for (const auto& p : points) mesh.vertices.emplace_back(p[0], p[1], p[2]);
-    for (const auto& t : tris) mesh.triangles.push_back({t[0], t[1], t[2]});
-    for (const auto& q : quads) {
-        mesh.triangles.push_back({q[0], q[1], q[2]});
-        mesh.triangles.push_back({q[0], q[2], q[3]});
-    }
-    return mesh;
-}
-
-} // namespace
 
 int main(int argc, char** argv)
 {
@@ -60,7 +40,8 @@ int main(int argc, char** argv)
             openvdb::io::File file(dir + "/" + name + ".vdb");
             file.write({grid});
             file.close();
-            const vpi::TopologyReport topo = vpi::analyzeTopology(isosurface(*grid));
+            const vpi::TopologyReport topo =
+                vpi::analyzeTopology(vpi::compare::volumeToMeshTriangles(*grid, 0.0, 0.0));
             std::vector<int> genus;
             for (const auto& c : topo.components) genus.push_back(c.genus);
             std::sort(genus.begin(), genus.end());
