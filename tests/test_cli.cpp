@@ -7,6 +7,7 @@
 #include <openvdb/tools/LevelSetPlatonic.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
+#include "mask_fixtures.h"
 #include "scratch_dir.h"
 
 #include <gtest/gtest.h>
@@ -294,6 +295,75 @@ TEST_F(CliTest, FailedRunDoesNotClobberAnExistingFile)
     std::ofstream(pts) << "precious";
     expectRefused(sphere + " --iso 40 --points " + pts, {"--iso 40"});
     EXPECT_EQ(slurp(pts), "precious");
+}
+
+// Volumes as pipelines hand them over: a binary mask stored sparse is meshed closed at its
+// metadata's isovalue; a class-less level set is read as one; --class, --invert and --boundary
+// override what the grid says.
+TEST_F(CliTest, MaskClassAndBoundaryOptions)
+{
+    auto mask = vpi_test::ballMask<openvdb::FloatGrid>(8, [](int, int, int) { return 255.f; }, "occupancy");
+    mask->insertMeta("vpi_isovalue", openvdb::DoubleMetadata(127.5));
+    const std::string file = path("mask.vdb"), mesh = path("m.ply");
+    write(file, {mask});
+    // A run that must write one closed, manifold component: its signed volume (> 0 outward).
+    const auto signedVolume = [&](const std::string& args, std::string* err = nullptr) {
+        const RunResult r = run(args + " -o " + mesh);
+        EXPECT_EQ(r.status, 0) << r.err;
+        if (err) *err = r.err;
+        const auto topo = vpi::analyzeTopology(vpi::readMesh(mesh));
+        EXPECT_TRUE(topo.closedManifold()) << args;
+        EXPECT_EQ(topo.components.size(), 1u) << args;
+        return topo.components.empty() ? 0.0 : topo.components[0].signedVolume;
+    };
+    std::string err;
+    EXPECT_GT(signedVolume(file + " -v", &err), 0.0);
+    EXPECT_NE(err.find("isovalue 127.5 from the grid's metadata ('vpi_isovalue')"), std::string::npos) << err;
+    EXPECT_NE(err.find("fog volume"), std::string::npos) << err;
+    // --invert: the same surface wound the other way.
+    EXPECT_LT(signedVolume(file + " --invert"), 0.0);
+
+    // --boundary open: the data ends at the active voxels, so the surface there is cut away.
+    expectRefused(file + " --boundary open --iso 127.5 -o " + mesh + ".open.ply",
+                  {"mask.vdb", "no isosurface"}, {mesh + ".open.ply"});
+    expectRefused(file + " --boundary sideways -o " + mesh + ".x.ply", {"--boundary"}, {mesh + ".x.ply"});
+    expectRefused(file + " --class smoke -o " + mesh + ".x.ply", {"--class"}, {mesh + ".x.ply"});
+
+    // A level set without its class: meshed outward at 0, or read as a fog when told so (a
+    // fog's inside is above 0: the outside).
+    auto ls = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(6.f, openvdb::Vec3f(0.f), 0.5f);
+    ls->setName("surface");
+    ls->setGridClass(openvdb::GRID_UNKNOWN);
+    const std::string classless = path("classless.vdb");
+    write(classless, {ls});
+    EXPECT_GT(signedVolume(classless), 0.0);
+    EXPECT_LT(signedVolume(classless + " --class fog --iso 0"), 0.0);
+
+    // Values that straddle 0 without a level set's band: refused, naming --class.
+    auto odd = openvdb::FloatGrid::create(0.f);
+    odd->setName("odd");
+    odd->tree().setValue(openvdb::Coord(0), -5.f);
+    odd->tree().setValue(openvdb::Coord(1, 0, 0), 2.f);
+    const std::string oddFile = path("odd.vdb");
+    write(oddFile, {odd});
+    expectRefused(oddFile + " -o " + mesh + ".odd.ply", {"odd.vdb", "'odd'", "--class"}, {mesh + ".odd.ply"});
+}
+
+TEST_F(CliTest, IntegerLabelsAreMeshedAndVectorGridsRefusedNamingTheScalarOnes)
+{
+    auto labels = vpi_test::ballMask<openvdb::Int32Grid>(8, [](int i, int, int) { return i < 0 ? 1 : 2; }, "labels");
+    auto vel = openvdb::Vec3SGrid::create();
+    vel->setName("vel");
+    vel->tree().setValue(openvdb::Coord(0), openvdb::Vec3s(1.f));
+    const std::string file = path("labels.vdb"), mesh = path("l.obj");
+    write(file, {vel, labels});
+    const RunResult r = run(file + " -o " + mesh);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const auto topo = vpi::analyzeTopology(vpi::readMesh(mesh));
+    EXPECT_TRUE(topo.closedManifold());
+    EXPECT_EQ(topo.components.size(), 1u);
+    expectRefused(file + " --grid vel -o " + mesh + ".v.obj",
+                  {"labels.vdb", "'vel'", "vec3s", "scalar grids: 'labels' (int32)"}, {mesh + ".v.obj"});
 }
 
 } // namespace

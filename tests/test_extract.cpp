@@ -20,6 +20,8 @@
 #include "vdb_particle_iso/quality_report.h"
 #include "vdb_particle_iso/samples.h"
 
+#include "mask_fixtures.h"
+
 #include <gtest/gtest.h>
 #include <openvdb/tools/LevelSetPlatonic.h>
 #include <openvdb/tools/LevelSetSphere.h>
@@ -418,6 +420,114 @@ TEST(ExtractContract, IcosahedronAtACoarseScale)
     ExtractSettings s;
     s.particles.scale = 8.0;
     checkContract("icosahedron scale 8", extractIsosurface(volume, s), {{0}, {0}});
+}
+
+/// 255 inside, 0 outside (a binary mask).
+float binary(double d) { return d < 0.0 ? 255.f : 0.f; }
+
+double sphereSdf(const Vec3d& x, const Vec3d& c, double r) { return (x - c).length() - r; }
+
+double torusSdf(const Vec3d& x, double R, double r)
+{
+    const double q = std::sqrt(x[0] * x[0] + x[1] * x[1]) - R;
+    return std::sqrt(q * q + x[2] * x[2]) - r;
+}
+
+// A binary mask stored sparse (inside 255 and active, outside inactive at background 0) with
+// anisotropic voxels: its isosurface at 127.5 lies between the active voxels and the inactive
+// background, a closed surface (the inactive background is data, field.h Domain).
+TEST(ExtractContract, BinaryMasksWithAnisotropicVoxelsAreClosed)
+{
+    openvdb::initialize();
+    const Vec3d voxel(0.7, 0.7, 1.6);
+    const openvdb::CoordBBox box(openvdb::Coord(-40, -40, -20), openvdb::Coord(40, 40, 20));
+    const auto sphere = vpi_test::maskGrid(box, voxel, [](const Vec3d& x) { return sphereSdf(x, Vec3d(0.0), 14.0); }, binary);
+    const auto torus = vpi_test::maskGrid(box, voxel, [](const Vec3d& x) { return torusSdf(x, 15.0, 6.5); }, binary);
+    ExtractSettings s;
+    s.isovalue = 127.5;
+    const ExtractResult rs = extractIsosurface(makeVolume(sphere, "mask sphere"), s);
+    EXPECT_FALSE(rs.field->openBoundary());
+    checkContract("binary mask sphere", rs, {{0}, {0}});
+    checkContract("binary mask torus", extractIsosurface(makeVolume(torus, "mask torus"), s), {{1}, {0}});
+}
+
+// A smoothed mask of three overlapping blobs on a 400 x 350 x 160 lattice with voxels
+// 0.7 x 0.7 x 1.6, the outside inactive at 0, isovalue half way (a CT organ segmentation): one
+// closed genus-0 surface, no intersecting pair, on the isosurface within 0.1 voxel RMS. With the
+// data taken to end at the active voxels (Boundary::Open) the surface runs out of the data
+// where the ramp is thinner than a voxel, and is cut open.
+TEST(ExtractContract, SmoothedMultiBlobMaskIsOneClosedSurface)
+{
+    openvdb::initialize();
+    const Vec3d voxel(0.7, 0.7, 1.6);
+    const openvdb::CoordBBox lattice(openvdb::Coord(0), openvdb::Coord(399, 349, 159));
+    const Vec3d c0(130.0, 120.0, 128.0), c1(158.0, 124.0, 126.0), c2(142.0, 146.0, 136.0);
+    const auto blobs = [&](const Vec3d& x) {
+        return std::min({sphereSdf(x, c0, 22.0), sphereSdf(x, c1, 19.0), sphereSdf(x, c2, 16.0)});
+    };
+    // A linear ramp 1.2 world units to either side of the surface (under the z voxel): 255
+    // inside, 0 outside.
+    const auto smoothed = [](double d) {
+        return float(255.0 * std::clamp(0.5 - d / 2.4, 0.0, 1.0));
+    };
+    openvdb::CoordBBox box = lattice;
+    box.intersect(openvdb::CoordBBox(openvdb::Coord(130, 110, 60), openvdb::Coord(270, 250, 110)));
+    auto grid = vpi_test::maskGrid(box, voxel, blobs, smoothed);
+    ASSERT_TRUE(lattice.isInside(grid->evalActiveVoxelBoundingBox()));
+    const Volume volume = makeVolume(grid, "organ");
+    ExtractSettings s;
+    s.isovalue = 127.5;
+    const ExtractResult r = extractIsosurface(volume, s);
+    checkContract("smoothed multi-blob mask", r, {{0}, {0}});
+    ReportSettings rs;
+    rs.coverage = false;
+    const QualityReport rep = judgeMesh(r.mesh, *r.field, rs);
+    std::cout << "  surface RMS " << rep.surfaceAccuracy.rms << " voxel, max " << rep.surfaceAccuracy.max << "\n";
+    EXPECT_LT(rep.surfaceAccuracy.rms, 0.1);
+    EXPECT_EQ(rep.intersectingPairs, 0u);
+
+    s.boundary = Boundary::Open;
+    const ExtractResult open = extractIsosurface(volume, s);
+    EXPECT_TRUE(open.field->hasEdge());
+    EXPECT_GT(analyzeTopology(open.mesh).boundaryEdges, 0u);
+}
+
+// A level set whose class metadata was lost (a round trip through another tool): recognised by
+// its narrow band and meshed outward; told it is a fog, it would mesh inside out.
+TEST(ExtractContract, ClasslessLevelSetIsMeshedOutward)
+{
+    openvdb::initialize();
+    auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(8.f, openvdb::Vec3f(0.f), 1.f);
+    g->setGridClass(openvdb::GRID_UNKNOWN);
+    const Volume v = makeVolume(g, "classless");
+    ASSERT_TRUE(v.levelSet);
+    const ExtractResult r = extractIsosurface(v, {});
+    EXPECT_EQ(r.isovalue, 0.0);
+    checkContract("classless level set", r, {{0}, {0}});
+}
+
+// --invert: a fog read with inside below the isovalue (Houdini's Invert) meshes the other
+// side: the same surface, wound the other way, so the outward normals flip.
+TEST(ExtractContract, InvertMeshesTheOtherSide)
+{
+    openvdb::initialize();
+    auto fog = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(8.f, openvdb::Vec3f(0.f), 1.f, 3.f);
+    openvdb::tools::sdfToFogVolume(*fog);
+    GridInterpretation inverted;
+    inverted.invert = true;
+    const ExtractResult plain = extractIsosurface(makeVolume(fog, "fog"), {});
+    const ExtractResult flipped = extractIsosurface(makeVolume(fog, "fog", inverted), {});
+    const auto plainTopo = analyzeTopology(plain.mesh);
+    const auto flippedTopo = analyzeTopology(flipped.mesh);
+    ASSERT_EQ(plainTopo.components.size(), 1u);
+    ASSERT_EQ(flippedTopo.components.size(), 1u);
+    EXPECT_GT(plainTopo.components[0].signedVolume, 0.0);
+    EXPECT_LT(flippedTopo.components[0].signedVolume, 0.0);   // the outside is now the ball
+    EXPECT_TRUE(flippedTopo.closedManifold());
+    ReportSettings rs;
+    rs.coverage = false;
+    const QualityReport rep = judgeMesh(flipped.mesh, *flipped.field, rs);
+    EXPECT_EQ(rep.components[0].orientation, ComponentOrientation::Outward);
 }
 
 TEST(ExtractContract, MeshByteIdenticalForOneAndTwoThreads)

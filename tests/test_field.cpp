@@ -150,12 +150,75 @@ TEST(Field, FogCrossingOnlyAcrossACellDiagonalIsNoCrop)
     double F;
     ASSERT_TRUE(s.value(Vec3d(0.5, 0.5, 0.5), F));   // the cell towards the inactive (1, 1, 1)
     EXPECT_NEAR(F, (0.9 + 6 * 0.3 + 0.0) / 8.0 - 0.5, 1e-6);
-    // The same voxel with a face neighbour inactive: the surface runs into it, a crop.
+    // The same voxel with a face neighbour inactive: the surface runs into the inactive
+    // background, which is data (a sparse volume's boundary is closed)...
     acc.setValueOff(openvdb::Coord(1, 0, 0), 0.f);
-    const vpi::Field cropped(vpi::makeVolume(g, "corner"), 0.5);
+    const vpi::Field closed(vpi::makeVolume(g, "corner"), 0.5);
+    EXPECT_FALSE(closed.openBoundary());
+    EXPECT_FALSE(closed.hasEdge());
+    EXPECT_TRUE(closed.sampler().inDomain(Vec3d(0.5, 0.25, 0.25)));
+    // ...unless the user says the data ends there: then it is the edge.
+    const vpi::Field cropped(vpi::makeVolume(g, "corner"), 0.5, vpi::Boundary::Open);
+    EXPECT_TRUE(cropped.openBoundary());
     EXPECT_TRUE(cropped.hasEdge());
     EXPECT_TRUE(cropped.edgeMask().tree().isValueOn(openvdb::Coord(1, 0, 0)));
     EXPECT_FALSE(cropped.sampler().inDomain(Vec3d(0.5, 0.25, 0.25)));
+}
+
+TEST(Field, DenseBlockIsOpenUnlessToldClosed)
+{
+    // The box of FogDomainIsTheActiveCells fills its bounding box: its data ends at the faces
+    // (Auto is open); told closed, the inactive background beyond the faces is data.
+    const vpi::Volume vol = linearVolume(openvdb::math::Transform::createLinearTransform(1.0),
+                                         Vec3d(1, 0, 0), 0.0, 4);
+    ASSERT_TRUE(vol.dense);
+    EXPECT_TRUE(vpi::Field(vol, 0.5).openBoundary());
+    EXPECT_TRUE(vpi::Field(vol, 0.5, vpi::Boundary::Open).hasEdge());
+    const vpi::Field closed(vol, 0.5, vpi::Boundary::Closed);
+    EXPECT_FALSE(closed.openBoundary());
+    EXPECT_FALSE(closed.hasEdge());
+    auto s = closed.sampler();
+    double F;
+    ASSERT_TRUE(s.value(Vec3d(3.5, 1.0, 1.0), F));   // half way to the background 0
+    EXPECT_NEAR(F, 0.5 * 3.0 - 0.5, 1e-6);
+}
+
+TEST(Field, BinaryMaskIsClosedAndItsGradientCrossesTheJump)
+{
+    // Inside 255 and active, outside inactive at the background 0 (an occupancy mask): the
+    // 127.5 surface lies half way between the last active voxel and the first inactive one, the
+    // domain is everywhere, and the gradient there points inwards along the jump.
+    auto g = openvdb::FloatGrid::create(0.f);
+    g->setGridClass(openvdb::GRID_FOG_VOLUME);
+    g->tree().fill(openvdb::CoordBBox(openvdb::Coord(-5), openvdb::Coord(5)), 255.f, true);
+    g->tree().voxelizeActiveTiles();
+    g->tree().setValueOff(openvdb::Coord(-5), 0.f);   // not a dense block
+    const vpi::Volume vol = vpi::makeVolume(g, "mask");
+    ASSERT_FALSE(vol.dense);
+    const vpi::Field field(vol, 127.5);
+    EXPECT_FALSE(field.openBoundary());
+    EXPECT_FALSE(field.hasEdge());
+    auto s = field.sampler();
+    double F;
+    Vec3d grad;
+    ASSERT_TRUE(s.sample(Vec3d(5.5, 0.0, 0.0), F, grad));
+    EXPECT_NEAR(F, 0.0, 1e-9);
+    EXPECT_NEAR(grad[0], -127.5, 1e-3);   // central differences at x = 5 and x = 6
+    EXPECT_NEAR(grad[1], 0.0, 1e-3);
+    EXPECT_NEAR(grad[2], 0.0, 1e-3);
+    EXPECT_DOUBLE_EQ(field.outsideSign(), -1.0);
+}
+
+TEST(Field, InvertSwapsTheOutside)
+{
+    auto ls = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(5.f, openvdb::Vec3f(0.f), 1.f);
+    vpi::GridInterpretation inverted;
+    inverted.invert = true;
+    EXPECT_DOUBLE_EQ(vpi::Field(vpi::makeVolume(ls, "ls"), 0.0).outsideSign(), 1.0);
+    EXPECT_DOUBLE_EQ(vpi::Field(vpi::makeVolume(ls, "ls", inverted), 0.0).outsideSign(), -1.0);
+    auto fog = ls->deepCopy();
+    openvdb::tools::sdfToFogVolume(*fog);
+    EXPECT_DOUBLE_EQ(vpi::Field(vpi::makeVolume(fog, "fog", inverted), 0.5).outsideSign(), 1.0);
 }
 
 TEST(Field, SparseFogDomainIsEverywhereWithTheGradientAcrossItsEdge)

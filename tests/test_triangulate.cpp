@@ -244,6 +244,7 @@ TEST(Triangulate, FieldRecognisesTheVolumesFaces)
     const double vox = 0.025;
     auto grid = openvdb::FloatGrid::create(0.0f);
     grid->setTransform(openvdb::math::Transform::createLinearTransform(vox));
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
     auto acc = grid->getAccessor();
     for (int i = -48; i <= 48; ++i)
         for (int j = -48; j <= 48; ++j)

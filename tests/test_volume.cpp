@@ -4,6 +4,7 @@
 
 #include <openvdb/tools/LevelSetSphere.h>
 
+#include "mask_fixtures.h"
 #include "scratch_dir.h"
 
 #include <gtest/gtest.h>
@@ -142,7 +143,7 @@ TEST_F(VolumeTest, NonScalarGridByName)
     vec->tree().setValue(openvdb::Coord(0), openvdb::Vec3s(1.f));
     const std::string file = path("v.vdb");
     write(file, {vec, sphere()});
-    expectError(file, "velocity", {"v.vdb", "velocity", "not a scalar"});
+    expectError(file, "velocity", {"v.vdb", "velocity", "not a scalar", "scalar grids: 'surface' (float)"});
 }
 
 TEST_F(VolumeTest, NonFiniteVoxelIsNamed)
@@ -163,6 +164,117 @@ TEST_F(VolumeTest, EmptyGrid)
     const std::string file = path("e.vdb");
     write(file, {g});
     expectError(file, "", {"e.vdb", "empty", "no active voxels"});
+}
+
+/// A ball of radius @a r voxels, @a inside on and active, the outside inactive.
+template<typename GridT>
+typename GridT::Ptr ballMask(int r, typename GridT::ValueType inside, const std::string& name)
+{
+    return vpi_test::ballMask<GridT>(r, [inside](int, int, int) { return inside; }, name);
+}
+
+TEST_F(VolumeTest, IntegerBoolAndMaskGridsAreMasksWithIsovalueHalf)
+{
+    const std::string file = path("masks.vdb");
+    write(file, {ballMask<openvdb::Int32Grid>(3, 7, "labels32"),
+                 ballMask<openvdb::Int64Grid>(3, 1, "labels64"),
+                 ballMask<openvdb::BoolGrid>(3, true, "occupancy"),
+                 ballMask<openvdb::MaskGrid>(3, true, "mask")});
+    for (const char* name : {"labels32", "labels64", "occupancy", "mask"}) {
+        const vpi::Volume v = vpi::loadVolume(file, name);
+        EXPECT_TRUE(v.mask) << name;
+        EXPECT_FALSE(v.levelSet) << name;
+        EXPECT_EQ(v.classSource, vpi::Volume::ClassSource::Inferred) << name;
+        EXPECT_DOUBLE_EQ(v.defaultIsovalue(), 0.5) << name;
+        EXPECT_FALSE(v.dense) << name;
+        EXPECT_EQ(v.grid->activeVoxelCount(), ballMask<openvdb::MaskGrid>(3, true, "")->activeVoxelCount());
+        const float inside = std::string(name) == "labels32" ? 7.f : 1.f;
+        EXPECT_EQ(v.grid->tree().getValue(openvdb::Coord(0)), inside) << name;
+        EXPECT_EQ(v.grid->tree().getValue(openvdb::Coord(5, 0, 0)), 0.f) << name;
+        EXPECT_FALSE(v.grid->tree().isValueOn(openvdb::Coord(5, 0, 0))) << name;
+    }
+    // The first scalar grid, when none is named, may be an integer one.
+    EXPECT_EQ(vpi::loadVolume(file).gridName, "labels32");
+    EXPECT_EQ(vpi::loadVolume(file).valueType, "int32");
+}
+
+TEST_F(VolumeTest, BoolGridFalseVoxelsAreOutside)
+{
+    auto b = ballMask<openvdb::BoolGrid>(2, true, "occupancy");
+    b->tree().setValueOn(openvdb::Coord(0), false);
+    const std::string file = path("bool.vdb");
+    write(file, {b});
+    const vpi::Volume v = vpi::loadVolume(file);
+    EXPECT_EQ(v.grid->tree().getValue(openvdb::Coord(0)), 0.f);
+    EXPECT_EQ(v.grid->tree().getValue(openvdb::Coord(1, 0, 0)), 1.f);
+}
+
+TEST_F(VolumeTest, IsovalueFromTheGridsMetadata)
+{
+    auto g = ballMask<openvdb::FloatGrid>(3, 2.f, "density");
+    g->insertMeta("vpi_isovalue", openvdb::DoubleMetadata(0.25));
+    const std::string file = path("iso.vdb");
+    write(file, {g});
+    const vpi::Volume v = vpi::loadVolume(file);
+    ASSERT_TRUE(v.metadataIsovalue);
+    EXPECT_DOUBLE_EQ(*v.metadataIsovalue, 0.25);
+    EXPECT_EQ(v.metadataIsovalueKey, "vpi_isovalue");
+    EXPECT_DOUBLE_EQ(v.defaultIsovalue(), 0.25);
+    // Kept through the conversion of a double grid; "isovalue" (float) is read too.
+    auto d = openvdb::DoubleGrid::create(0.0);
+    d->setName("d");
+    d->tree().setValue(openvdb::Coord(0), 1.0);
+    d->insertMeta("isovalue", openvdb::FloatMetadata(0.75f));
+    write(file, {d});
+    EXPECT_DOUBLE_EQ(vpi::loadVolume(file).defaultIsovalue(), 0.75);
+}
+
+TEST_F(VolumeTest, ClasslessNarrowBandIsALevelSet)
+{
+    auto g = sphere();   // background 3 (voxels), values in [-3, 3]
+    g->setGridClass(openvdb::GRID_UNKNOWN);
+    const std::string file = path("classless.vdb");
+    write(file, {g});
+    const vpi::Volume v = vpi::loadVolume(file);
+    EXPECT_TRUE(v.levelSet);
+    EXPECT_EQ(v.classSource, vpi::Volume::ClassSource::Inferred);
+    EXPECT_DOUBLE_EQ(v.defaultIsovalue(), 0.0);
+    // The user's class wins over the rule and over metadata.
+    vpi::GridInterpretation fog;
+    fog.gridClass = vpi::GridClass::Fog;
+    const vpi::Volume f = vpi::loadVolume(file, "", fog);
+    EXPECT_FALSE(f.levelSet);
+    EXPECT_EQ(f.classSource, vpi::Volume::ClassSource::Given);
+    EXPECT_FALSE(vpi::loadVolume(path("classless.vdb"), "", {vpi::GridClass::Fog, false}).levelSet);
+}
+
+TEST_F(VolumeTest, ClasslessGridWithNegativeValuesButNoBandIsRefusedNamingClass)
+{
+    // Values straddle 0 but not within the background's band: neither class can be told.
+    auto g = openvdb::FloatGrid::create(0.f);
+    g->setName("mystery");
+    g->tree().setValue(openvdb::Coord(0), -5.f);
+    g->tree().setValue(openvdb::Coord(1, 0, 0), 2.f);
+    const std::string file = path("mystery.vdb");
+    write(file, {g});
+    expectError(file, "", {"mystery.vdb", "'mystery'", "no class metadata", "--class"});
+    // With the class given it reads.
+    vpi::GridInterpretation ls;
+    ls.gridClass = vpi::GridClass::LevelSet;
+    EXPECT_TRUE(vpi::loadVolume(file, "", ls).levelSet);
+}
+
+TEST_F(VolumeTest, DenseMeansTheActiveVoxelsFillTheirBox)
+{
+    auto g = openvdb::FloatGrid::create(0.f);
+    g->setName("block");
+    g->tree().fill(openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(9, 4, 19)), 1.f, true);
+    const std::string file = path("block.vdb");
+    write(file, {g});
+    EXPECT_TRUE(vpi::loadVolume(file).dense);
+    g->tree().setValueOff(openvdb::Coord(3, 3, 3));
+    write(file, {g});
+    EXPECT_FALSE(vpi::loadVolume(file).dense);
 }
 
 } // namespace

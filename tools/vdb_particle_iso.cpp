@@ -39,6 +39,9 @@ struct Options
     std::string output;
     std::string grid;
     std::optional<double> iso;
+    std::string boundary;       // empty: auto
+    std::string gridClass;      // empty: from the grid
+    bool invert = false;
     double scale = 1.0;
     std::size_t targetVerts = 0;
     std::string points;
@@ -91,7 +94,10 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
     nlohmann::json j;
     j["input"] = opt.input;
     j["grid"] = vol.gridName;
-    j["grid_class"] = vol.levelSet ? "level set" : "fog volume";
+    j["grid_class"] = vol.className();
+    j["grid_type"] = vol.valueType;
+    j["inverted"] = vol.inverted;
+    j["boundary"] = r.field && r.field->openBoundary() ? "open" : "closed";
     j["isovalue"] = r.isovalue;
     j["scale"] = opt.scale;
     j["counts"] = {{"seeds", r.seedCount},
@@ -162,6 +168,24 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
     return j;
 }
 
+/// -v: what was read and how its values are taken.
+void describeVolume(const vpi::Volume& vol, const Options& opt, double loadSeconds)
+{
+    const char* source = vol.classSource == vpi::Volume::ClassSource::Given    ? "--class"
+                       : vol.classSource == vpi::Volume::ClassSource::Metadata ? "class metadata"
+                       : vol.levelSet ? "no class metadata; background > 0, values a narrow band"
+                                      : "no class metadata; no negative value";
+    std::fprintf(stderr, "%s: read grid '%s' (%s grid, %s from %s%s, %llu active voxels, %s) in "
+                 "%.2f s\n", kName, vol.gridName.c_str(), vol.valueType.c_str(), vol.className(),
+                 source, vol.inverted ? ", inverted" : "",
+                 static_cast<unsigned long long>(vol.grid->activeVoxelCount()),
+                 vol.dense ? "dense" : "sparse", loadSeconds);
+    if (!opt.iso && vol.metadataIsovalue) {
+        std::fprintf(stderr, "%s: isovalue %g from the grid's metadata ('%s')\n", kName,
+                     *vol.metadataIsovalue, vol.metadataIsovalueKey.c_str());
+    }
+}
+
 int run(const Options& opt)
 {
     std::optional<tbb::global_control> threads;
@@ -179,17 +203,19 @@ int run(const Options& opt)
     if (!opt.report.empty()) vpi::checkWritable(opt.report);
 
     const auto t0 = std::chrono::steady_clock::now();
-    const vpi::Volume vol = vpi::loadVolume(opt.input, opt.grid);
+    vpi::GridInterpretation how;
+    if (opt.gridClass == "levelset") how.gridClass = vpi::GridClass::LevelSet;
+    if (opt.gridClass == "fog") how.gridClass = vpi::GridClass::Fog;
+    how.invert = opt.invert;
+    const vpi::Volume vol = vpi::loadVolume(opt.input, opt.grid, how);
     const double loadSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (opt.verbose) {
-        std::fprintf(stderr, "%s: read grid '%s' (%s, %llu active voxels) in %.2f s\n", kName,
-                     vol.gridName.c_str(), vol.levelSet ? "level set" : "fog volume",
-                     static_cast<unsigned long long>(vol.grid->activeVoxelCount()), loadSeconds);
-    }
+    if (opt.verbose) describeVolume(vol, opt, loadSeconds);
 
     vpi::ExtractSettings settings;
     settings.isovalue = opt.iso;
+    if (opt.boundary == "open") settings.boundary = vpi::Boundary::Open;
+    if (opt.boundary == "closed") settings.boundary = vpi::Boundary::Closed;
     settings.particles.scale = opt.scale;
     if (opt.noFit) settings.surfaceFit.iterations = 0;
     if (opt.targetVerts > 0) settings.targetVertices = opt.targetVerts;
@@ -262,7 +288,18 @@ int main(int argc, char** argv)
     app.add_option("input", opt.input, "Input .vdb file")->required();
     app.add_option("-o,--output", opt.output, "Output mesh: .obj, .ply or .stl (by extension)");
     app.add_option("--grid", opt.grid, "Name of the scalar grid to mesh (default: the first scalar grid)");
-    app.add_option("--iso", opt.iso, "Isovalue (default: 0 for level sets, 0.5 for fog volumes)");
+    app.add_option("--iso", opt.iso, "Isovalue (default: the grid's 'vpi_isovalue' or 'isovalue' "
+                   "metadata, else 0 for level sets, 0.5 for fog volumes and masks)");
+    app.add_option("--class", opt.gridClass,
+                   "Read the grid as a level set or a fog volume, whatever its metadata says")
+        ->check(CLI::IsMember({"levelset", "fog"}));
+    app.add_flag("--invert", opt.invert,
+                 "Inside is below the isovalue for a fog volume, above it for a level set");
+    app.add_option("--boundary", opt.boundary,
+                   "Where the data ends: open (the surface ends at the active voxels' edge) or "
+                   "closed (inactive voxels hold the background); default: open for a dense "
+                   "block of samples, closed otherwise")
+        ->check(CLI::IsMember({"open", "closed"}));
     app.add_option("--scale", opt.scale, "Level of detail: larger gives fewer, larger triangles")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);

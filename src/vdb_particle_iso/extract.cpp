@@ -4,6 +4,7 @@
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/seeding.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -46,6 +47,28 @@ Particles particlesFromSeeds(const Seeds& seeds, double voxelLength)
     return p;
 }
 
+/// The refusal of a volume without a crossing of the isovalue, with the range of values the
+/// surface could have met: the active values and, when inactive voxels are data, the background.
+Error noIsosurface(const Volume& volume, const Field& field)
+{
+    double lo = volume.minValue, hi = volume.maxValue;
+    const bool withBackground = !field.openBoundary();
+    if (withBackground) {
+        lo = std::min(lo, double(volume.background));
+        hi = std::max(hi, double(volume.background));
+    }
+    const double s = field.isovalue();
+    std::ostringstream os;
+    os << "grid '" << volume.gridName << "'";
+    if (!volume.file.empty()) os << " in '" << volume.file << "'";
+    os << " has no isosurface at --iso " << s << ": its values"
+       << (withBackground ? " (its inactive background included)" : "") << " range from " << lo
+       << " to " << hi;
+    if (s == lo || s == hi) os << ", and the isovalue must lie strictly between them";
+    else if (lo < s && s < hi) os << ", but no two neighbouring samples lie on either side of it";
+    return Error(Error::Kind::Input, os.str());
+}
+
 } // namespace
 
 void validate(const ExtractSettings& s)
@@ -73,7 +96,7 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
     std::shared_ptr<const Field> field;
     {
         StageClock clock(result.times, "gradients", progress);
-        field = std::make_shared<const Field>(volume, result.isovalue);
+        field = std::make_shared<const Field>(volume, result.isovalue, settings.boundary);
     }
     result.field = field;
     Seeds seeds;
@@ -82,14 +105,7 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         seeds = seedParticles(*field);
     }
     result.seedCount = seeds.positions.size();
-    if (seeds.positions.empty()) {
-        std::ostringstream os;
-        os << "grid '" << volume.gridName << "'";
-        if (!volume.file.empty()) os << " in '" << volume.file << "'";
-        os << " has no isosurface at --iso " << result.isovalue << ": its values range from "
-           << volume.minValue << " to " << volume.maxValue;
-        throw Error(Error::Kind::Input, os.str());
-    }
+    if (seeds.positions.empty()) throw noIsosurface(volume, *field);
 
     if (settings.seedsOnly) {
         result.particles = particlesFromSeeds(seeds, field->voxelLength());

@@ -21,23 +21,22 @@ namespace vpi {
 namespace {
 
 /// World-space gradient at every active sample (paper, section 2: central differences at the
-/// samples). Along an axis whose neighbour on one side is inactive (a fog volume's edge) the
-/// difference is one-sided; with no active neighbour on either side that component is 0.
-/// For a fog volume also at every inactive voxel that shares a cell with an active one (field.h:
-/// central differences of the stored values), and the edge of the data into @a edge (field.h,
-/// Domain): the pieces of the shell (the inactive voxels that share a cell with an active one)
-/// that hold a face neighbour of an active voxel on the other side of @a iso.
-openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool levelSet, double iso,
-                                        openvdb::MaskTree& edge)
+/// samples) and, for a fog volume or an open boundary, at every inactive voxel that shares a cell
+/// with an active one (field.h, Gradients). With @a open, an active voxel's difference is
+/// one-sided towards an inactive neighbour (0 with none on either side), and the edge of the data
+/// goes into @a edge (field.h, Domain): the pieces of the shell that hold a face neighbour of an
+/// active voxel on the other side of @a iso.
+openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool levelSet, bool open,
+                                        double iso, openvdb::MaskTree& edge)
 {
     auto out = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));
     out->setTransform(grid.transform().copy());
     out->tree().topologyUnion(grid.tree());
     out->tree().voxelizeActiveTiles();
-    if (!levelSet) {
+    if (!levelSet || open) {
         // The inactive corners of every cell with an active corner. Serial: threaded, the
-        // dilation cost 25-30 ms more on the 14k voxels of a fog sphere and 10 ms more on the
-        // 1.6M of the bunny's fog; the tree has no tiles left to expand.
+        // dilation cost more than it saved on the sample volumes; the tree has no tiles left to
+        // expand.
         openvdb::tools::dilateActiveValues(out->tree(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
                                            openvdb::tools::IGNORE_TILES, /*threaded=*/false);
     }
@@ -50,10 +49,10 @@ openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool lev
         auto acc = grid.getConstAccessor();
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const openvdb::Coord ijk = it.getCoord();
-            // Fog volumes: an inactive voxel is known data, unless it is a face neighbour of an
-            // active voxel on the other side of the isovalue (a crossing: the data is cropped).
-            const bool known = !levelSet && !acc.isValueOn(ijk);
-            if (known) {
+            // An open boundary: an inactive voxel that is a face neighbour of an active voxel on
+            // the other side of the isovalue is where the surface runs out of the data.
+            const bool inactive = !acc.isValueOn(ijk);
+            if (open && inactive) {
                 const bool below = acc.getValue(ijk) < iso;
                 for (int k = 0; k < 6; ++k) {
                     openvdb::Coord nb = ijk;
@@ -72,7 +71,7 @@ openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool lev
             openvdb::Vec3d g;
             for (int a = 0; a < 3; ++a) {
                 bool hasLo = true, hasHi = true;
-                if (!levelSet && !known) {
+                if (open && !inactive) {
                     openvdb::Coord d(0);
                     d[a] = 1;
                     hasLo = acc.isValueOn(ijk - d);
@@ -114,8 +113,10 @@ openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool lev
 
 } // namespace
 
-Field::Field(const Volume& volume, double isovalue)
-    : mGrid(volume.grid), mIso(isovalue), mLevelSet(volume.levelSet)
+Field::Field(const Volume& volume, double isovalue, Boundary boundary)
+    : mGrid(volume.grid), mIso(isovalue), mLevelSet(volume.levelSet),
+      mOpen(boundary == Boundary::Open || (boundary == Boundary::Auto && volume.dense)),
+      mOutsideSign((volume.levelSet ? 1.0 : -1.0) * (volume.inverted ? -1.0 : 1.0))
 {
     if (!std::isfinite(isovalue)) {
         std::ostringstream os;
@@ -134,7 +135,7 @@ Field::Field(const Volume& volume, double isovalue)
     }
     mEdge = openvdb::MaskGrid::create(false);
     mEdge->setTransform(mGrid->transform().copy());
-    const openvdb::Vec3SGrid::Ptr gradients = sampleGradients(*mGrid, mLevelSet, mIso, mEdge->tree());
+    const openvdb::Vec3SGrid::Ptr gradients = sampleGradients(*mGrid, mLevelSet, mOpen, mIso, mEdge->tree());
     mHasEdge = !mEdge->tree().empty();
 
     // The corner rows (field.h): per gradient leaf, (value, gradient) of every voxel; the

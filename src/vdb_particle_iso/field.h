@@ -1,38 +1,32 @@
 // field.h — the implicit function the particles live on (paper, section 2).
 //
 // F(x) = G(x) - s, where G is the trilinear interpolation of the eight samples around x and s
-// the isovalue. The gradient is estimated once at every active sample by central differences
-// (OpenVDB's GradStencil, one-sided towards an inactive neighbour of a fog volume), taken to
-// world space through the grid's map, and interpolated trilinearly component by component.
+// the isovalue. The gradient is estimated once at every sample by central differences (OpenVDB's
+// GradStencil; see Gradients below), taken to world space through the grid's map, and
+// interpolated trilinearly component by component.
 //
-// Units: positions and gradients are in world space; the grid's transform (non-uniform and
-// affine included) is honoured. Sign: F > 0 is outside for a level set; for a fog volume the
-// inside is where the value is above s, so F > 0 is inside. outsideSign() turns the gradient
-// into the outward normal in both cases.
+// Units: positions and gradients are in world space; the grid's transform (non-uniform, mirrored
+// and affine included) is honoured. Sign: outsideSign() turns the gradient into the outward
+// normal: +1 for a level set (F > 0 outside), -1 for a fog volume (F > 0 inside), the other way
+// round for an inverted volume (volume.h).
 //
-// Domain: for a level set everywhere (the background carries the sign). For a fog volume
-// everywhere too except at the edge of cropped data. The inactive voxels that share a cell with
-// an active one (the shell around the active data) are either a clamp (a sparse fog volume, the
-// way pipelines make them: the outside inactive at the background, the fog's own value there)
-// or a crop (the dense hyperboloid's box: the data just ends). A crop shows where the isosurface
-// runs into it: a shell voxel that is a face neighbour of an active voxel on the other side of
-// the isovalue. The pieces of the shell (face-connected) that hold such a crossing are the
-// edge, edgeMask(); the domain is the cells none of whose corners with non-zero weight is in
-// it. Elsewhere an inactive voxel holds known data, its value (the background or its tile's),
-// and cells beyond the shell are known even around a crop (F = background - s there). Face
-// neighbours, not all the corners of a cell, make a crossing: in a fog made from a level set
-// (OpenVDB's sdfToFogVolume, 1 at 3 voxels in, 0 at the surface) the 0.5 surface lies 1.5
-// voxels inside the active edge, so the face neighbours of the voxels above 0.5 (0.5 voxel
-// further out at most) are active, but a voxel across a cell's diagonal (1.7 voxels) may be the
-// outside. Samplers never read outside the domain silently: they return false there. A fog
-// volume whose surface keeps clear of its data's edge (a sparse fog, a dense one whose surface
-// lies inside the box) has an empty edge and, like a level set, a domain that is everywhere.
+// Domain (Boundary): inactive voxels hold the background or their tile's value, as OpenVDB
+// defines, so an isosurface that runs into the inactive voxels is a real surface and closes
+// there (Closed: binary and smoothed masks, label volumes, sparse fogs, level sets). The data
+// ends only where a dense block of samples ends (Open: the active voxels fill their bounding box,
+// as in a raw scanner volume or the hyperboloid sample): there the voxels outside the block are
+// not data, and the isosurface ends open at the block's faces. Auto picks Open for a dense
+// volume and Closed otherwise. With an open boundary, the inactive voxels that share a cell with
+// an active one (the shell) and face an active voxel across the isovalue mark where the surface
+// runs out of the data; their face-connected pieces of the shell are the edge, edgeMask(), and
+// the domain is the cells none of whose corners with non-zero weight is in it. Samplers never
+// read outside the domain silently: they return false there. With a closed boundary, or an open
+// one that the surface never meets, the edge is empty and the domain is everywhere.
 //
-// Gradient at an inactive voxel that shares a cell with an active one (a fog volume): central
-// differences of the stored values (known data), so that the cells across the active data's
-// edge interpolate a gradient that is not pulled to 0. At an active voxel the difference stays
-// one-sided towards an inactive neighbour: that value is a clamp (the background), not a sample
-// of the active ramp.
+// Gradients: central differences of the stored values at every active voxel and, for a fog
+// volume (whose surface may lie between an active voxel and the inactive background), at every
+// inactive voxel that shares a cell with an active one. With an open boundary an active voxel's
+// difference is one-sided towards an inactive neighbour, which is not data there.
 #pragma once
 
 #include "vdb_particle_iso/volume.h"
@@ -43,18 +37,24 @@
 
 namespace vpi {
 
+/// Where the isosurface may end open (see Domain above).
+enum class Boundary { Auto, Open, Closed };
+
 class Field
 {
 public:
     using Vec3d = openvdb::Vec3d;
 
     /// @throw vpi::Error (Settings) when @a isovalue is not finite.
-    Field(const Volume& volume, double isovalue);
+    Field(const Volume& volume, double isovalue, Boundary boundary = Boundary::Auto);
 
     double isovalue() const { return mIso; }
     bool levelSet() const { return mLevelSet; }
-    /// +1 when F > 0 is outside (level set), -1 when F < 0 is outside (fog volume).
-    double outsideSign() const { return mLevelSet ? 1.0 : -1.0; }
+    /// True when the data ends at the edge of the active voxels (Boundary::Open, or Auto on a
+    /// dense volume).
+    bool openBoundary() const { return mOpen; }
+    /// +1 when F > 0 is outside, -1 when F < 0 is outside (see Sign above).
+    double outsideSign() const { return mOutsideSign; }
     /// Cube root of the voxel volume, in world units: the length that "one voxel" means.
     double voxelLength() const { return mVoxelLength; }
     /// True when index axes are world axes (the map is a scale and/or a translation).
@@ -64,8 +64,9 @@ public:
     /// The world-space gradient stored at voxel @a ijk (the samples the sampler interpolates;
     /// 0 where none is stored).
     openvdb::Vec3s storedGradient(const openvdb::Coord& ijk) const;
-    /// The edge of a fog volume's cropped data (see Domain above): the pieces of the shell of
-    /// inactive voxels around the active ones that the isosurface crosses. Empty for a level set.
+    /// Where the isosurface runs out of the data (see Domain above): the pieces of the shell of
+    /// inactive voxels around the active ones that the isosurface crosses. Empty unless the
+    /// boundary is open.
     const openvdb::MaskGrid& edgeMask() const { return *mEdge; }
     /// True when edgeMask() is not empty: only then can a sample fall outside the domain.
     bool hasEdge() const { return mHasEdge; }
@@ -108,7 +109,7 @@ public:
         /// Index-space position of @a xyz (the grid's map, inlined for the scale+translate maps).
         Vec3d toIndex(const Vec3d& xyz) const;
         /// Fill the corner cache for the cell with lower corner @a c: the four numbers of every
-        /// corner, and for a fog volume with an edge which corners are edge voxels.
+        /// corner, and with an edge which corners are edge voxels.
         void loadCell(const openvdb::Coord& c);
 
         /// What the sampler knows of one 8^3 block of the grids: the block's corner rows
@@ -135,7 +136,7 @@ public:
         // The last cell: lower corner, whether it is loaded.
         openvdb::Coord mCell{0};
         bool mLoaded = false;
-        unsigned mEdgeBits = 0;               // bit k: corner k is an edge voxel (fog volumes)
+        unsigned mEdgeBits = 0;               // bit k: corner k is an edge voxel
         // Corner k: value, then the gradient's x, y, z, widened to double when the cell is loaded
         // (exact: every float is a double), so that the interpolation of the several samples
         // that fall in one cell converts them once; one 32-byte row: the interpolation sums the
@@ -152,7 +153,7 @@ private:
     openvdb::MaskGrid::Ptr mEdge;
     bool mHasEdge = false;
     // The samplers' corner rows: for every 8^3 block where gradients were sampled (the value
-    // grid's leaves and active tiles; for a fog volume dilated by a voxel), voxel by voxel,
+    // grid's leaves and active tiles, dilated by a voxel for a fog volume or an open boundary), voxel by voxel,
     // (value, gx, gy, gz) as floats — the value grid's value there (its leaf's or its tile's)
     // and the gradient, in one 16-byte row: a cell's eight corners are eight loads. Block l's
     // rows start at mRows[l * 512 * 4]; mRowIndex holds l as an active leaf-sized tile at the
@@ -162,6 +163,8 @@ private:
     openvdb::Int32Grid::Ptr mRowIndex;
     double mIso;
     bool mLevelSet;
+    bool mOpen = false;
+    double mOutsideSign = 1.0;
     double mVoxelLength;
     bool mAxisAligned = false;
 };

@@ -24,7 +24,7 @@ struct Evaluator
 {
     Field::Sampler& sampler;
     const StepRequest& req;
-    bool fog;
+    bool edge;   // the field's domain has an edge (field.h, Domain)
     bool zeroed = false;
 
     /// Velocity at x for a trial step h; false when x is outside the domain.
@@ -41,10 +41,10 @@ struct Evaluator
     void velocity(const Vec3d& x, double F, const Vec3d& g, double h, Vec3d& v)
     {
         v = surfaceVelocity(req.force, F, g, req.phi);
-        if (fog) blockAtFaces(x, F, g, h, v);
+        if (edge) blockAtFaces(x, F, g, h, v);
     }
 
-    /// Fog volumes: @a v (the velocity at x) kept in the domain within the trial step h.
+    /// @a v (the velocity at x) kept in the domain within the trial step h.
     void blockAtFaces(const Vec3d& x, double F, const Vec3d& g, double h, Vec3d& v)
     {
         // At a face of the domain the particle must move in the face plane. Block the axis
@@ -114,7 +114,7 @@ StepResult cashKarpStep(Field::Sampler& sampler, const StepRequest& req)
 {
     StepResult out;
     out.position = req.position;
-    Evaluator eval{sampler, req, !sampler.field().levelSet()};
+    Evaluator eval{sampler, req, sampler.field().hasEdge()};
     const Vec3d p = req.position;
     double h = std::min(req.step, req.stepLimit);
     // F and grad F at the start: the same for every trial.

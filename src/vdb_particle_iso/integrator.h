@@ -10,15 +10,15 @@
 // step size follows the usual 0.9 (tol/err)^(1/5) rule, at most stepLimit. The field is sampled
 // at the start position once per call (not once per trial): F and F_x there do not depend on h.
 //
-// Boundary (fog volumes, whose domain ends at the data's edge): before a stage position is
+// Boundary (a field whose domain ends at the data's edge, field.h): before a stage position is
 // used, every index-space axis along which the velocity would carry the particle out of the
 // domain within the trial step is blocked (paper, section 5): that component of P and of F_x is
 // removed and the velocity equation is evaluated again in the remaining axes, so the particle
 // slides along the face and still converges to F = 0 there (blocking after the projection left
 // it off the surface by ~|P| / phi); when F_x lies in the blocked axes only, the components are
 // just zeroed (and so they are for maps that are not axis-aligned: rotations, shears). The
-// particle is flagged as on the boundary. Level sets have no boundary (the
-// whole space is in the domain).
+// particle is flagged as on the boundary. A field without an edge has no boundary (the whole
+// space is in the domain).
 // Units: world positions; the time unit is the velocity equation's.
 #pragma once
 

@@ -12,7 +12,8 @@ Seeds seedParticles(const Field& field)
 {
     const auto& grid = field.grid();
     const double s = field.isovalue();
-    const bool levelSet = field.levelSet();
+    // Inactive voxels are data unless the boundary is open (field.h, Domain).
+    const bool inactiveIsData = !field.openBoundary();
     const auto& xform = grid.transform();
 
     // Active tiles (rare in level sets, common inside fog volumes) are voxelized in a copy so
@@ -42,8 +43,8 @@ Seeds seedParticles(const Field& field)
                             float bv;
                             const bool nbActive = acc.probeValue(nb, bv);
                             // Each edge once: from its lower end when both ends are active,
-                            // from its only active end otherwise (level sets only).
-                            if (nbActive ? dir < 0 : !levelSet) continue;
+                            // from its only active end otherwise (when inactive is data).
+                            if (nbActive ? dir < 0 : !inactiveIsData) continue;
                             const double b = bv;
                             if ((a < s) == (b < s)) continue;
                             const double t = (s - a) / (b - a);

@@ -3,7 +3,8 @@
 // One seed for each pair of adjacent samples (an edge of the sample lattice) whose values lie
 // on opposite sides of the isovalue s, placed by linear interpolation between the two samples.
 // "Opposite sides" means (a < s) != (b < s). An edge counts when both samples lie in the
-// field's domain (fog: both active; level set: at least one active, the other may be background).
+// field's domain and at least one is active (field.h, Domain: with an open boundary both must be
+// active; otherwise the other may be an inactive voxel, whose value is data).
 //
 // Seeds come in a deterministic order (leaf order of the grid, then voxel, then axis x, y, z),
 // independent of the thread count. Positions are world space; normals are the outward unit

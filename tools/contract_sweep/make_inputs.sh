@@ -1,9 +1,10 @@
 #!/bin/bash
-# make_inputs.sh BUILD_DIR IN_DIR — the 21 inputs of the contract sweep (issue 4), into IN_DIR:
+# make_inputs.sh BUILD_DIR IN_DIR — the 28 inputs of the contract sweep, into IN_DIR:
 #   the bundled samples hyperboloid, hydrogen, sphere, torus and model_small, plus model (the
 #   200-voxel bunny, for budget.sh only) in IN_DIR/samples; four two-spheres pairs (radius 8 and
 #   12, gaps 0.3 and 0.6 voxel) as level sets and as fogs; OpenVDB's five platonic solids
-#   (vdb_tool); genus2(), thinNeck(1.5) and torus(20, 3) from vpi::samples (make_extra.cpp).
+#   (vdb_tool); genus2(), thinNeck(1.5) and torus(20, 3) from vpi::samples, and binary and
+#   smoothed masks, a label volume, a Bool grid and a class-less level set (make_extra.cpp).
 # BUILD_DIR is a configured and built tree of this project (Release).
 set -euo pipefail
 if [ $# -ne 2 ]; then echo "usage: $0 BUILD_DIR IN_DIR" >&2; exit 2; fi
