@@ -366,4 +366,15 @@ TEST_F(CliTest, IntegerLabelsAreMeshedAndVectorGridsRefusedNamingTheScalarOnes)
                   {"labels.vdb", "'vel'", "vec3s", "scalar grids: 'labels' (int32)"}, {mesh + ".v.obj"});
 }
 
+TEST_F(CliTest, MemoryBoundRefusesUpFront)
+{
+    // The sphere's field and seeds need more than a megabyte: refused before the particles run,
+    // naming the option; a bound that fits runs.
+    const std::string mesh = path("mem.ply");
+    expectRefused(sphere + " --max-memory 1M -o " + mesh, {"sphere.vdb", "GiB", "--max-memory"}, {mesh});
+    expectRefused(sphere + " --max-memory lots -o " + mesh, {"--max-memory", "'lots'"}, {mesh});
+    EXPECT_EQ(run(sphere + " --max-memory 2G -o " + mesh).status, 0);
+    EXPECT_EQ(run(sphere + " --max-memory none -o " + mesh).status, 0);
+}
+
 } // namespace

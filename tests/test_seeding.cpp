@@ -27,8 +27,9 @@ vpi::Volume dense(int n, const std::function<double(const Vec3d&)>& f, double vo
     return vpi::makeVolume(g, "dense");
 }
 
-/// Brute force over every lattice edge of the active bounding box (dilated by one voxel).
-size_t countCrossingEdges(const vpi::Volume& vol, double s)
+/// Brute force over every lattice edge of the active bounding box (dilated by one voxel) with at
+/// least one active end, both when the boundary is open (field.h, Domain).
+size_t countCrossingEdges(const vpi::Volume& vol, double s, bool open)
 {
     const auto& tree = vol.grid->tree();
     openvdb::CoordBBox box = vol.grid->evalActiveVoxelBoundingBox();
@@ -40,7 +41,7 @@ size_t countCrossingEdges(const vpi::Volume& vol, double s)
             Coord b = a;
             b[axis] += 1;
             const bool aOn = tree.isValueOn(a), bOn = tree.isValueOn(b);
-            const bool inDomain = vol.levelSet ? (aOn || bOn) : (aOn && bOn);
+            const bool inDomain = open ? (aOn && bOn) : (aOn || bOn);
             if (!inDomain) continue;
             if ((tree.getValue(a) < s) != (tree.getValue(b) < s)) ++n;
         }
@@ -69,7 +70,7 @@ TEST(Seeding, PlaneHasOneSeedPerColumnAtTheInterpolatedHeight)
     const vpi::Field field(vol, 2.0);   // crossing at z = 4.3 voxels
     const vpi::Seeds seeds = vpi::seedParticles(field);
     ASSERT_EQ(seeds.positions.size(), size_t(n * n));
-    EXPECT_EQ(seeds.positions.size(), countCrossingEdges(vol, 2.0));
+    EXPECT_EQ(seeds.positions.size(), countCrossingEdges(vol, 2.0, field.openBoundary()));
     for (const Vec3d& p : seeds.positions) EXPECT_NEAR(p.z(), 4.3 * 0.5, 1e-5 * 0.5);
     // Fog: the inside is where the value is above s (low z), so the outward normal is +z.
     for (const Vec3d& nrm : seeds.normals) EXPECT_NEAR(nrm.z(), 1.0, 1e-9);
@@ -82,7 +83,7 @@ TEST(Seeding, AnalyticSphereMatchesTheCrossingEdgeCount)
     const vpi::Field field(vol, 8.4);
     const vpi::Seeds seeds = vpi::seedParticles(field);
     EXPECT_GT(seeds.positions.size(), 1000u);
-    EXPECT_EQ(seeds.positions.size(), countCrossingEdges(vol, 8.4));
+    EXPECT_EQ(seeds.positions.size(), countCrossingEdges(vol, 8.4, field.openBoundary()));
     expectOnSurface(field, seeds);
 }
 
@@ -92,7 +93,7 @@ TEST(Seeding, LevelSetSphereMatchesTheCrossingEdgeCount)
     const vpi::Volume vol = vpi::makeVolume(g);
     const vpi::Field field(vol, 0.0);
     const vpi::Seeds seeds = vpi::seedParticles(field);
-    EXPECT_EQ(seeds.positions.size(), countCrossingEdges(vol, 0.0));
+    EXPECT_EQ(seeds.positions.size(), countCrossingEdges(vol, 0.0, field.openBoundary()));
     expectOnSurface(field, seeds);
 }
 
@@ -120,6 +121,37 @@ TEST(Seeding, NoCrossingGivesNoSeeds)
     const vpi::Volume vol = dense(6, [](const Vec3d& p) { return p.x(); });
     const vpi::Field field(vol, 100.0);
     EXPECT_TRUE(vpi::seedParticles(field).positions.empty());
+}
+
+TEST(Seeding, SparseMaskIsSeededBetweenActiveAndInactiveVoxels)
+{
+    // A binary mask (255 inside and active, the outside inactive at 0): every crossing edge
+    // has one inactive end, whose value is data (a closed boundary); told open, none is seeded.
+    auto g = openvdb::FloatGrid::create(0.f);
+    g->setGridClass(openvdb::GRID_FOG_VOLUME);
+    auto acc = g->getAccessor();
+    for (int i = -6; i <= 6; ++i)
+        for (int j = -6; j <= 6; ++j)
+            for (int k = -6; k <= 6; ++k)
+                if (i * i + j * j + k * k <= 36) acc.setValueOn(Coord(i, j, k), 255.f);
+    const vpi::Volume vol = vpi::makeVolume(g, "mask");
+    const vpi::Field field(vol, 127.5);
+    ASSERT_FALSE(field.openBoundary());
+    const vpi::Seeds seeds = vpi::seedParticles(field);
+    EXPECT_GT(seeds.positions.size(), 500u);
+    EXPECT_EQ(seeds.positions.size(), countCrossingEdges(vol, 127.5, false));
+    EXPECT_EQ(vpi::countSeeds(field), seeds.positions.size());
+    expectOnSurface(field, seeds);
+    const vpi::Field open(vol, 127.5, vpi::Boundary::Open);
+    EXPECT_TRUE(vpi::seedParticles(open).positions.empty());
+    EXPECT_EQ(vpi::countSeeds(open), 0u);
+}
+
+TEST(Seeding, CountEqualsTheSeeds)
+{
+    auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(12.f, openvdb::Vec3f(0.f), 0.5f);
+    const vpi::Field field(vpi::makeVolume(g), 0.0);
+    EXPECT_EQ(vpi::countSeeds(field), vpi::seedParticles(field).positions.size());
 }
 
 } // namespace

@@ -23,11 +23,15 @@
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
+#include <cctype>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <optional>
 #include <thread>
+
+#include <unistd.h>
 
 namespace {
 
@@ -42,6 +46,7 @@ struct Options
     std::string boundary;       // empty: auto
     std::string gridClass;      // empty: from the grid
     bool invert = false;
+    std::string maxMemory;      // empty: kDefaultMemoryShare of the machine's memory
     double scale = 1.0;
     std::size_t targetVerts = 0;
     std::string points;
@@ -168,6 +173,45 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
     return j;
 }
 
+/// The default memory bound: this share of the machine's physical memory.
+constexpr double kDefaultMemoryShare = 0.8;
+
+std::size_t physicalMemoryBytes()
+{
+    const long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && size > 0 ? std::size_t(pages) * std::size_t(size) : 0;
+}
+
+/// --max-memory: "none" or 0 (no bound), or a size in bytes with an optional K, M, G or T
+/// (powers of 1024). Throws Error(Settings) for anything else.
+std::size_t parseMemory(const std::string& text)
+{
+    if (text.empty()) return std::size_t(kDefaultMemoryShare * double(physicalMemoryBytes()));
+    if (text == "none") return 0;
+    std::size_t used = 0;
+    double value = -1.0;
+    try {
+        value = std::stod(text, &used);
+    } catch (const std::exception&) {
+        used = 0;
+    }
+    std::string unit = text.substr(used);
+    if (!unit.empty() && (unit.back() == 'B' || unit.back() == 'b')) unit.pop_back();
+    const std::string units = "KMGT";
+    double factor = 1.0;
+    if (unit.size() == 1 && units.find(char(std::toupper(unit[0]))) != std::string::npos) {
+        factor = std::pow(1024.0, double(units.find(char(std::toupper(unit[0]))) + 1));
+    } else if (!unit.empty()) {
+        value = -1.0;
+    }
+    if (used == 0 || !(value >= 0.0) || !std::isfinite(value * factor)) {
+        throw vpi::Error(vpi::Error::Kind::Settings,
+                         "--max-memory must be a size such as 8G, 512M or 1500000000, or none, "
+                         "not '" + text + "'");
+    }
+    return std::size_t(value * factor);
+}
+
 /// -v: what was read and how its values are taken.
 void describeVolume(const vpi::Volume& vol, const Options& opt, double loadSeconds)
 {
@@ -192,6 +236,7 @@ int run(const Options& opt)
     if (opt.threads > 0) {
         threads.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(opt.threads));
     }
+    const std::size_t maxMemory = parseMemory(opt.maxMemory);
     // Refuse bad output paths before any long computation.
     if (!opt.output.empty()) {
         vpi::meshFormatFromPath(opt.output);
@@ -214,6 +259,7 @@ int run(const Options& opt)
 
     vpi::ExtractSettings settings;
     settings.isovalue = opt.iso;
+    settings.maxMemoryBytes = maxMemory;
     if (opt.boundary == "open") settings.boundary = vpi::Boundary::Open;
     if (opt.boundary == "closed") settings.boundary = vpi::Boundary::Closed;
     settings.particles.scale = opt.scale;
@@ -300,6 +346,9 @@ int main(int argc, char** argv)
                    "closed (inactive voxels hold the background); default: open for a dense "
                    "block of samples, closed otherwise")
         ->check(CLI::IsMember({"open", "closed"}));
+    app.add_option("--max-memory", opt.maxMemory,
+                   "Refuse up front a run whose estimated peak memory exceeds this size (8G, "
+                   "512M, ... or none); default: 80% of this machine's memory");
     app.add_option("--scale", opt.scale, "Level of detail: larger gives fewer, larger triangles")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);

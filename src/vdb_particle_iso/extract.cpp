@@ -93,6 +93,21 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
     ExtractResult result;
     result.isovalue = settings.isovalue.value_or(volume.defaultIsovalue());
 
+    const auto memoryError = [&](const std::string& what, std::size_t bytes) {
+        std::ostringstream os;
+        os << "grid '" << volume.gridName << "'";
+        if (!volume.file.empty()) os << " in '" << volume.file << "'";
+        os.precision(3);
+        os << " needs about " << double(bytes) / double(1u << 30) << " GiB (" << what
+           << "), more than the memory bound of " << double(settings.maxMemoryBytes) / double(1u << 30)
+           << " GiB (--max-memory)";
+        return Error(Error::Kind::Input, os.str());
+    };
+    if (settings.maxMemoryBytes > 0) {
+        const std::size_t bytes = std::size_t(volume.grid->memUsage()) +
+                                  Field::rowBytesAtLeast(*volume.grid);
+        if (bytes > settings.maxMemoryBytes) throw memoryError("its field alone", bytes);
+    }
     std::shared_ptr<const Field> field;
     {
         StageClock clock(result.times, "gradients", progress);
@@ -102,6 +117,14 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
     Seeds seeds;
     {
         StageClock clock(result.times, "seeding", progress);
+        if (settings.maxMemoryBytes > 0) {
+            const std::size_t n = countSeeds(*field);
+            const std::size_t bytes = estimatePeakBytes(field->memoryBytes(), n);
+            if (bytes > settings.maxMemoryBytes) {
+                throw memoryError("the field and " + std::to_string(n) +
+                                  " particles seeded on its crossing edges", bytes);
+            }
+        }
         seeds = seedParticles(*field);
     }
     result.seedCount = seeds.positions.size();

@@ -49,6 +49,9 @@ struct ExtractSettings
     double targetTolerance = 0.05;
     /// Stop after seeding (the particles are the seeds, no mesh): for inspecting the seeds.
     bool seedsOnly = false;
+    /// Memory bound in bytes (0: none). The run is refused up front, before the field and again
+    /// before the seeds are made, when its estimated peak (estimatePeakBytes) exceeds it.
+    std::size_t maxMemoryBytes = 0;
 };
 
 struct StageTime
@@ -80,6 +83,14 @@ struct ExtractResult
 
 /// @throw vpi::Error (Settings) naming the option with a nonsense value.
 void validate(const ExtractSettings& settings);
+
+/// Estimated peak bytes of a run on a field of @a fieldBytes with @a seeds seeds: the field,
+/// and the particle system's state per seed (kBytesPerSeed; all seeds live at the start).
+constexpr std::size_t kBytesPerSeed = 1024;
+inline std::size_t estimatePeakBytes(std::size_t fieldBytes, std::size_t seeds)
+{
+    return fieldBytes + seeds * kBytesPerSeed;
+}
 
 ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& settings,
                                 const Progress& progress = {});

@@ -176,6 +176,24 @@ openvdb::Vec3s Field::storedGradient(const openvdb::Coord& ijk) const
     return openvdb::Vec3s(r[1], r[2], r[3]);
 }
 
+std::size_t Field::memoryBytes() const
+{
+    return std::size_t(mGrid->memUsage()) + mRows.size() * sizeof(float) +
+           std::size_t(mRowIndex->memUsage()) + std::size_t(mEdge->memUsage());
+}
+
+std::size_t Field::rowBytesAtLeast(const openvdb::FloatGrid& grid)
+{
+    // One row block per leaf and per leaf-sized piece of an active tile (sampleGradients
+    // voxelizes the tiles); the dilation of a fog volume adds more.
+    constexpr std::size_t kLeafVoxels = openvdb::FloatTree::LeafNodeType::SIZE;
+    const std::size_t tileVoxels = std::size_t(grid.tree().activeTileCount()) > 0
+        ? std::size_t(grid.tree().activeVoxelCount() - grid.tree().activeLeafVoxelCount())
+        : 0;
+    const std::size_t blocks = std::size_t(grid.tree().leafCount()) + tileVoxels / kLeafVoxels;
+    return blocks * kLeafVoxels * 4 * sizeof(float);
+}
+
 openvdb::BBoxd Field::worldBounds() const
 {
     const openvdb::CoordBBox box = mGrid->evalActiveVoxelBoundingBox();

@@ -75,6 +75,11 @@ public:
     /// World-space bounding box of the active voxels (the data; a domain may reach beyond it).
     openvdb::BBoxd worldBounds() const;
 
+    /// Bytes held by the field: the value grid, the samplers' corner rows, the edge mask.
+    std::size_t memoryBytes() const;
+    /// The corner rows' bytes a Field of @a grid would allocate at least (before building it).
+    static std::size_t rowBytesAtLeast(const openvdb::FloatGrid& grid);
+
     /// Thread-local evaluator: holds its own accessors and a cache, so make one per thread or
     /// task. It keeps the eight corner samples (values, active states and gradients) of the last
     /// cell it read, and the last leaf nodes it read them from: a re-evaluation in the same cell

@@ -2,37 +2,29 @@
 
 #include <openvdb/tree/LeafManager.h>
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <memory>
 
 namespace vpi {
 
-Seeds seedParticles(const Field& field)
+namespace {
+
+/// Calls visit(n, ijk, axis, dir, a, b) for every crossing edge (seeding.h) from voxel ijk of
+/// leaf n of @a tree to its neighbour along @a axis in direction @a dir, values a and b, in
+/// parallel over the leaves (in order within a leaf).
+template<typename Visit>
+void forEachCrossing(const Field& field, const openvdb::FloatTree& tree, Visit&& visit)
 {
-    const auto& grid = field.grid();
     const double s = field.isovalue();
     // Inactive voxels are data unless the boundary is open (field.h, Domain).
     const bool inactiveIsData = !field.openBoundary();
-    const auto& xform = grid.transform();
-
-    // Active tiles (rare in level sets, common inside fog volumes) are voxelized in a copy so
-    // that their faces are visited too.
-    std::unique_ptr<openvdb::FloatTree> voxelized;
-    if (grid.tree().hasActiveTiles()) {
-        voxelized = std::make_unique<openvdb::FloatTree>(grid.tree());
-        voxelized->voxelizeActiveTiles();
-    }
-    const openvdb::FloatTree& tree = voxelized ? *voxelized : grid.tree();
     openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(tree);
-
-    std::vector<Seeds> perLeaf(leaves.leafCount());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount()),
         [&](const tbb::blocked_range<size_t>& range) {
             openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(tree);
-            Field::Sampler sampler(field);
             for (size_t n = range.begin(); n != range.end(); ++n) {
-                Seeds& out = perLeaf[n];
                 for (auto it = leaves.leaf(n).cbeginValueOn(); it; ++it) {
                     const openvdb::Coord ijk = it.getCoord();
                     const double a = *it;
@@ -47,22 +39,63 @@ Seeds seedParticles(const Field& field)
                             if (nbActive ? dir < 0 : !inactiveIsData) continue;
                             const double b = bv;
                             if ((a < s) == (b < s)) continue;
-                            const double t = (s - a) / (b - a);
-                            openvdb::Vec3d p = ijk.asVec3d();
-                            p[axis] += dir * t;
-                            const openvdb::Vec3d xyz = xform.indexToWorld(p);
-                            double F;
-                            openvdb::Vec3d g(0.0);
-                            sampler.sample(xyz, F, g);
-                            const double len = g.length();
-                            out.positions.push_back(xyz);
-                            out.normals.push_back(len > 0.0 ? g * (field.outsideSign() / len)
-                                                            : openvdb::Vec3d(0.0));
+                            visit(n, ijk, axis, dir, a, b);
                         }
                     }
                 }
             }
         });
+}
+
+/// The grid's tree, with active tiles voxelized in a copy (rare in level sets, common inside
+/// fog volumes) so that their faces are visited too.
+const openvdb::FloatTree& voxelTree(const Field& field, std::unique_ptr<openvdb::FloatTree>& copy)
+{
+    const auto& grid = field.grid();
+    if (!grid.tree().hasActiveTiles()) return grid.tree();
+    copy = std::make_unique<openvdb::FloatTree>(grid.tree());
+    copy->voxelizeActiveTiles();
+    return *copy;
+}
+
+} // namespace
+
+std::size_t countSeeds(const Field& field)
+{
+    std::unique_ptr<openvdb::FloatTree> copy;
+    const openvdb::FloatTree& tree = voxelTree(field, copy);
+    std::vector<std::size_t> perLeaf(tree.leafCount(), 0);
+    forEachCrossing(field, tree, [&](size_t n, const openvdb::Coord&, int, int, double, double) {
+        ++perLeaf[n];
+    });
+    std::size_t total = 0;
+    for (std::size_t c : perLeaf) total += c;
+    return total;
+}
+
+Seeds seedParticles(const Field& field)
+{
+    const double s = field.isovalue();
+    const auto& xform = field.grid().transform();
+    std::unique_ptr<openvdb::FloatTree> copy;
+    const openvdb::FloatTree& tree = voxelTree(field, copy);
+
+    std::vector<Seeds> perLeaf(tree.leafCount());
+    tbb::enumerable_thread_specific<Field::Sampler> samplers([&] { return field.sampler(); });
+    forEachCrossing(field, tree, [&](size_t n, const openvdb::Coord& ijk, int axis, int dir,
+                                     double a, double b) {
+        const double t = (s - a) / (b - a);
+        openvdb::Vec3d p = ijk.asVec3d();
+        p[axis] += dir * t;
+        const openvdb::Vec3d xyz = xform.indexToWorld(p);
+        double F;
+        openvdb::Vec3d g(0.0);
+        samplers.local().sample(xyz, F, g);
+        const double len = g.length();
+        Seeds& out = perLeaf[n];
+        out.positions.push_back(xyz);
+        out.normals.push_back(len > 0.0 ? g * (field.outsideSign() / len) : openvdb::Vec3d(0.0));
+    });
 
     Seeds all;
     size_t total = 0;

@@ -26,4 +26,8 @@ struct Seeds
 /// Seed particles on every crossing edge of @a field. Returns an empty set when no edge crosses.
 Seeds seedParticles(const Field& field);
 
+/// The number of seeds seedParticles() makes, counted without making them (for a memory
+/// estimate before the seeds and particles are allocated).
+std::size_t countSeeds(const Field& field);
+
 } // namespace vpi

@@ -1,5 +1,5 @@
 #!/bin/bash
-# make_inputs.sh BUILD_DIR IN_DIR — the 28 inputs of the contract sweep, into IN_DIR:
+# make_inputs.sh BUILD_DIR IN_DIR — the 27 inputs of the contract sweep, into IN_DIR:
 #   the bundled samples hyperboloid, hydrogen, sphere, torus and model_small, plus model (the
 #   200-voxel bunny, for budget.sh only) in IN_DIR/samples; four two-spheres pairs (radius 8 and
 #   12, gaps 0.3 and 0.6 voxel) as level sets and as fogs; OpenVDB's five platonic solids
