@@ -345,11 +345,11 @@ TEST(atomic_file, CheckWritableLeavesNothingBehind)
 TEST(atomic_file, TemporaryNameIsHiddenInTheSameDirectory)
 {
     vpi::AtomicFile a("/some/dir/out.obj"), b("/some/dir/out.obj");
-    const std::string prefix = "/some/dir/.out.obj.tmp-" + std::to_string(::getpid()) + "-";
+    const std::string prefix = "/some/dir/.vpi-" + std::to_string(::getpid()) + "-";
     EXPECT_EQ(a.tempPath().substr(0, prefix.size()), prefix);
     EXPECT_NE(a.tempPath(), b.tempPath());
     vpi::AtomicFile c("out.obj");
-    EXPECT_EQ(c.tempPath().substr(0, 9), ".out.obj.");
+    EXPECT_EQ(c.tempPath().substr(0, 5), ".vpi-");
 }
 
 TEST(atomic_file, FailingWriterLeavesNoPartialFileAndKeepsTheOldOne)
