@@ -13,6 +13,7 @@
 
 #include <tbb/global_control.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -258,4 +259,41 @@ TEST_F(PointIo, VdbPrintReadsTheFile)
     EXPECT_EQ(rc, 0) << text;
     EXPECT_NE(text.find("particles"), std::string::npos) << text;
     EXPECT_NE(text.find("ptdataidx"), std::string::npos) << text;
+}
+
+TEST_F(PointIo, IdenticalParticlesGiveByteIdenticalFiles)
+{
+    // The archive's UUID is derived from the content, so reruns compare equal byte for byte.
+    const vpi_test::ScratchDir scratch{"point_io"};
+    const std::string a = scratch.path("a.vdb"), b = scratch.path("b.vdb"), c = scratch.path("c.vdb");
+    const auto xform = openvdb::math::Transform::createLinearTransform(0.05);
+    vpi::writePoints(a, sphereParticles(400), *xform);
+    vpi::writePoints(b, sphereParticles(400), *xform);
+    vpi::writePoints(c, sphereParticles(401), *xform);
+    const auto slurp = [](const std::string& path) {
+        std::ifstream is(path, std::ios::binary);
+        return std::string((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+    };
+    const std::string bytesA = slurp(a), bytesB = slurp(b), bytesC = slurp(c);
+    ASSERT_GT(bytesA.size(), 57u);
+    EXPECT_EQ(bytesA, bytesB);
+    // The UUID (bytes 21..56) is a well-formed version-8 UUID that differs with the content.
+    const std::string uuidA = bytesA.substr(21, 36), uuidC = bytesC.substr(21, 36);
+    EXPECT_NE(uuidA, uuidC);
+    for (std::size_t k = 0; k < uuidA.size(); ++k) {
+        if (k == 8 || k == 13 || k == 18 || k == 23) {
+            EXPECT_EQ(uuidA[k], '-') << uuidA;
+        } else {
+            EXPECT_TRUE(std::isxdigit(static_cast<unsigned char>(uuidA[k]))) << uuidA;
+        }
+    }
+    EXPECT_EQ(uuidA[14], '8') << uuidA;
+    // OpenVDB reads the file and reports the UUID.
+    openvdb::io::File file(a);
+    file.open();
+    EXPECT_EQ(file.getUniqueTag(), uuidA);
+    file.close();
+    const auto grid = readBack(a);
+    ASSERT_TRUE(grid);
+    expectSameParticles(readPoints(*grid), sphereParticles(400));
 }

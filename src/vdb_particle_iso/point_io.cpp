@@ -11,7 +11,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <ostream>
+#include <sstream>
 #include <vector>
 
 namespace vpi {
@@ -51,8 +53,8 @@ double medianRadius(const Particles& p)
     return *mid;
 }
 
-/// io::Archive::write() on a stream we own, so that stream errors are seen (io::File::write
-/// does the same but never checks the stream after writing). Same bytes as io::File.
+/// io::Archive::write() on a stream we own (memory, so that the UUID can be replaced before the
+/// bytes reach the file). Same bytes as io::File.
 class StreamArchive : public openvdb::io::Archive
 {
 public:
@@ -61,6 +63,50 @@ public:
         openvdb::io::Archive::write(os, grids, /*seekable=*/true, openvdb::MetaMap());
     }
 };
+
+/// Where io::Archive puts the file's UUID (36 characters, 8-4-4-4-12 hex digits): after the
+/// magic number (8 bytes), the file format and library versions (3 x 4 bytes) and the
+/// grid-offsets flag (1 byte).
+constexpr std::size_t kUuidOffset = 21;
+constexpr std::size_t kUuidLength = 36;
+
+__extension__ typedef unsigned __int128 Hash128;
+
+/// 128-bit FNV-1a of @a bytes except the UUID.
+Hash128 hashOutsideUuid(const std::string& bytes)
+{
+    const Hash128 prime = (Hash128(1) << 88) + 0x13B;
+    Hash128 h = (Hash128(0x6C62272E07BB0142ull) << 64) | 0x62B821756295C58Dull;
+    for (std::size_t i = 0; i < bytes.size(); ++i) {
+        if (i == kUuidOffset) i += kUuidLength;
+        if (i >= bytes.size()) break;
+        h ^= static_cast<unsigned char>(bytes[i]);
+        h *= prime;
+    }
+    return h;
+}
+
+/// Replace the archive's random UUID in @a bytes by one derived from the other bytes.
+void stampContentUuid(std::string& bytes)
+{
+    const auto dash = [&](std::size_t k) { return bytes[kUuidOffset + k] == '-'; };
+    if (bytes.size() < kUuidOffset + kUuidLength || !dash(8) || !dash(13) || !dash(18) || !dash(23)) {
+        throw Error(Error::Kind::Internal, "the OpenVDB archive header has no UUID at byte "
+            + std::to_string(kUuidOffset));
+    }
+    Hash128 h = hashOutsideUuid(bytes);
+    unsigned char b[16];
+    for (int k = 15; k >= 0; --k, h >>= 8) b[k] = static_cast<unsigned char>(h);
+    b[6] = static_cast<unsigned char>((b[6] & 0x0F) | 0x80);   // version 8: custom
+    b[8] = static_cast<unsigned char>((b[8] & 0x3F) | 0x80);   // variant RFC 9562
+    static const char* hex = "0123456789abcdef";
+    std::size_t pos = kUuidOffset;
+    for (int k = 0; k < 16; ++k) {
+        if (k == 4 || k == 6 || k == 8 || k == 10) ++pos;   // keep the dash
+        bytes[pos++] = hex[b[k] >> 4];
+        bytes[pos++] = hex[b[k] & 0x0F];
+    }
+}
 
 openvdb::points::PointDataGrid::Ptr buildGrid(const Particles& particles,
     const openvdb::math::Transform& fieldTransform)
@@ -130,17 +176,30 @@ openvdb::points::PointDataGrid::Ptr makePointDataGrid(const Particles& particles
     }
 }
 
-void writePoints(const std::string& path, const Particles& particles,
+void writePoints(std::ostream& os, const Particles& particles,
     const openvdb::math::Transform& fieldTransform)
 {
     const openvdb::points::PointDataGrid::Ptr grid = makePointDataGrid(particles, fieldTransform);
-    const openvdb::GridCPtrVec grids{grid};
+    std::ostringstream archive(std::ios::out | std::ios::binary);
+    try {
+        StreamArchive().writeTo(archive, openvdb::GridCPtrVec{grid});
+    } catch (const openvdb::Exception& e) {
+        throw Error(Error::Kind::Internal, std::string("cannot encode the particles PointDataGrid: ") + e.what());
+    }
+    std::string bytes = std::move(archive).str();
+    stampContentUuid(bytes);
+    os.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+void writePoints(const std::string& path, const Particles& particles,
+    const openvdb::math::Transform& fieldTransform)
+{
+    // Build before touching the file system: a bad particle set leaves no file.
+    std::ostringstream bytes(std::ios::out | std::ios::binary);
+    writePoints(bytes, particles, fieldTransform);
+    const std::string content = std::move(bytes).str();
     writeFileAtomically(path, [&](std::ostream& os) {
-        try {
-            StreamArchive().writeTo(os, grids);
-        } catch (const openvdb::Exception& e) {
-            throw Error(Error::Kind::Output, "cannot write '" + path + "': " + e.what());
-        }
+        os.write(content.data(), static_cast<std::streamsize>(content.size()));
     });
 }
 

@@ -24,6 +24,10 @@
 // curvature) differ in length or a position is not finite; Kind::Output (naming the path) when
 // the file cannot be written. Files are written atomically (atomic_file.h); an empty particle
 // set gives a valid file with one empty grid.
+//
+// Reproducible files: the archive's UUID (which OpenVDB draws at random) is derived from the
+// rest of the file's bytes (a 128-bit FNV-1a hash, formatted as a version-8 UUID), so the same
+// particles give byte-identical files.
 #pragma once
 
 #include "vdb_particle_iso/particles.h"
@@ -31,6 +35,7 @@
 #include <openvdb/math/Transform.h>
 #include <openvdb/points/PointDataGrid.h>
 
+#include <iosfwd>
 #include <string>
 
 namespace vpi {
@@ -45,6 +50,10 @@ openvdb::math::Transform::Ptr pointGridTransform(const Particles& particles,
 
 /// Write makePointDataGrid(particles, fieldTransform) to @a path as a .vdb file, atomically.
 void writePoints(const std::string& path, const Particles& particles,
+    const openvdb::math::Transform& fieldTransform);
+
+/// The same bytes to a stream (binary mode). Does not check the stream state.
+void writePoints(std::ostream& os, const Particles& particles,
     const openvdb::math::Transform& fieldTransform);
 
 } // namespace vpi
