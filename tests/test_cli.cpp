@@ -1,5 +1,6 @@
 // The command: every bad input gives one line on stderr naming the file, grid or option, a
 // non-zero exit, and no output file; good runs keep stdout clean.
+#include "vdb_particle_iso/atomic_file.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/mesh_io.h"
 #include "vdb_particle_iso/volume.h"
@@ -15,10 +16,15 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <csignal>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
+#include <pty.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -26,9 +32,28 @@ namespace {
 
 struct RunResult
 {
-    int status = -1;
+    int status = -1;   ///< exit status, -1 when killed by a signal
+    int signal = 0;    ///< the signal that ended the command, or 0
     std::string out, err;
 };
+
+/// A progress line: "vdb_particle_iso: INPUT: STAGE ... N s".
+const std::regex kProgressLine(R"(vdb_particle_iso: .*: [a-z ]+ \.\.\. [0-9]+ s)");
+
+std::vector<std::string> lines(const std::string& text)
+{
+    std::vector<std::string> out;
+    std::istringstream is(text);
+    for (std::string line; std::getline(is, line);) out.push_back(line);
+    return out;
+}
+
+std::size_t progressLines(const std::string& text)
+{
+    std::size_t n = 0;
+    for (const std::string& l : lines(text)) n += std::regex_match(l, kProgressLine) ? 1 : 0;
+    return n;
+}
 
 std::string slurp(const fs::path& p)
 {
@@ -59,17 +84,32 @@ protected:
         f.close();
     }
 
-    RunResult run(const std::string& args) const
+    /// Run the command with @a args; @a shell runs before it in the same shell (environment
+    /// variables, ulimit), the command replaces that shell (exec) so its signal is seen.
+    RunResult run(const std::string& args, const std::string& shell = "") const
     {
         const fs::path out = scratch.dir / "stdout.txt", err = scratch.dir / "stderr.txt";
-        const std::string cmd = std::string(VPI_CLI_PATH) + " " + args + " >" + out.string() +
-                                " 2>" + err.string() + " </dev/null";
+        const std::string cmd = shell + " exec " + std::string(VPI_CLI_PATH) + " " + args + " >" +
+                                out.string() + " 2>" + err.string() + " </dev/null";
         RunResult r;
         const int raw = std::system(cmd.c_str());
         r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+        r.signal = WIFSIGNALED(raw) ? WTERMSIG(raw) : 0;
         r.out = slurp(out);
         r.err = slurp(err);
         return r;
+    }
+
+    /// The names in the scratch directory other than the captured stdout and stderr.
+    std::vector<std::string> files() const
+    {
+        std::vector<std::string> names;
+        for (const auto& e : fs::directory_iterator(scratch.dir)) {
+            const std::string n = e.path().filename().string();
+            if (n != "stdout.txt" && n != "stderr.txt") names.push_back(n);
+        }
+        std::sort(names.begin(), names.end());
+        return names;
     }
 
     /// A refused run: non-zero exit (not a crash), stdout empty, exactly one line on stderr
@@ -78,13 +118,31 @@ protected:
                        std::initializer_list<std::string> outputs = {})
     {
         const RunResult r = run(args);
+        expectOneLineError(r, args);
+        for (const auto& p : parts) EXPECT_NE(r.err.find(p), std::string::npos) << r.err << " lacks '" << p << "'";
+        for (const auto& o : outputs) EXPECT_FALSE(fs::exists(o)) << o << " was written";
+    }
+
+    /// A failed run: non-zero exit (not a crash), stdout empty, exactly one line on stderr.
+    static void expectOneLineError(const RunResult& r, const std::string& args)
+    {
         EXPECT_GT(r.status, 0) << args;
         EXPECT_LT(r.status, 128) << "crashed: " << args;
         EXPECT_TRUE(r.out.empty()) << r.out;
         ASSERT_FALSE(r.err.empty()) << args;
         EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line:\n" << r.err;
-        for (const auto& p : parts) EXPECT_NE(r.err.find(p), std::string::npos) << r.err << " lacks '" << p << "'";
-        for (const auto& o : outputs) EXPECT_FALSE(fs::exists(o)) << o << " was written";
+    }
+
+    /// A refused run whose whole stderr is "vdb_particle_iso: error: MESSAGE\n", with exit
+    /// status @a status and no file written.
+    void expectMessage(const std::string& args, const std::string& message, int status = 2)
+    {
+        const std::vector<std::string> before = files();
+        const RunResult r = run(args);
+        EXPECT_EQ(r.status, status) << args;
+        EXPECT_TRUE(r.out.empty()) << r.out;
+        EXPECT_EQ(r.err, "vdb_particle_iso: error: " + message + "\n") << args;
+        EXPECT_EQ(files(), before) << args;
     }
 
     vpi_test::ScratchDir scratch{"cli"};
@@ -294,6 +352,242 @@ TEST_F(CliTest, FailedRunDoesNotClobberAnExistingFile)
     std::ofstream(pts) << "precious";
     expectRefused(sphere + " --iso 40 --points " + pts, {"--iso 40"});
     EXPECT_EQ(slurp(pts), "precious");
+}
+
+TEST_F(CliTest, ProgressOnlyOnATerminalOrWithVerboseAndEveryLineNamesTheInput)
+{
+    // A threshold of 0 s makes every stage print progress whenever it may, whatever the run's length.
+    const std::string env = "VDB_PARTICLE_ISO_PROGRESS_SECONDS=0", obj = path("m.obj");
+    RunResult r = run(sphere + " -o " + obj, env);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(progressLines(r.err), 0u) << "progress into a file:\n" << r.err;
+    EXPECT_EQ(r.err, "vdb_particle_iso: " + sphere + ": wrote " +
+                         std::to_string(vpi::readMesh(obj).vertices.size()) + " vertices, " +
+                         std::to_string(vpi::readMesh(obj).triangles.size()) + " triangles to " +
+                         obj + "\n");
+
+    r = run(sphere + " -o " + obj + " -v", env);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_GT(progressLines(r.err), 0u) << r.err;
+    for (const std::string& l : lines(r.err)) {
+        EXPECT_EQ(l.rfind("vdb_particle_iso: " + sphere + ": ", 0), 0u) << l;
+    }
+
+    // stderr on a terminal: progress without -v.
+    int master = -1;
+    const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        ::setenv("VDB_PARTICLE_ISO_PROGRESS_SECONDS", "0", 1);
+        ::execl(VPI_CLI_PATH, VPI_CLI_PATH, sphere.c_str(), "-o", obj.c_str(), static_cast<char*>(nullptr));
+        ::_exit(127);
+    }
+    std::string tty;
+    char buf[4096];
+    for (ssize_t n; (n = ::read(master, buf, sizeof(buf))) > 0;) tty.append(buf, std::size_t(n));
+    int raw = 0;
+    ASSERT_EQ(::waitpid(pid, &raw, 0), pid);
+    ::close(master);
+    EXPECT_TRUE(WIFEXITED(raw) && WEXITSTATUS(raw) == 0) << tty;
+    tty.erase(std::remove(tty.begin(), tty.end(), '\r'), tty.end());
+    EXPECT_GT(progressLines(tty), 0u) << tty;
+}
+
+TEST_F(CliTest, RangeErrorsReadAsSentences)
+{
+    const std::string run = sphere + " --points " + path("p.vdb") + " ";
+    for (const char* v : {"-1", "0", "nan", "inf", "banana", "1e400"}) {
+        expectMessage(run + "--scale " + v, std::string("--scale must be a positive number (got '") + v + "')");
+    }
+    for (const char* v : {"nan", "inf", "-inf", "banana", ""}) {
+        expectMessage(run + "--iso '" + v + "'", std::string("--iso must be a finite number (got '") + v + "')");
+    }
+    for (const char* v : {"0", "-5", "1.5", "4294967296", "12x"}) {
+        expectMessage(run + "--target-verts " + v, std::string("--target-verts must be a whole number "
+                      "from 1 to 4294967295 (got '") + v + "')");
+    }
+    for (const char* v : {"0", "-2", "2147483648", "two"}) {
+        expectMessage(run + "--threads " + v, std::string("--threads must be a whole number from 1 to "
+                      "2147483647 (got '") + v + "')");
+    }
+    expectMessage(run + "--view nan nan", "--view azimuth must be a finite number (got 'nan')");
+    expectMessage(run + "--view 45 90.5", "--view elevation must be a number from -90 to 90 (got '90.5')");
+    expectMessage(run + "--view 45 nan", "--view elevation must be a number from -90 to 90 (got 'nan')");
+    expectMessage(run + "--triangulation stars", "--triangulation must be front or consensus (got 'stars')");
+    expectMessage(run + "-o " + path("m.obj") + " --format off",
+                  "--format must be obj, ply or stl (got 'off')");
+}
+
+TEST_F(CliTest, UnknownOptionGetsTheNearestNameWhenClose)
+{
+    const std::string pts = " --points " + path("p.vdb");
+    expectMessage(sphere + " --isoo 0.5" + pts, "unknown option '--isoo' (did you mean --iso?)");
+    expectMessage(sphere + " --sacle 2" + pts, "unknown option '--sacle' (did you mean --scale?)");
+    expectMessage(sphere + " --target-vert=100" + pts,
+                  "unknown option '--target-vert=100' (did you mean --target-verts?)");
+    expectMessage(sphere + " --colour red" + pts, "unknown option '--colour' (see --help)");
+    expectMessage(sphere + pts + " " + sphere, "unexpected argument '" + sphere + "' (see --help)");
+}
+
+TEST_F(CliTest, DashWritesTheMeshOrTheStatsToStdout)
+{
+    const std::string ply = path("m.ply"), obj = path("m.obj"), stats = path("s.json");
+    RunResult r = run(sphere + " -o " + ply + " -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    r = run(sphere + " -o - --format ply -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(r.err.empty()) << r.err;
+    EXPECT_EQ(r.out, slurp(ply));
+    // obj by default; messages stay on stderr
+    r = run(sphere + " -o " + obj + " -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    r = run(sphere + " -o - --stats " + stats);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(r.out, slurp(obj));
+    EXPECT_NE(r.err.find("to standard output"), std::string::npos) << r.err;
+    EXPECT_NE(slurp(stats).find("\"input\""), std::string::npos);
+    // --format overrides the extension
+    r = run(sphere + " -o " + obj + " --format ply -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(slurp(obj), slurp(ply));
+
+    r = run(sphere + " --stats - -o " + obj + " -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(r.out.substr(0, 1), "{");
+    EXPECT_NE(r.out.find("\"input\": \"" + sphere + "\""), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.substr(r.out.size() - 2), "}\n");
+
+    fs::remove(obj);
+    expectMessage(sphere + " -o - --stats -",
+                  "--stats and -o both write to standard output ('-'); give one of them a file");
+    expectMessage(sphere + " --format ply", "--format requires --output (see --help)");
+}
+
+TEST_F(CliTest, AnOutputThatIsTheInputOrAnotherOutputIsRefused)
+{
+    const std::string before = slurp(sphere), obj = path("k.obj");
+    expectMessage(sphere + " --points " + sphere, "--points '" + sphere + "': same file as the input");
+    const std::string dotted = (scratch.dir / "." / "sphere.vdb").string();
+    expectMessage(sphere + " -o " + dotted, "-o '" + dotted + "': same file as the input");
+    const std::string link = path("link.vdb");
+    fs::create_hard_link(sphere, link);
+    expectMessage(sphere + " --points " + link + " -o " + obj,
+                  "--points '" + link + "': same file as the input");
+    fs::remove(link);
+    expectMessage(sphere + " -o " + obj + " --stats " + obj, "-o '" + obj + "': same file as --stats '" + obj + "'");
+    const std::string other = (scratch.dir / "sub" / ".." / "k.obj").string();
+    fs::create_directory(scratch.dir / "sub");
+    expectMessage(sphere + " -o " + obj + " --report " + other,
+                  "--report '" + other + "': same file as -o '" + obj + "'");
+    EXPECT_EQ(slurp(sphere), before);
+    // A device may take several outputs.
+    const RunResult r = run(sphere + " -o /dev/null --format obj --stats /dev/null -q");
+    EXPECT_EQ(r.status, 0) << r.err;
+}
+
+TEST_F(CliTest, OutputsAreAllOrNothing)
+{
+    const std::string obj = path("m.obj"), pts = path("p.vdb"), png = path("p.png");
+    std::ofstream(obj) << "old mesh\n";
+    // A bad setting of a late output is refused before anything is computed or written.
+    expectMessage(sphere + " -o " + obj + " --preview " + png + " --view 45 95",
+                  "--view elevation must be a number from -90 to 90 (got '95')");
+    struct stat st;
+    if (::stat("/dev/full", &st) == 0 && S_ISCHR(st.st_mode)) {
+        // An output that fails last (a full disk) leaves every other one as it was.
+        const std::string fullPng = path("full.png");
+        fs::create_symlink("/dev/full", fullPng);
+        for (const std::string& late : {std::string("--report /dev/full"), "--preview " + fullPng}) {
+            const RunResult r = run(sphere + " -o " + obj + " --points " + pts + " " + late);
+            EXPECT_EQ(r.status, 4) << r.err;
+            EXPECT_EQ(r.err, "vdb_particle_iso: error: cannot write '" + late.substr(late.find(' ') + 1) +
+                             "': write failed: No space left on device\n");
+            EXPECT_EQ(slurp(obj), "old mesh\n");
+            EXPECT_EQ(files(), (std::vector<std::string>{"full.png", "m.obj", "sphere.vdb"}));
+        }
+        fs::remove(fullPng);
+    }
+    const RunResult r = run(sphere + " -o " + obj + " --points " + pts + " --preview " + png + " -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(files(), (std::vector<std::string>{"m.obj", "p.png", "p.vdb", "sphere.vdb"}));
+    EXPECT_NE(slurp(obj), "old mesh\n");
+}
+
+TEST_F(CliTest, FileSizeLimitSignalLeavesNoTemporaryFile)
+{
+    // SIGXFSZ while the mesh is written: the command dies of it, and takes its temporary along.
+    const RunResult r = run(sphere + " -o " + path("m.obj") + " -q", "ulimit -f 4;");
+    EXPECT_EQ(r.signal, SIGXFSZ) << r.status << " " << r.err;
+    EXPECT_EQ(files(), std::vector<std::string>{"sphere.vdb"});
+}
+
+TEST_F(CliTest, TerminatingSignalsDuringAWriteLeaveNoTemporaryFile)
+{
+    for (const int sig : {SIGTERM, SIGINT, SIGHUP}) {
+        const pid_t pid = ::fork();
+        ASSERT_GE(pid, 0);
+        if (pid == 0) {
+            vpi::removeTemporariesOnSignals();
+            vpi::writeFileAtomically(path("big.obj"), [&](std::ostream& os) {
+                const std::string block(1 << 20, 'x');
+                os << block << std::flush;
+                ::raise(sig);
+                os << block;
+            });
+            ::_exit(0);
+        }
+        int raw = 0;
+        ASSERT_EQ(::waitpid(pid, &raw, 0), pid);
+        EXPECT_TRUE(WIFSIGNALED(raw) && WTERMSIG(raw) == sig) << sig << ": status " << raw;
+        EXPECT_EQ(files(), std::vector<std::string>{"sphere.vdb"}) << "signal " << sig;
+    }
+}
+
+TEST_F(CliTest, LongFileNamesAreWrittenOrRefusedAsTooLong)
+{
+    const std::string longest = path(std::string(251, 'm') + ".obj");   // 255 bytes: the limit
+    RunResult r = run(sphere + " -o " + longest + " -q");
+    EXPECT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(fs::exists(longest));
+    const std::string tooLong = std::string(252, 'm') + ".obj";
+    r = run(sphere + " -o " + path(tooLong) + " -q");
+    expectOneLineError(r, tooLong);
+    EXPECT_EQ(r.status, 4);
+    EXPECT_NE(r.err.find("file name too long (256 bytes, the limit is 255)"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, ErrorLinesEscapeControlCharactersAndAreCut)
+{
+    auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(6.f, openvdb::Vec3f(0.f), 0.5f);
+    g->setName("two\nlines\tand\x01");
+    auto h = g->deepCopy();
+    h->setName(std::string(5000, 'g'));
+    const std::string file = path("names.vdb"), longName = path("long.vdb"), pts = path("p.vdb");
+    write(file, {g});
+    write(longName, {h});
+    RunResult r = run(file + " --grid density --points " + pts);
+    expectOneLineError(r, "--grid density");
+    EXPECT_NE(r.err.find("two\\nlines\\tand\\x01"), std::string::npos) << r.err;
+    r = run(longName + " --grid density --points " + pts);
+    expectOneLineError(r, "--grid density");
+    EXPECT_LE(r.err.size(), 1100u);
+    EXPECT_EQ(r.err.substr(r.err.size() - 4), "\xE2\x80\xA6\n") << r.err;
+    // log lines too
+    r = run(file + " --grid 'two\nlines\tand\x01' -o " + path("m.obj") + " -v");
+    EXPECT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.err.find("read grid 'two\\nlines\\tand\\x01'"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, PointsFilesOfIdenticalRunsAreByteIdentical)
+{
+    const std::string a = path("a.vdb"), b = path("b.vdb");
+    ASSERT_EQ(run(sphere + " --points " + a + " -q").status, 0);
+    ASSERT_EQ(run(sphere + " --points " + b + " -q").status, 0);
+    EXPECT_EQ(slurp(a), slurp(b));
+    openvdb::io::File f(a);
+    f.open();
+    EXPECT_TRUE(f.hasGrid("particles"));
+    f.close();
 }
 
 } // namespace

@@ -1,13 +1,16 @@
 // vdb_particle_iso — the command: a thin layer over the library.
 //
-//   vdb_particle_iso INPUT -o OUTPUT [--grid NAME] [--iso S] [--scale K] [--target-verts N]
-//                    [--points FILE.vdb]
+//   vdb_particle_iso INPUT -o OUTPUT [--format obj|ply|stl] [--grid NAME] [--iso S] [--scale K]
+//                    [--target-verts N] [--points FILE.vdb]
 //                    [--stats FILE.json] [--report FILE.json] [--preview FILE.png [--view AZ EL]]
 //                    [--threads N] [--triangulation front|consensus]
 //                    [-q|-v] [--help] [--version]
 //
-// stdout stays clean; messages and progress go to stderr. Every failure is one line on
-// stderr and a non-zero exit status (2 usage or settings, 3 input, 4 output, 5 internal).
+// stdout carries only what is asked for it (-o -, --stats -, --report -); messages go to stderr,
+// each line naming the input file, progress only to a terminal or with -v. Every option and
+// output path is checked before any work, and the outputs are committed together at the end.
+// Every failure is one line on stderr and a non-zero exit status (2 usage or settings, 3 input,
+// 4 output, 5 internal).
 #include "cli_common.h"
 
 #include "vdb_particle_iso/atomic_file.h"
@@ -24,19 +27,26 @@
 #include <tbb/global_control.h>
 
 #include <chrono>
+#include <cstdarg>
 #include <cstdio>
-#include <iostream>
+#include <cstdlib>
+#include <functional>
 #include <optional>
-#include <thread>
+#include <ostream>
+#include <vector>
+
+#include <unistd.h>
 
 namespace {
 
 constexpr const char* kName = "vdb_particle_iso";
+constexpr const char* kStdout = "-";   // the output file name that means standard output
 
 struct Options
 {
     std::string input;
     std::string output;
+    std::string format;   // empty: by the extension of output
     std::string grid;
     std::optional<double> iso;
     double scale = 1.0;
@@ -53,11 +63,68 @@ struct Options
     bool verbose = false;
 };
 
-/// Progress on stderr for stages that run longer than about a second, at most once a second.
+/// An output option and its file (empty: not given).
+struct OutputOption
+{
+    const char* option;
+    const std::string& path;
+    bool toStdout;   // may be '-'
+};
+
+/// Every output option, in the order the files are written.
+std::vector<OutputOption> outputOptions(const Options& opt)
+{
+    return {{"--points", opt.points, false}, {"--stats", opt.stats, true}, {"-o", opt.output, true},
+            {"--report", opt.report, true},  {"--preview", opt.preview, false}};
+}
+
+[[noreturn]] void usageError(const std::string& message)
+{
+    throw vpi::Error(vpi::Error::Kind::Settings, message);
+}
+
+__attribute__((format(printf, 1, 2))) std::string format(const char* fmt, ...)
+{
+    va_list args;
+    va_start(args, fmt);
+    char buffer[512];
+    const int n = std::vsnprintf(buffer, sizeof(buffer), fmt, args);
+    va_end(args);
+    return n < 0 ? std::string() : std::string(buffer, std::min<std::size_t>(std::size_t(n), sizeof(buffer) - 1));
+}
+
+/// Message lines on stderr, each "vdb_particle_iso: INPUT: text" on one line.
+class Log
+{
+public:
+    explicit Log(const Options& opt) : mPrefix(opt.input + ": "), mQuiet(opt.quiet), mVerbose(opt.verbose) {}
+
+    void line(const std::string& text) const
+    {
+        std::fprintf(stderr, "%s: %s\n", kName, vpi::cli::oneLine(mPrefix + text).c_str());
+    }
+    /// Shown unless -q.
+    void info(const std::string& text) const { if (!mQuiet) line(text); }
+    /// Shown with -v.
+    void detail(const std::string& text) const { if (mVerbose) line(text); }
+
+private:
+    std::string mPrefix;
+    bool mQuiet, mVerbose;
+};
+
+/// Progress on stderr for stages that run longer than a threshold (1 s; the environment
+/// variable VDB_PARTICLE_ISO_PROGRESS_SECONDS overrides it, for tests), at most once per
+/// threshold. Only when stderr is a terminal or with -v: a log file gets no progress lines.
 class ProgressPrinter
 {
 public:
-    explicit ProgressPrinter(bool enabled) : mEnabled(enabled) {}
+    ProgressPrinter(const Log& log, bool enabled) : mLog(log), mEnabled(enabled)
+    {
+        if (const char* s = std::getenv("VDB_PARTICLE_ISO_PROGRESS_SECONDS")) {
+            mThreshold = std::chrono::duration<double>(std::max(0.0, std::atof(s)));
+        }
+    }
 
     bool operator()(const char* stage, double fraction)
     {
@@ -69,18 +136,18 @@ public:
             mLast = now;
             return true;
         }
-        if (now - mStageStart < std::chrono::seconds(1) || now - mLast < std::chrono::seconds(1)) {
-            return true;
-        }
+        if (now - mStageStart < mThreshold || now - mLast < mThreshold) return true;
         mLast = now;
         (void)fraction;   // the particle system's fraction is of its iteration cap: not a forecast
         const double elapsed = std::chrono::duration<double>(now - mStageStart).count();
-        std::fprintf(stderr, "%s: %s ... %.0f s\n", kName, stage, elapsed);
+        mLog.line(format("%s ... %.0f s", stage, elapsed));
         return true;
     }
 
 private:
+    const Log& mLog;
     bool mEnabled;
+    std::chrono::duration<double> mThreshold{1.0};
     std::string mStage;
     std::chrono::steady_clock::time_point mStageStart, mLast;
 };
@@ -162,32 +229,52 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
     return j;
 }
 
-int run(const Options& opt)
+/// The format of -o: --format, else obj for standard output, else by the file's extension.
+vpi::MeshFormat meshFormat(const Options& opt)
 {
-    std::optional<tbb::global_control> threads;
-    if (opt.threads > 0) {
-        threads.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(opt.threads));
-    }
-    // Refuse bad output paths before any long computation.
-    if (!opt.output.empty()) {
-        vpi::meshFormatFromPath(opt.output);
-        vpi::checkWritable(opt.output);
-    }
-    if (!opt.points.empty()) vpi::checkWritable(opt.points);
-    if (!opt.stats.empty()) vpi::checkWritable(opt.stats);
-    if (!opt.preview.empty()) vpi::checkWritable(opt.preview);
-    if (!opt.report.empty()) vpi::checkWritable(opt.report);
+    if (opt.format == "obj") return vpi::MeshFormat::Obj;
+    if (opt.format == "ply") return vpi::MeshFormat::Ply;
+    if (opt.format == "stl") return vpi::MeshFormat::Stl;
+    if (opt.output == kStdout) return vpi::MeshFormat::Obj;
+    return vpi::meshFormatFromPath(opt.output);
+}
 
-    const auto t0 = std::chrono::steady_clock::now();
-    const vpi::Volume vol = vpi::loadVolume(opt.input, opt.grid);
-    const double loadSeconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (opt.verbose) {
-        std::fprintf(stderr, "%s: read grid '%s' (%s, %llu active voxels) in %.2f s\n", kName,
-                     vol.gridName.c_str(), vol.levelSet ? "level set" : "fog volume",
-                     static_cast<unsigned long long>(vol.grid->activeVoxelCount()), loadSeconds);
+/// Refuse combinations of options that cannot work, before reading anything: nothing to
+/// write, standard output twice, an output that is the input or another output, a mesh
+/// format that is not known.
+void checkUsage(const Options& opt)
+{
+    if (opt.output.empty() && opt.points.empty() && opt.preview.empty() && opt.report.empty()) {
+        usageError("nothing to write: give -o, --points, --report or --preview");
     }
+    const std::vector<OutputOption> outputs = outputOptions(opt);
+    const OutputOption* toStdout = nullptr;
+    for (std::size_t i = 0; i < outputs.size(); ++i) {
+        const OutputOption& a = outputs[i];
+        if (a.path.empty()) continue;
+        const std::string quoted = std::string(a.option) + " '" + a.path + "'";
+        if (a.path == kStdout) {
+            if (!a.toStdout) usageError(std::string(a.option) + " cannot write to standard output ('-')");
+            if (toStdout) {
+                usageError(std::string(toStdout->option) + " and " + a.option
+                           + " both write to standard output ('-'); give one of them a file");
+            }
+            toStdout = &a;
+            continue;
+        }
+        if (vpi::cli::sameFile(a.path, opt.input)) usageError(quoted + ": same file as the input");
+        for (std::size_t j = 0; j < i; ++j) {
+            const OutputOption& b = outputs[j];
+            if (!b.path.empty() && b.path != kStdout && vpi::cli::sameFile(a.path, b.path)) {
+                usageError(quoted + ": same file as " + b.option + " '" + b.path + "'");
+            }
+        }
+    }
+    if (!opt.output.empty()) meshFormat(opt);
+}
 
+vpi::ExtractSettings extractSettings(const Options& opt)
+{
     vpi::ExtractSettings settings;
     settings.isovalue = opt.iso;
     settings.particles.scale = opt.scale;
@@ -196,58 +283,103 @@ int run(const Options& opt)
     if (opt.triangulation == "front") settings.triangulation.method = vpi::TriangulationMethod::Front;
     if (opt.triangulation == "consensus")
         settings.triangulation.method = vpi::TriangulationMethod::Consensus;
-    ProgressPrinter printer(!opt.quiet);
+    return settings;
+}
+
+vpi::PreviewSettings previewSettings(const Options& opt)
+{
+    vpi::PreviewSettings ps;
+    if (opt.view.size() == 2) ps.view = vpi::View{opt.view[0], opt.view[1]};
+    return ps;
+}
+
+void logResult(const Log& log, const Options& opt, const vpi::ExtractResult& result)
+{
+    for (const auto& t : result.times) log.detail(format("%s %.3f s", t.stage.c_str(), t.seconds));
+    log.detail(format("%zu seeds at isovalue %g; %zu particles after %d iterations (%s)",
+                      result.seedCount, result.isovalue, result.particles.size(),
+                      result.particleStats.iterations, result.particleStats.stopReason.c_str()));
+    if (opt.targetVerts == 0) return;
+    for (const vpi::BudgetRound& b : result.budget.rounds) {
+        log.detail(format("scale %.4g: %zu vertices after %d iterations (%s)", b.scale, b.vertices,
+                          b.iterations, b.stopReason.c_str()));
+    }
+    if (!result.budget.reached) {
+        log.info(format("warning: --target-verts %zu: ended at %zu vertices after %d scale "
+                        "adjustments", opt.targetVerts, result.mesh.vertices.size(),
+                        result.budget.adjustments()));
+    }
+}
+
+int run(const Options& opt)
+{
+    std::optional<tbb::global_control> threads;
+    if (opt.threads > 0) {
+        threads.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(opt.threads));
+    }
+    // Refuse bad settings and output paths before any long computation.
+    const vpi::ExtractSettings settings = extractSettings(opt);
+    vpi::validate(settings);
+    const vpi::PreviewSettings preview = previewSettings(opt);
+    if (!opt.preview.empty()) vpi::validate(preview);
+    for (const OutputOption& o : outputOptions(opt)) {
+        if (!o.path.empty() && o.path != kStdout) vpi::checkWritable(o.path);
+    }
+
+    const Log log(opt);
+    const auto t0 = std::chrono::steady_clock::now();
+    const vpi::Volume vol = vpi::loadVolume(opt.input, opt.grid);
+    const double loadSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    log.detail(format("read grid '%s' (%s, %llu active voxels) in %.2f s", vol.gridName.c_str(),
+                      vol.levelSet ? "level set" : "fog volume",
+                      static_cast<unsigned long long>(vol.grid->activeVoxelCount()), loadSeconds));
+
+    ProgressPrinter printer(log, !opt.quiet && (opt.verbose || ::isatty(STDERR_FILENO)));
     const vpi::ExtractResult result = vpi::extractIsosurface(
         vol, settings, [&](const char* stage, double f) { return printer(stage, f); });
+    logResult(log, opt, result);
 
-    if (opt.verbose) {
-        for (const auto& t : result.times) {
-            std::fprintf(stderr, "%s: %s %.3f s\n", kName, t.stage.c_str(), t.seconds);
+    // Every output goes to its temporary file (or memory) first; nothing is in place until all
+    // of them were written.
+    vpi::AtomicFileSet files;
+    std::vector<std::string> wrote;
+    const auto add = [&](const std::string& path, const vpi::AtomicFileSet::Writer& writer,
+                         const std::string& what) {
+        if (path == kStdout) {
+            files.addStdout(writer);
+        } else {
+            files.add(path, writer);
         }
-        std::fprintf(stderr, "%s: %zu seeds at isovalue %g; %zu particles after %d iterations (%s)\n",
-                     kName, result.seedCount, result.isovalue, result.particles.size(),
-                     result.particleStats.iterations, result.particleStats.stopReason.c_str());
-    }
-
-    if (opt.targetVerts > 0) {
-        if (opt.verbose) {
-            for (const vpi::BudgetRound& b : result.budget.rounds) {
-                std::fprintf(stderr, "%s: scale %.4g: %zu vertices after %d iterations (%s)\n",
-                             kName, b.scale, b.vertices, b.iterations, b.stopReason.c_str());
-            }
-        }
-        if (!result.budget.reached && !opt.quiet) {
-            std::fprintf(stderr, "%s: warning: --target-verts %zu: ended at %zu vertices after %d "
-                         "scale adjustments\n", kName, opt.targetVerts, result.mesh.vertices.size(),
-                         result.budget.adjustments());
-        }
-    }
+        wrote.push_back("wrote " + what + " to " + (path == kStdout ? "standard output" : path));
+    };
     if (!opt.points.empty()) {
-        vpi::writePoints(opt.points, result.particles, vol.grid->transform());
-        if (!opt.quiet) std::fprintf(stderr, "%s: wrote %zu particles to %s\n", kName, result.particles.size(), opt.points.c_str());
+        add(opt.points, [&](std::ostream& os) {
+            vpi::writePoints(os, result.particles, vol.grid->transform());
+        }, format("%zu particles", result.particles.size()));
     }
     if (!opt.stats.empty()) {
         const std::string text = statsJson(opt, vol, result, loadSeconds).dump(2) + "\n";
-        vpi::writeFileAtomically(opt.stats, [&](std::ostream& os) { os << text; });
+        add(opt.stats, [&](std::ostream& os) { os << text; }, "stats");
     }
     if (!opt.output.empty()) {
-        vpi::writeMesh(opt.output, result.mesh);
-        if (!opt.quiet) {
-            std::fprintf(stderr, "%s: wrote %zu vertices, %zu triangles to %s\n", kName,
-                         result.mesh.vertices.size(), result.mesh.triangles.size(), opt.output.c_str());
-        }
+        add(opt.output, [&](std::ostream& os) { vpi::writeMesh(os, result.mesh, meshFormat(opt)); },
+            format("%zu vertices, %zu triangles", result.mesh.vertices.size(),
+                   result.mesh.triangles.size()));
     }
     if (!opt.report.empty()) {
         const std::string text = vpi::reportJson(vpi::judgeMesh(result.mesh, *result.field)) + "\n";
-        vpi::writeFileAtomically(opt.report, [&](std::ostream& os) { os << text; });
-        if (!opt.quiet) std::fprintf(stderr, "%s: wrote quality report %s\n", kName, opt.report.c_str());
+        add(opt.report, [&](std::ostream& os) { os << text; }, "quality report");
     }
     if (!opt.preview.empty()) {
-        vpi::PreviewSettings ps;
-        if (opt.view.size() == 2) ps.view = vpi::View{opt.view[0], opt.view[1]};
-        vpi::writePreviewPng(opt.preview, result.mesh, ps);
-        if (!opt.quiet) std::fprintf(stderr, "%s: wrote preview %s\n", kName, opt.preview.c_str());
+        const std::vector<std::uint8_t> png =
+            vpi::encodePng(vpi::renderPreview(result.mesh, preview), preview.width, preview.height);
+        add(opt.preview, [&](std::ostream& os) {
+            os.write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
+        }, "preview");
     }
+    files.commit();
+    for (const std::string& w : wrote) log.info(w);
     return 0;
 }
 
@@ -255,47 +387,56 @@ int run(const Options& opt)
 
 int main(int argc, char** argv)
 {
+    namespace cli = vpi::cli;
     Options opt;
     CLI::App app{"Extract a curvature-adaptive isosurface mesh from an OpenVDB volume with a "
                  "particle system (Crossno & Angel 1997).",
                  kName};
     app.add_option("input", opt.input, "Input .vdb file")->required();
-    app.add_option("-o,--output", opt.output, "Output mesh: .obj, .ply or .stl (by extension)");
+    auto* output = app.add_option("-o,--output", opt.output,
+                                  "Output mesh: .obj, .ply or .stl (by extension or --format); - for stdout");
+    app.add_option("--format", opt.format, "Mesh format of -o (default: by its extension; obj for -o -)")
+        ->check(cli::oneOf("--format", {"obj", "ply", "stl"}))
+        ->needs(output);
     app.add_option("--grid", opt.grid, "Name of the scalar grid to mesh (default: the first scalar grid)");
-    app.add_option("--iso", opt.iso, "Isovalue (default: 0 for level sets, 0.5 for fog volumes)");
+    app.add_option("--iso", opt.iso, "Isovalue (default: 0 for level sets, 0.5 for fog volumes)")
+        ->check(cli::finiteNumber("--iso"));
     app.add_option("--scale", opt.scale, "Level of detail: larger gives fewer, larger triangles")
         ->capture_default_str()
-        ->check(CLI::PositiveNumber);
+        ->check(cli::positiveNumber("--scale"));
     app.add_option("--target-verts", opt.targetVerts,
                    "Vertex budget: adjust the scale (from --scale) until the mesh has N vertices +-5%")
-        ->check(CLI::PositiveNumber);
+        ->check(cli::positiveInteger<std::uint32_t>("--target-verts"));
     app.add_option("--points", opt.points, "Also write the particles as a VDB PointDataGrid (.vdb)");
-    app.add_option("--stats", opt.stats, "Write counts and stage times as JSON");
-    app.add_option("--report", opt.report, "Judge the mesh (quality, accuracy, coverage, topology) as JSON");
+    app.add_option("--stats", opt.stats, "Write counts and stage times as JSON; - for stdout");
+    app.add_option("--report", opt.report,
+                   "Judge the mesh (quality, accuracy, coverage, topology) as JSON; - for stdout");
     app.add_option("--preview", opt.preview, "Render the mesh to a PNG: (a) outlined, (b) smooth shaded");
     app.add_option("--view", opt.view, "Preview camera: azimuth and elevation in degrees (default 45 30)")
-        ->expected(2);
+        ->expected(2)
+        ->check(cli::finiteNumber("--view azimuth").application_index(0))
+        ->check(cli::elevationDegrees("--view elevation").application_index(1));
     app.add_option("--triangulation", opt.triangulation,
                    "Primary triangulation pass: front (the paper's edge list, default) or consensus (stars)")
-        ->check(CLI::IsMember({"front", "consensus"}));
+        ->check(cli::oneOf("--triangulation", {"front", "consensus"}));
     app.add_flag("--no-fit", opt.noFit,
                  "Keep the vertices at the particles, on the isosurface (default: fit the mesh to it)");
     app.add_option("--threads", opt.threads, "Number of threads (default: all cores)")
-        ->check(CLI::PositiveNumber);
+        ->check(cli::positiveInteger<int>("--threads"));
     auto* quiet = app.add_flag("-q,--quiet", opt.quiet, "Print nothing but errors");
-    app.add_flag("-v,--verbose", opt.verbose, "Print each stage and its time")->excludes(quiet);
+    app.add_flag("-v,--verbose", opt.verbose, "Print each stage and its time, and progress")->excludes(quiet);
     app.set_version_flag("--version", std::string(kName) + " 0.1.0 (OpenVDB " +
                                           OPENVDB_LIBRARY_VERSION_STRING + ")");
 
-    if (const int status = vpi::cli::parse(app, argc, argv, kName); status >= 0) return status;
-    if (opt.output.empty() && opt.points.empty() && opt.preview.empty() && opt.report.empty()) {
-        std::fprintf(stderr, "%s: error: nothing to write: give -o, --points, --report or --preview\n", kName);
-        return 2;
-    }
-    if (const int status = vpi::cli::checkExtensions(
+    if (const int status = cli::parse(app, argc, argv, kName); status >= 0) return status;
+    if (const int status = cli::checkExtensions(
             kName, {{"--points", opt.points, ".vdb"}, {"--preview", opt.preview, ".png"}});
         status >= 0)
         return status;
 
-    return vpi::cli::guarded(kName, [&] { return run(opt); });
+    vpi::removeTemporariesOnSignals();
+    return cli::guarded(kName, [&] {
+        checkUsage(opt);
+        return run(opt);
+    });
 }
