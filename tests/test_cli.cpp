@@ -583,7 +583,7 @@ TEST_F(CliTest, PointsFilesOfIdenticalRunsAreByteIdentical)
     const std::string a = path("a.vdb"), b = path("b.vdb");
     ASSERT_EQ(run(sphere + " --points " + a + " -q").status, 0);
     ASSERT_EQ(run(sphere + " --points " + b + " -q").status, 0);
-    EXPECT_EQ(slurp(a), slurp(b));
+    EXPECT_TRUE(slurp(a) == slurp(b)) << "the --points files of two identical runs differ";
     openvdb::io::File f(a);
     f.open();
     EXPECT_TRUE(f.hasGrid("particles"));

@@ -13,6 +13,7 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -276,7 +277,9 @@ TEST_F(PointIo, IdenticalParticlesGiveByteIdenticalFiles)
     };
     const std::string bytesA = slurp(a), bytesB = slurp(b), bytesC = slurp(c);
     ASSERT_GT(bytesA.size(), 57u);
-    EXPECT_EQ(bytesA, bytesB);
+    ASSERT_EQ(bytesA.size(), bytesB.size());
+    const auto diff = std::mismatch(bytesA.begin(), bytesA.end(), bytesB.begin());
+    EXPECT_TRUE(diff.first == bytesA.end()) << "first difference at byte " << (diff.first - bytesA.begin());
     // The UUID (bytes 21..56) is a well-formed version-8 UUID that differs with the content.
     const std::string uuidA = bytesA.substr(21, 36), uuidC = bytesC.substr(21, 36);
     EXPECT_NE(uuidA, uuidC);

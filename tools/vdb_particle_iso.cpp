@@ -85,12 +85,15 @@ std::vector<OutputOption> outputOptions(const Options& opt)
 
 __attribute__((format(printf, 1, 2))) std::string format(const char* fmt, ...)
 {
-    va_list args;
+    va_list args, again;
     va_start(args, fmt);
-    char buffer[512];
-    const int n = std::vsnprintf(buffer, sizeof(buffer), fmt, args);
+    va_copy(again, args);
+    const int n = std::vsnprintf(nullptr, 0, fmt, args);
     va_end(args);
-    return n < 0 ? std::string() : std::string(buffer, std::min<std::size_t>(std::size_t(n), sizeof(buffer) - 1));
+    std::string text(n > 0 ? std::size_t(n) : 0, '\0');
+    if (n > 0) std::vsnprintf(text.data(), text.size() + 1, fmt, again);
+    va_end(again);
+    return text;
 }
 
 /// Message lines on stderr, each "vdb_particle_iso: INPUT: text" on one line.
