@@ -83,7 +83,8 @@ std::vector<OutputOption> outputOptions(const Options& opt)
     throw vpi::Error(vpi::Error::Kind::Settings, message);
 }
 
-__attribute__((format(printf, 1, 2))) std::string format(const char* fmt, ...)
+/// printf into a string of any length.
+__attribute__((format(printf, 1, 2))) std::string formatted(const char* fmt, ...)
 {
     va_list args, again;
     va_start(args, fmt);
@@ -143,7 +144,7 @@ public:
         mLast = now;
         (void)fraction;   // the particle system's fraction is of its iteration cap: not a forecast
         const double elapsed = std::chrono::duration<double>(now - mStageStart).count();
-        mLog.line(format("%s ... %.0f s", stage, elapsed));
+        mLog.line(formatted("%s ... %.0f s", stage, elapsed));
         return true;
     }
 
@@ -298,17 +299,17 @@ vpi::PreviewSettings previewSettings(const Options& opt)
 
 void logResult(const Log& log, const Options& opt, const vpi::ExtractResult& result)
 {
-    for (const auto& t : result.times) log.detail(format("%s %.3f s", t.stage.c_str(), t.seconds));
-    log.detail(format("%zu seeds at isovalue %g; %zu particles after %d iterations (%s)",
+    for (const auto& t : result.times) log.detail(formatted("%s %.3f s", t.stage.c_str(), t.seconds));
+    log.detail(formatted("%zu seeds at isovalue %g; %zu particles after %d iterations (%s)",
                       result.seedCount, result.isovalue, result.particles.size(),
                       result.particleStats.iterations, result.particleStats.stopReason.c_str()));
     if (opt.targetVerts == 0) return;
     for (const vpi::BudgetRound& b : result.budget.rounds) {
-        log.detail(format("scale %.4g: %zu vertices after %d iterations (%s)", b.scale, b.vertices,
+        log.detail(formatted("scale %.4g: %zu vertices after %d iterations (%s)", b.scale, b.vertices,
                           b.iterations, b.stopReason.c_str()));
     }
     if (!result.budget.reached) {
-        log.info(format("warning: --target-verts %zu: ended at %zu vertices after %d scale "
+        log.info(formatted("warning: --target-verts %zu: ended at %zu vertices after %d scale "
                         "adjustments", opt.targetVerts, result.mesh.vertices.size(),
                         result.budget.adjustments()));
     }
@@ -334,7 +335,7 @@ int run(const Options& opt)
     const vpi::Volume vol = vpi::loadVolume(opt.input, opt.grid);
     const double loadSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    log.detail(format("read grid '%s' (%s, %llu active voxels) in %.2f s", vol.gridName.c_str(),
+    log.detail(formatted("read grid '%s' (%s, %llu active voxels) in %.2f s", vol.gridName.c_str(),
                       vol.levelSet ? "level set" : "fog volume",
                       static_cast<unsigned long long>(vol.grid->activeVoxelCount()), loadSeconds));
 
@@ -359,7 +360,7 @@ int run(const Options& opt)
     if (!opt.points.empty()) {
         add(opt.points, [&](std::ostream& os) {
             vpi::writePoints(os, result.particles, vol.grid->transform());
-        }, format("%zu particles", result.particles.size()));
+        }, formatted("%zu particles", result.particles.size()));
     }
     if (!opt.stats.empty()) {
         const std::string text = statsJson(opt, vol, result, loadSeconds).dump(2) + "\n";
@@ -367,7 +368,7 @@ int run(const Options& opt)
     }
     if (!opt.output.empty()) {
         add(opt.output, [&](std::ostream& os) { vpi::writeMesh(os, result.mesh, meshFormat(opt)); },
-            format("%zu vertices, %zu triangles", result.mesh.vertices.size(),
+            formatted("%zu vertices, %zu triangles", result.mesh.vertices.size(),
                    result.mesh.triangles.size()));
     }
     if (!opt.report.empty()) {
