@@ -559,7 +559,7 @@ TEST_F(CliTest, LongFileNamesAreWrittenOrRefusedAsTooLong)
 TEST_F(CliTest, ErrorLinesEscapeControlCharactersAndAreCut)
 {
     auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(6.f, openvdb::Vec3f(0.f), 0.5f);
-    g->setName("two\nlines\tand\x01");
+    g->setName("two\nlines\tand\x01\xff \xC3\xBC");   // control characters, a stray byte, a UTF-8 letter
     auto h = g->deepCopy();
     h->setName(std::string(5000, 'g'));
     const std::string file = path("names.vdb"), longName = path("long.vdb"), pts = path("p.vdb");
@@ -567,15 +567,15 @@ TEST_F(CliTest, ErrorLinesEscapeControlCharactersAndAreCut)
     write(longName, {h});
     RunResult r = run(file + " --grid density --points " + pts);
     expectOneLineError(r, "--grid density");
-    EXPECT_NE(r.err.find("two\\nlines\\tand\\x01"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("two\\nlines\\tand\\x01\\xff \xC3\xBC"), std::string::npos) << r.err;
     r = run(longName + " --grid density --points " + pts);
     expectOneLineError(r, "--grid density");
     EXPECT_LE(r.err.size(), 1100u);
     EXPECT_EQ(r.err.substr(r.err.size() - 4), "\xE2\x80\xA6\n") << r.err;
     // log lines too
-    r = run(file + " --grid 'two\nlines\tand\x01' -o " + path("m.obj") + " -v");
+    r = run(file + " --grid 'two\nlines\tand\x01\xff \xC3\xBC' -o " + path("m.obj") + " -v");
     EXPECT_EQ(r.status, 0) << r.err;
-    EXPECT_NE(r.err.find("read grid 'two\\nlines\\tand\\x01'"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("read grid 'two\\nlines\\tand\\x01\\xff \xC3\xBC'"), std::string::npos) << r.err;
 }
 
 TEST_F(CliTest, PointsFilesOfIdenticalRunsAreByteIdentical)
