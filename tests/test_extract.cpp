@@ -552,3 +552,87 @@ TEST(ExtractContract, MeshByteIdenticalForOneAndTwoThreads)
     EXPECT_EQ(s1.flips, s2.flips);
     EXPECT_EQ(s1.removedVertices, s2.removedVertices);
 }
+
+namespace {
+
+/// Fog blobs of 5^3 voxels, value 1 - r / 2.5 at distance r (voxels) from a blob's centre: at
+/// the isovalue 0.5 each is a sphere of radius 1.25 voxels, 29 particles at scale 1.
+openvdb::FloatGrid::Ptr fogBlobs(const std::vector<openvdb::Coord>& centres)
+{
+    auto g = openvdb::FloatGrid::create(0.f);
+    g->setGridClass(openvdb::GRID_FOG_VOLUME);
+    auto acc = g->getAccessor();
+    for (const openvdb::Coord& c : centres)
+        for (int i = -2; i <= 2; ++i)
+            for (int j = -2; j <= 2; ++j)
+                for (int k = -2; k <= 2; ++k)
+                    acc.setValueOn(c.offsetBy(i, j, k),
+                                   float(1.0 - std::sqrt(double(i * i + j * j + k * k)) / 2.5));
+    return g;
+}
+
+/// Each component of @a M is a closed genus-0 manifold and every particle but those the quality
+/// repair removed is a vertex.
+void checkClosedBlobs(const std::string& name, const ExtractResult& r, std::size_t blobs)
+{
+    ASSERT_TRUE(r.meshed) << name;
+    const TopologyReport topo = analyzeTopology(r.mesh);
+    const TriangulationStats& st = r.triangulationStats;
+    std::cout << "[" << name << "] particles " << r.particles.size() << " vertices "
+              << r.mesh.vertices.size() << " triangles " << r.mesh.triangles.size()
+              << " components " << topo.components.size() << " removed " << st.removedVertices
+              << " unreferenced " << st.unreferencedVertices << "\n";
+    ASSERT_EQ(topo.components.size(), blobs) << name;
+    for (const auto& c : topo.components) {
+        EXPECT_TRUE(c.closed) << name;
+        EXPECT_EQ(c.genus, 0) << name;
+        EXPECT_GT(c.signedVolume, 0.0) << name;
+    }
+    EXPECT_TRUE(topo.closedManifold()) << name;
+    EXPECT_EQ(topo.misorientedEdges, 0u) << name;
+    EXPECT_EQ(st.holesLeftOpen, 0u) << name;
+    EXPECT_EQ(st.unreferencedVertices, st.removedVertices) << name;
+    const double maxRemoved =
+        TriangulationSettings{}.maxRemovedFraction * double(r.particles.size());
+    EXPECT_LE(double(st.removedVertices), maxRemoved) << name;
+    EXPECT_EQ(r.mesh.vertices.size(), r.particles.size() - st.removedVertices) << name;
+    EXPECT_TRUE(findSelfIntersections(r.mesh, 10).empty()) << name;
+}
+
+} // namespace
+
+// Two small fog blobs meshed together as each alone: the primary passes cover a blob of 29
+// particles with separate patches (a cap around each of its six poles), whose rims bound one
+// hole together. Filled one by one, each rim failed and was eroded, and with every rim failing
+// nothing was left to grow from: neither blob was meshed (or, with the second far away, only
+// the first, whose patches happened to be joined by seams). The rims are now joined by bridges
+// into one polygon and filled.
+TEST(ExtractContract, SmallFogBlobsAreEachMeshedClosed)
+{
+    openvdb::initialize();
+    const auto extractBlobs = [](const std::vector<openvdb::Coord>& centres) {
+        return extract(fogBlobs(centres), "density", 0.5);
+    };
+    checkClosedBlobs("one blob", extractBlobs({{0, 0, 0}}), 1);
+    for (int d : {8, 12, 20, 40}) {
+        const ExtractResult r = extractBlobs({{0, 0, 0}, {d, 0, 0}});
+        const std::string name = "two blobs " + std::to_string(d) + " apart";
+        checkClosedBlobs(name, r, 2);
+        checkClosedBlobs(name + " front", retriangulate(r, TriangulationMethod::Front), 2);
+        checkClosedBlobs(name + " consensus", retriangulate(r, TriangulationMethod::Consensus), 2);
+    }
+    checkClosedBlobs("two blobs, one at 10^6",
+                     extractBlobs({{0, 0, 0}, {1000000, 1000000, 1000000}}), 2);
+    // The same mesh for one and two threads.
+    std::vector<std::array<std::uint32_t, 3>> one, two;
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        one = extractBlobs({{0, 0, 0}, {40, 0, 0}}).mesh.triangles;
+    }
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+        two = extractBlobs({{0, 0, 0}, {40, 0, 0}}).mesh.triangles;
+    }
+    ASSERT_FALSE(one.empty());
+    EXPECT_EQ(one, two);
+}

@@ -22,6 +22,10 @@
 //         programming over its polygon maximising the smallest angle, using only triangles
 //         that pass the rules of step 2 and face outward (normal agrees with the particle
 //         normals); the fill is inserted with the same checks, and rolled back if one fails.
+//         Holes left open that bound one region together (a closed sheet the primary pass
+//         covered with separate patches: each loop is a patch's rim) are joined into one
+//         polygon by bridges, web edges between their corners that run into the gap at both
+//         ends, and that polygon is filled the same way (HoleRepair::bridgeHoles).
 //      c. Erode: a loop that could not be closed (an island inside a hole, a polygon no
 //         triangulation fits) loses every triangle touching its vertices, and the larger hole
 //         is tried again next round.
@@ -450,6 +454,7 @@ public:
             mStats.holesLeftOpen = 0;
             mStats.domainBoundaryLoops = 0;
             mFailed.clear();
+            mFailedHole.clear();
             const std::size_t filled = traceAndFill();
             if (last) break;
             if (!mFailed.empty()) {
@@ -782,6 +787,7 @@ private:
             if (!closed || loop.size() < 3) {
                 ++mStats.holesLeftOpen;
                 mFailed.push_back(loop);
+                mFailedHole.push_back(0);
                 continue;
             }
             loops.push_back(std::move(loop));
@@ -825,6 +831,7 @@ private:
                 }
             }
         }
+        bridgeHoles();
         return mStats.holesFilled - filledBefore;
     }
 
@@ -866,33 +873,144 @@ private:
     /// @a chord the closing edge back->front is new (a pocket at the boundary).
     void fill(const std::vector<std::uint32_t>& poly, bool chord)
     {
-        const std::size_t m = poly.size();
         if (fan(poly, chord)) return;
-        if (m < 3 || m > mSettings.maxHoleVertices) {
-            failed(poly, chord);
-            return;
-        }
+        if (!fillPolygon(poly, chord, nullptr)) failed(poly, chord);
+    }
+
+    /// The dynamic-programming fill of fill(), inserted with the checks of step 2; false (the
+    /// mesh unchanged) when none passes. @a sides (or null): the polygon's sides as undirected
+    /// edgeKey(min, max), for a polygon that visits a vertex twice (bridgeHoles), whose
+    /// diagonals may not repeat a side.
+    bool fillPolygon(const std::vector<std::uint32_t>& poly, bool chord,
+                     const std::unordered_set<std::uint64_t>* sides)
+    {
+        const std::size_t m = poly.size();
+        if (m < 3 || m > mSettings.maxHoleVertices) return false;
         std::vector<Tri> tris;
         const auto scoreOf = [&](std::size_t i, std::size_t k, std::size_t j) {
+            if (sides) {
+                const auto isSide = [&](std::size_t a, std::size_t b) {
+                    if (b == a + 1 || (a == 0 && b == m - 1)) return false;   // a side itself
+                    const std::uint32_t x = poly[a], y = poly[b];
+                    return sides->count(edgeKey(std::min(x, y), std::max(x, y))) != 0;
+                };
+                if (isSide(i, k) || isSide(k, j) || isSide(i, j)) return -1.0;
+            }
             return triangleScore(poly, i, k, j, chord);
         };
-        if (maxMinAngleFill(poly, scoreOf, tris) < 0.0) {
-            failed(poly, chord);
-            return;
-        }
-        if (!addAll(tris, /*checkFacing=*/false)) {   // the split scores checked the facing
-            failed(poly, chord);
-            return;
-        }
+        if (maxMinAngleFill(poly, scoreOf, tris) < 0.0) return false;
+        if (!addAll(tris, /*checkFacing=*/false)) return false;   // the scores checked the facing
         ++mStats.holesFilled;
         mStats.holeTriangles += tris.size();
+        return true;
+    }
+
+    /// True when the direction from poly[i] to particle @a q lies in the hole's gap at that
+    /// corner: clockwise from the predecessor to the successor (the hole lies on the left).
+    bool inGap(const std::vector<std::uint32_t>& poly, std::size_t i, std::uint32_t q) const
+    {
+        const std::size_t m = poly.size();
+        const std::uint32_t v = poly[i], prev = poly[(i + m - 1) % m], next = poly[(i + 1) % m];
+        if (q == prev || q == next || q == v) return false;
+        const double tn = mMesh.angle(v, next);
+        auto ccw = [&](std::uint32_t w) {
+            double d = std::fmod(mMesh.angle(v, w) - tn, kTwoPi);
+            return d < 0.0 ? d + kTwoPi : d;
+        };
+        const double d = ccw(q);
+        return d > kAngleEps && d < ccw(prev) - kAngleEps;
+    }
+
+    /// Holes whose fill failed because they bound one region together (islands of mesh in it:
+    /// a closed sheet that the primary pass covered with separate patches, each loop the rim
+    /// of one) are joined into one polygon by bridges, web edges between two of their corners
+    /// that run into the gap at both ends (the keyhole: ... a, b, the other loop once round
+    /// from b, b, a, ...), and that polygon is filled by fillPolygon. Loops are added to a
+    /// polygon one at a time by the shortest such bridge (ties: the first met along the
+    /// polygon), starting from each loop not yet taken in the order of mFailed; loops whose
+    /// polygon takes no other loop, or whose fill fails, stay failed (and are eroded).
+    void bridgeHoles()
+    {
+        std::vector<std::size_t> holes;   // indices into mFailed
+        for (std::size_t k = 0; k < mFailed.size(); ++k)
+            if (mFailedHole[k]) holes.push_back(k);
+        if (holes.size() < 2) return;
+        // Corner -> (hole, position) of the failed holes, for the bridges' far ends.
+        std::unordered_map<std::uint32_t, std::vector<std::pair<std::size_t, std::size_t>>> at;
+        for (std::size_t h = 0; h < holes.size(); ++h)
+            for (std::size_t j = 0; j < mFailed[holes[h]].size(); ++j)
+                at[mFailed[holes[h]][j]].emplace_back(h, j);
+        std::vector<char> taken(holes.size(), 0), closed(mFailed.size(), 0);
+        for (std::size_t h0 = 0; h0 < holes.size(); ++h0) {
+            if (taken[h0]) continue;
+            taken[h0] = 1;
+            std::vector<std::uint32_t> poly = mFailed[holes[h0]];
+            std::vector<std::size_t> group{h0};
+            std::unordered_set<std::uint64_t> sides;
+            for (;;) {
+                // The shortest bridge poly[i] -> loop h at position j.
+                double best = std::numeric_limits<double>::infinity();
+                std::size_t bi = 0, bh = 0, bj = 0;
+                for (std::size_t i = 0; i < poly.size(); ++i)
+                    for (std::uint32_t q : mWeb[poly[i]]) {
+                        const auto it = at.find(q);
+                        if (it == at.end()) continue;
+                        for (const auto& [h, j] : it->second) {
+                            if (taken[h]) continue;
+                            const double d = (mP.positions[q] - mP.positions[poly[i]]).lengthSqr();
+                            if (!(d < best)) continue;
+                            if (!inGap(poly, i, q) || !inGap(mFailed[holes[h]], j, poly[i]))
+                                continue;
+                            best = d;
+                            bi = i;
+                            bh = h;
+                            bj = j;
+                        }
+                    }
+                if (!std::isfinite(best)) break;
+                const std::vector<std::uint32_t>& loop = mFailed[holes[bh]];
+                const std::uint32_t a = poly[bi], b = loop[bj];
+                std::vector<std::uint32_t> joined(poly.begin(),
+                                                  poly.begin() + std::ptrdiff_t(bi) + 1);
+                for (std::size_t k = 0; k <= loop.size(); ++k)
+                    joined.push_back(loop[(bj + k) % loop.size()]);
+                joined.push_back(a);
+                joined.insert(joined.end(), poly.begin() + std::ptrdiff_t(bi) + 1, poly.end());
+                poly = std::move(joined);
+                sides.insert(edgeKey(std::min(a, b), std::max(a, b)));
+                taken[bh] = 1;
+                group.push_back(bh);
+            }
+            if (group.size() < 2) continue;
+            for (std::size_t i = 0; i < poly.size(); ++i) {
+                const std::uint32_t x = poly[i], y = poly[(i + 1) % poly.size()];
+                sides.insert(edgeKey(std::min(x, y), std::max(x, y)));
+            }
+            if (!fillPolygon(poly, /*chord=*/false, &sides)) continue;
+            mStats.holesFilled += group.size() - 1;   // every loop of the group is closed
+            mStats.holesLeftOpen -= group.size();
+            for (std::size_t h : group) closed[holes[h]] = 1;
+        }
+        std::size_t kept = 0;
+        for (std::size_t k = 0; k < mFailed.size(); ++k)
+            if (!closed[k]) {
+                if (kept != k) {
+                    mFailedHole[kept] = mFailedHole[k];
+                    mFailed[kept] = std::move(mFailed[k]);
+                }
+                ++kept;
+            }
+        mFailed.resize(kept);
+        mFailedHole.resize(kept);
     }
 
     /// A loop left open; holes (not pockets, which touch the border) are eroded next round.
     void failed(const std::vector<std::uint32_t>& poly, bool pocket)
     {
         ++mStats.holesLeftOpen;
-        if (!pocket) mFailed.push_back(poly);
+        if (pocket) return;
+        mFailed.push_back(poly);
+        mFailedHole.push_back(1);
     }
 
     /// Closes the polygon with a star around an unreferenced web neighbor of its vertices, the
@@ -949,6 +1067,7 @@ private:
     const TriangulationSettings& mSettings;
     TriangulationStats& mStats;
     std::vector<std::vector<std::uint32_t>> mFailed;   // loops left open this round
+    std::vector<char> mFailedHole;   // per loop of mFailed: 1 a hole whose fill failed, 0 a trace
 };
 
 /// Step 4: triangle quality. The mesh from steps 2-3 is manifold, outward and free of crossings
