@@ -719,3 +719,80 @@ TEST(TriangulateRules, PseudoAngleOrdersDirectionsAsTheAngleDoes)
     for (std::size_t i = 1; i < dirs.size(); ++i)
         EXPECT_LE(dirs[i - 1].second, dirs[i].second) << "angles " << dirs[i - 1].first << ", " << dirs[i].first;
 }
+
+// A closed sheet covered by separate patches, their rims bounding one hole together: a sphere
+// of 30 particles, the cube's six face centres and around each four particles towards its
+// edges, meshed as six caps of four triangles (what both primary passes leave of a fog blob of
+// radius 1.25 voxels). No rim can be filled alone; the repair joins them by bridges and closes
+// the sphere with every particle in it (eroding every rim instead leaves no triangle).
+TEST(TriangulateRepair, PatchesWhoseRimsBoundOneHoleAreJoinedAndClosed)
+{
+    const double R = 1.25, t = 0.63;
+    Particles P;
+    std::vector<detail::Tri> caps;
+    for (int axis = 0; axis < 3; ++axis)
+        for (double s : {-1.0, 1.0}) {
+            // Face centre c, then four directions around it, counter-clockwise about c.
+            Vec3d c(0, 0, 0), u(0, 0, 0), v(0, 0, 0);
+            c[axis] = s;
+            u[(axis + 1) % 3] = 1.0;
+            v[(axis + 2) % 3] = s;   // (u, v, c) right-handed for either sign
+            const auto pole = std::uint32_t(P.size());
+            for (const Vec3d& d : {c, c + u * t, c + v * t, c - u * t, c - v * t}) {
+                const Vec3d n = d.unit();
+                P.positions.push_back(n * R);
+                P.normals.push_back(n);
+                P.radius.push_back(0.39);
+            }
+            for (std::uint32_t k = 0; k < 4; ++k)
+                caps.push_back({pole, pole + 1 + k, pole + 1 + (k + 1) % 4});
+        }
+    // The web: every pair closer than 1 (a cap's pole and rim, its rim neighbours, the rim
+    // particles of the neighbouring caps across the cube's edges), nearest first.
+    const std::size_t n = P.size();
+    P.onBoundary.assign(n, 0);
+    P.neighbors.resize(n);
+    detail::Web web;
+    web.mStart.push_back(0);
+    for (std::uint32_t i = 0; i < n; ++i) {
+        std::vector<std::pair<double, std::uint32_t>> near;
+        for (std::uint32_t j = 0; j < n; ++j) {
+            const double d = (P.positions[j] - P.positions[i]).length();
+            if (j != i && d < 1.0) near.emplace_back(d, j);
+        }
+        std::sort(near.begin(), near.end());
+        for (const auto& [d, j] : near) {
+            P.neighbors[i].push_back(j);
+            web.mIds.push_back(j);
+        }
+        web.mCount.push_back(std::uint32_t(near.size()));
+        web.mStart.push_back(web.mIds.size());
+    }
+    std::vector<detail::Frame> frames;
+    for (const Vec3d& nrm : P.normals) frames.push_back(detail::makeFrame(nrm));
+    detail::MeshBuilder mesh(P, frames);
+    for (const detail::Tri& c : caps) {
+        ASSERT_TRUE(detail::facesOutward(P, c));
+        ASSERT_TRUE(mesh.canAdd(c));
+        mesh.add(c);
+    }
+    const TriangulationSettings settings;
+    TriangulationStats st;
+    detail::repairHoles(P, web, P.onBoundary, {}, mesh, settings, st);
+
+    TriangleMesh M;
+    M.vertices = P.positions;
+    M.normals = P.normals;
+    M.triangles = mesh.compacted();
+    const TopologyReport topo = analyzeTopology(M);
+    std::cout << "[six caps] triangles " << M.triangles.size() << " holesFilled " << st.holesFilled
+              << " (" << st.holeTriangles << " tris) leftOpen " << st.holesLeftOpen << "\n";
+    ASSERT_EQ(topo.components.size(), 1u);
+    EXPECT_TRUE(topo.closedManifold());
+    EXPECT_EQ(topo.components[0].genus, 0);
+    EXPECT_GT(topo.components[0].signedVolume, 0.0);
+    EXPECT_EQ(topo.unreferencedVertices, 0u);
+    EXPECT_EQ(M.triangles.size(), 2 * n - 4);
+    EXPECT_EQ(st.holesLeftOpen, 0u);
+    EXPECT_TRUE(findSelfIntersections(M, 10).empty());
+}
