@@ -927,8 +927,9 @@ private:
     /// that run into the gap at both ends (the keyhole: ... a, b, the other loop once round
     /// from b, b, a, ...), and that polygon is filled by fillPolygon. Loops are added to a
     /// polygon one at a time by the shortest such bridge (ties: the first met along the
-    /// polygon), starting from each loop not yet taken in the order of mFailed; loops whose
-    /// polygon takes no other loop, or whose fill fails, stay failed (and are eroded).
+    /// polygon) while the polygon keeps within maxHoleVertices, starting from each loop not yet
+    /// taken in the order of mFailed; loops whose polygon takes no other loop, or whose fill
+    /// fails, stay failed (and are eroded).
     void bridgeHoles()
     {
         std::vector<std::size_t> holes;   // indices into mFailed
@@ -956,7 +957,9 @@ private:
                         const auto it = at.find(q);
                         if (it == at.end()) continue;
                         for (const auto& [h, j] : it->second) {
-                            if (taken[h]) continue;
+                            if (taken[h] || poly.size() + mFailed[holes[h]].size() + 2 >
+                                                mSettings.maxHoleVertices)
+                                continue;
                             const double d = (mP.positions[q] - mP.positions[poly[i]]).lengthSqr();
                             if (!(d < best)) continue;
                             if (!inGap(poly, i, q) || !inGap(mFailed[holes[h]], j, poly[i]))
