@@ -24,6 +24,7 @@ add_library(vdb_particle_iso_core STATIC
   vdb_particle_iso/mesh_to_volume.cpp
   vdb_particle_iso/mesh_analysis.cpp
   vdb_particle_iso/quality_report.cpp
+  vdb_particle_iso/self_check.cpp
   vdb_particle_iso/preview.cpp
 )
 add_library(vdb_particle_iso::core ALIAS vdb_particle_iso_core)

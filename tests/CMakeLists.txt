@@ -23,6 +23,7 @@ set(VPI_TESTS
   test_mesh_to_volume
   test_mesh_analysis
   test_quality_report
+  test_self_check
   test_preview
 )
 foreach(t ${VPI_TESTS})

@@ -14,6 +14,7 @@
 #include <openvdb/tools/VolumeToMesh.h>
 #include <tbb/global_control.h>
 
+#include "mesh_fixtures.h"
 #include "scratch_dir.h"
 
 #include <gtest/gtest.h>
@@ -35,6 +36,8 @@ namespace {
 constexpr double kVoxel = 0.5;
 constexpr double kRadius = 10.0; // 20 voxels
 
+using vpi_test::denseMesh;
+
 openvdb::FloatGrid::Ptr sphereGrid(float halfWidth = 3.f)
 {
     vpi::initialize();
@@ -42,28 +45,6 @@ openvdb::FloatGrid::Ptr sphereGrid(float halfWidth = 3.f)
         static_cast<float>(kRadius), openvdb::Vec3f(1.f, -2.f, 0.5f), static_cast<float>(kVoxel), halfWidth);
     g->setName("surface");
     return g;
-}
-
-/// OpenVDB's dense surface of @a grid, quads split; wound as OpenVDB winds it (clockwise seen
-/// from outside) unless @a ccw.
-vpi::TriangleMesh denseMesh(const openvdb::FloatGrid& grid, bool ccw, double iso = 0.0)
-{
-    std::vector<openvdb::Vec3s> p;
-    std::vector<openvdb::Vec3I> t;
-    std::vector<openvdb::Vec4I> q;
-    openvdb::tools::volumeToMesh(grid, p, t, q, iso, 0.0);
-    vpi::TriangleMesh m;
-    for (const auto& v : p) m.vertices.emplace_back(v);
-    auto add = [&](unsigned a, unsigned b, unsigned c) {
-        if (ccw) m.triangles.push_back({a, c, b});
-        else m.triangles.push_back({a, b, c});
-    };
-    for (const auto& x : t) add(x[0], x[1], x[2]);
-    for (const auto& x : q) {
-        add(x[0], x[1], x[2]);
-        add(x[0], x[2], x[3]);
-    }
-    return m;
 }
 
 struct Sphere

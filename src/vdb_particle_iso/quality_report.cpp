@@ -1,6 +1,7 @@
 // quality_report.cpp — see quality_report.h.
 #include "vdb_particle_iso/quality_report.h"
 
+#include "vdb_particle_iso/detail/quality_internal.h"
 #include "vdb_particle_iso/error.h"
 
 #include <nlohmann/json.hpp>
@@ -131,168 +132,21 @@ void forEachSamplePoint(int k, Fn&& f)
     }
 }
 
-// ---- nearest-triangle queries for the coverage ------------------------------------------
-
-/// A uniform grid of cells holding the triangles whose bounding box overlaps them (CSR).
-class TriangleGrid
-{
-public:
-    TriangleGrid(const TriangleMesh& mesh, double voxelLength) : mMesh(mesh)
-    {
-        const auto& V = mesh.vertices;
-        openvdb::BBoxd box;
-        double edgeSum = 0.0;
-        for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) {
-            const Tri& tri = mesh.triangles[t];
-            if (indexDegenerate(tri)) continue;
-            const Vec3d &a = V[tri[0]], &b = V[tri[1]], &c = V[tri[2]];
-            if (!finite(a) || !finite(b) || !finite(c)) continue;
-            const double longest = std::max({(b - a).length(), (c - b).length(), (a - c).length()});
-            if (!((b - a).cross(c - a).length() > 1e-12 * longest * longest)) continue; // zero area
-            mTris.push_back(t);
-            edgeSum += (b - a).length() + (c - b).length() + (a - c).length();
-            box.expand(a);
-            box.expand(b);
-            box.expand(c);
-        }
-        if (mTris.empty()) return;
-        mH = std::max(voxelLength, edgeSum / (3.0 * static_cast<double>(mTris.size())));
-        mOrigin = box.min();
-        const Vec3d ext = box.extents();
-        constexpr double kMaxCells = 4.0e6;
-        for (;;) {
-            double cells = 1.0;
-            for (int i = 0; i < 3; ++i) {
-                mDim[i] = static_cast<std::int64_t>(std::floor(ext[i] / mH)) + 1;
-                cells *= static_cast<double>(mDim[i]);
-            }
-            if (cells <= kMaxCells) break;
-            mH *= std::cbrt(cells / kMaxCells) * 1.01;
-        }
-        const std::size_t nCells = static_cast<std::size_t>(mDim[0] * mDim[1] * mDim[2]);
-        mStart.assign(nCells + 1, 0);
-        // Two passes: count, then fill (serial; the order of triangles in a cell is by index).
-        for (int pass = 0; pass < 2; ++pass) {
-            std::vector<std::uint32_t> fill;
-            if (pass == 1) {
-                for (std::size_t c = 0; c < nCells; ++c) mStart[c + 1] += mStart[c];
-                mItems.resize(mStart[nCells]);
-                fill.assign(mStart.begin(), mStart.end() - 1);
-            }
-            for (std::uint32_t t : mTris) {
-                const Tri& tri = mesh.triangles[t];
-                openvdb::BBoxd tb;
-                for (int k = 0; k < 3; ++k) tb.expand(V[tri[k]]);
-                std::array<std::int64_t, 3> lo, hi;
-                for (int i = 0; i < 3; ++i) {
-                    lo[i] = clampCell(i, cellOf(tb.min()[i], i));
-                    hi[i] = clampCell(i, cellOf(tb.max()[i], i));
-                }
-                for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
-                    for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
-                        for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
-                            const std::size_t c = index(x, y, z);
-                            if (pass == 0) ++mStart[c + 1];
-                            else mItems[fill[c]++] = t;
-                        }
-            }
-        }
-    }
-
-    /// Distance from @a p to the nearest triangle (infinite when there is none).
-    double distance(const Vec3d& p) const
-    {
-        if (mTris.empty() || !finite(p)) return kInf;
-        std::array<std::int64_t, 3> c;
-        std::int64_t r0 = 0, rMax = 0;
-        for (int i = 0; i < 3; ++i) {
-            const double f = std::floor((p[i] - mOrigin[i]) / mH);
-            c[i] = static_cast<std::int64_t>(std::clamp(f, -1e15, 1e15));
-            r0 = std::max({r0, -c[i], c[i] - (mDim[i] - 1)});
-            rMax = std::max({rMax, c[i], mDim[i] - 1 - c[i]});
-        }
-        double best2 = kInf;
-        const auto& V = mMesh.vertices;
-        for (std::int64_t r = r0; r <= rMax; ++r) {
-            if (r > 0) {
-                const double bound = static_cast<double>(r - 1) * mH;
-                if (best2 <= bound * bound) break;
-            }
-            const std::int64_t x0 = std::max(-r, -c[0]), x1 = std::min(r, mDim[0] - 1 - c[0]);
-            const std::int64_t y0 = std::max(-r, -c[1]), y1 = std::min(r, mDim[1] - 1 - c[1]);
-            for (std::int64_t dx = x0; dx <= x1; ++dx) {
-                for (std::int64_t dy = y0; dy <= y1; ++dy) {
-                    const bool side = std::abs(dx) == r || std::abs(dy) == r;
-                    auto visit = [&](std::int64_t dz) {
-                        const std::int64_t z = c[2] + dz;
-                        if (z < 0 || z >= mDim[2]) return;
-                        const std::size_t cell = index(c[0] + dx, c[1] + dy, z);
-                        for (std::size_t k = mStart[cell]; k < mStart[cell + 1]; ++k) {
-                            const Tri& tri = mMesh.triangles[mItems[k]];
-                            Vec3d uvw;
-                            const Vec3d q = openvdb::math::closestPointOnTriangleToPoint(
-                                V[tri[0]], V[tri[1]], V[tri[2]], p, uvw);
-                            best2 = std::min(best2, (q - p).lengthSqr());
-                        }
-                    };
-                    if (side) {
-                        for (std::int64_t dz = -r; dz <= r; ++dz) visit(dz);
-                    } else {
-                        visit(-r);
-                        visit(r);
-                    }
-                }
-            }
-        }
-        return std::sqrt(best2);
-    }
-
-private:
-    std::int64_t cellOf(double x, int axis) const
-    {
-        return static_cast<std::int64_t>(std::floor((x - mOrigin[axis]) / mH));
-    }
-    std::int64_t clampCell(int axis, std::int64_t c) const { return std::clamp<std::int64_t>(c, 0, mDim[axis] - 1); }
-    std::size_t index(std::int64_t x, std::int64_t y, std::int64_t z) const
-    {
-        return static_cast<std::size_t>((x * mDim[1] + y) * mDim[2] + z);
-    }
-
-    const TriangleMesh& mMesh;
-    std::vector<std::uint32_t> mTris;
-    double mH = 1.0;
-    Vec3d mOrigin{0.0};
-    std::array<std::int64_t, 3> mDim{{1, 1, 1}};
-    std::vector<std::size_t> mStart;
-    std::vector<std::uint32_t> mItems;
-};
-
 void computeCoverage(const TriangleMesh& mesh, const Field& field, QualityReport& rep)
 {
-    std::vector<openvdb::Vec3s> points;
-    std::vector<openvdb::Vec3I> tris;
-    std::vector<openvdb::Vec4I> quads;
-    openvdb::tools::volumeToMesh(field.grid(), points, tris, quads, field.isovalue(), 0.0);
-
-    std::vector<Vec3d> samples;
-    samples.reserve(points.size() + tris.size() + 2 * quads.size());
-    for (const auto& p : points) samples.emplace_back(p);
-    auto centroid = [&](unsigned a, unsigned b, unsigned c) {
-        samples.push_back((Vec3d(points[a]) + Vec3d(points[b]) + Vec3d(points[c])) / 3.0);
-    };
-    for (const auto& t : tris) centroid(t[0], t[1], t[2]);
-    for (const auto& q : quads) {
-        centroid(q[0], q[1], q[2]);
-        centroid(q[0], q[2], q[3]);
-    }
-    rep.referenceVertices = points.size();
-    rep.referenceTriangles = tris.size() + 2 * quads.size();
+    const TriangleMesh ref = detail::referenceSurface(field);
+    std::vector<Vec3d> samples(ref.vertices);
+    samples.reserve(ref.vertices.size() + ref.triangles.size());
+    for (const Tri& t : ref.triangles)
+        samples.push_back((ref.vertices[t[0]] + ref.vertices[t[1]] + ref.vertices[t[2]]) / 3.0);
+    rep.referenceVertices = ref.vertices.size();
+    rep.referenceTriangles = ref.triangles.size();
 
     // For a fog volume, volumeToMesh also closes the surface where the active values meet the
     // inactive background (the faces of the data's box for the hyperboloid): those caps are not
     // part of the isosurface. Their samples lie in cells with an inactive corner, outside the
     // field's domain, and are left out (counted in outOfDomain), like the accuracy samples.
-    const TriangleGrid grid(mesh, field.voxelLength());
+    const detail::NearestTriangle grid(mesh, field.voxelLength());
     const double invVoxel = 1.0 / field.voxelLength();
     const double excluded = std::numeric_limits<double>::quiet_NaN();
     std::vector<double> dist(samples.size());
@@ -320,8 +174,160 @@ std::uint32_t findRoot(std::vector<std::uint32_t>& parent, std::uint32_t x)
     return x;
 }
 
-/// Component index (into topology.components) of every triangle, kNone for index-degenerate
-/// ones. Components are edge-connected as in analyzeTopology and matched by firstTriangle.
+} // namespace
+
+namespace detail {
+
+TriangleMesh referenceSurface(const Field& field)
+{
+    std::vector<openvdb::Vec3s> points;
+    std::vector<openvdb::Vec3I> tris;
+    std::vector<openvdb::Vec4I> quads;
+    openvdb::tools::volumeToMesh(field.grid(), points, tris, quads, field.isovalue(), 0.0);
+    TriangleMesh ref;
+    ref.vertices.assign(points.begin(), points.end());
+    ref.triangles.reserve(tris.size() + 2 * quads.size());
+    for (const auto& t : tris) ref.triangles.push_back({t[0], t[1], t[2]});
+    for (const auto& q : quads) {
+        ref.triangles.push_back({q[0], q[1], q[2]});
+        ref.triangles.push_back({q[0], q[2], q[3]});
+    }
+    return ref;
+}
+
+NearestTriangle::NearestTriangle(const TriangleMesh& mesh, double voxelLength) : mMesh(mesh)
+{
+    const auto& V = mesh.vertices;
+    openvdb::BBoxd box;
+    double edgeSum = 0.0;
+    for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) {
+        const Tri& tri = mesh.triangles[t];
+        if (indexDegenerate(tri)) continue;
+        const Vec3d &a = V[tri[0]], &b = V[tri[1]], &c = V[tri[2]];
+        if (!finite(a) || !finite(b) || !finite(c)) continue;
+        const double longest = std::max({(b - a).length(), (c - b).length(), (a - c).length()});
+        if (!((b - a).cross(c - a).length() > 1e-12 * longest * longest)) continue; // zero area
+        mTris.push_back(t);
+        edgeSum += (b - a).length() + (c - b).length() + (a - c).length();
+        box.expand(a);
+        box.expand(b);
+        box.expand(c);
+    }
+    if (mTris.empty()) return;
+    mH = std::max(voxelLength, edgeSum / (3.0 * static_cast<double>(mTris.size())));
+    mOrigin = box.min();
+    const Vec3d ext = box.extents();
+    constexpr double kMaxCells = 4.0e6;
+    for (;;) {
+        double cells = 1.0;
+        for (int i = 0; i < 3; ++i) {
+            mDim[i] = static_cast<std::int64_t>(std::floor(ext[i] / mH)) + 1;
+            cells *= static_cast<double>(mDim[i]);
+        }
+        if (cells <= kMaxCells) break;
+        mH *= std::cbrt(cells / kMaxCells) * 1.01;
+    }
+    const std::size_t nCells = static_cast<std::size_t>(mDim[0] * mDim[1] * mDim[2]);
+    mStart.assign(nCells + 1, 0);
+    // Two passes: count, then fill (serial; the order of triangles in a cell is by index).
+    for (int pass = 0; pass < 2; ++pass) {
+        std::vector<std::uint32_t> fill;
+        if (pass == 1) {
+            for (std::size_t c = 0; c < nCells; ++c) mStart[c + 1] += mStart[c];
+            mItems.resize(mStart[nCells]);
+            fill.assign(mStart.begin(), mStart.end() - 1);
+        }
+        for (std::uint32_t t : mTris) {
+            const Tri& tri = mesh.triangles[t];
+            openvdb::BBoxd tb;
+            for (int k = 0; k < 3; ++k) tb.expand(V[tri[k]]);
+            std::array<std::int64_t, 3> lo, hi;
+            for (int i = 0; i < 3; ++i) {
+                lo[i] = clampCell(i, cellOf(tb.min()[i], i));
+                hi[i] = clampCell(i, cellOf(tb.max()[i], i));
+            }
+            for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+                for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+                    for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
+                        const std::size_t c = index(x, y, z);
+                        if (pass == 0) ++mStart[c + 1];
+                        else mItems[fill[c]++] = t;
+                    }
+        }
+    }
+}
+
+
+double NearestTriangle::distance(const Vec3d& p, std::uint32_t* triangle) const
+{
+    if (mTris.empty() || !finite(p)) return kInf;
+    std::array<std::int64_t, 3> c;
+    std::int64_t r0 = 0, rMax = 0;
+    for (int i = 0; i < 3; ++i) {
+        const double f = std::floor((p[i] - mOrigin[i]) / mH);
+        c[i] = static_cast<std::int64_t>(std::clamp(f, -1e15, 1e15));
+        r0 = std::max({r0, -c[i], c[i] - (mDim[i] - 1)});
+        rMax = std::max({rMax, c[i], mDim[i] - 1 - c[i]});
+    }
+    double best2 = kInf;
+    std::uint32_t bestTri = kNone;
+    const auto& V = mMesh.vertices;
+    for (std::int64_t r = r0; r <= rMax; ++r) {
+        if (r > 0) {
+            const double bound = static_cast<double>(r - 1) * mH;
+            if (best2 <= bound * bound) break;
+        }
+        const std::int64_t x0 = std::max(-r, -c[0]), x1 = std::min(r, mDim[0] - 1 - c[0]);
+        const std::int64_t y0 = std::max(-r, -c[1]), y1 = std::min(r, mDim[1] - 1 - c[1]);
+        for (std::int64_t dx = x0; dx <= x1; ++dx) {
+            for (std::int64_t dy = y0; dy <= y1; ++dy) {
+                const bool side = std::abs(dx) == r || std::abs(dy) == r;
+                auto visit = [&](std::int64_t dz) {
+                    const std::int64_t z = c[2] + dz;
+                    if (z < 0 || z >= mDim[2]) return;
+                    const std::size_t cell = index(c[0] + dx, c[1] + dy, z);
+                    for (std::size_t k = mStart[cell]; k < mStart[cell + 1]; ++k) {
+                        const Tri& tri = mMesh.triangles[mItems[k]];
+                        Vec3d uvw;
+                        const Vec3d q = openvdb::math::closestPointOnTriangleToPoint(
+                            V[tri[0]], V[tri[1]], V[tri[2]], p, uvw);
+                        const double d2 = (q - p).lengthSqr();
+                        if (d2 < best2 || (d2 == best2 && mItems[k] < bestTri)) {
+                            best2 = d2;
+                            bestTri = mItems[k];
+                        }
+                    }
+                };
+                if (side) {
+                    for (std::int64_t dz = -r; dz <= r; ++dz) visit(dz);
+                } else {
+                    visit(-r);
+                    visit(r);
+                }
+            }
+        }
+    }
+    if (triangle && bestTri != kNone) *triangle = bestTri;
+    return std::sqrt(best2);
+}
+
+
+std::int64_t NearestTriangle::cellOf(double x, int axis) const
+{
+    return static_cast<std::int64_t>(std::floor((x - mOrigin[axis]) / mH));
+}
+
+std::int64_t NearestTriangle::clampCell(int axis, std::int64_t c) const
+{
+    return std::clamp<std::int64_t>(c, 0, mDim[axis] - 1);
+}
+
+std::size_t NearestTriangle::index(std::int64_t x, std::int64_t y, std::int64_t z) const
+{
+    return static_cast<std::size_t>((x * mDim[1] + y) * mDim[2] + z);
+}
+
+// Components are edge-connected as in analyzeTopology and matched by firstTriangle.
 std::vector<std::uint32_t> componentOfTriangle(const TriangleMesh& mesh, const TopologyReport& topo)
 {
     const std::size_t nT = mesh.triangles.size();
@@ -347,12 +353,12 @@ std::vector<std::uint32_t> componentOfTriangle(const TriangleMesh& mesh, const T
             if (x != y) parent[std::max(x, y)] = std::min(x, y); // root = smallest triangle
         }
     }
-    std::vector<std::uint32_t> byFirst(nT, kNone);
+    std::vector<std::uint32_t> byFirst(nT, kNoComponent);
     for (std::size_t c = 0; c < topo.components.size(); ++c) {
         const std::uint32_t f = topo.components[c].firstTriangle;
         if (f < nT) byFirst[f] = static_cast<std::uint32_t>(c);
     }
-    std::vector<std::uint32_t> comp(nT, kNone);
+    std::vector<std::uint32_t> comp(nT, kNoComponent);
     for (std::uint32_t t = 0; t < nT; ++t) {
         if (indexDegenerate(mesh.triangles[t])) continue;
         comp[t] = byFirst[findRoot(parent, t)];
@@ -360,7 +366,49 @@ std::vector<std::uint32_t> componentOfTriangle(const TriangleMesh& mesh, const T
     return comp;
 }
 
-} // namespace
+std::vector<ComponentReport> judgeComponents(const TriangleMesh& mesh, const Field& field,
+                                             const TopologyReport& topo,
+                                             const std::vector<std::uint32_t>& comp)
+{
+    // Each triangle votes with its area, by the field's gradient at its centroid.
+    const auto& V = mesh.vertices;
+    const auto& T = mesh.triangles;
+    std::vector<double> outwardArea(T.size(), 0.0), votedArea(T.size(), 0.0);
+    const double sign = field.outsideSign();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, T.size(), 256),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                          Field::Sampler s = field.sampler();
+                          for (std::size_t t = r.begin(); t != r.end(); ++t) {
+                              const Vec3d &a = V[T[t][0]], &b = V[T[t][1]], &c = V[T[t][2]];
+                              const double area = 0.5 * (b - a).cross(c - a).length();
+                              if (!(area > 0.0) || !std::isfinite(area)) continue;
+                              double F = 0.0;
+                              Vec3d g(0.0);
+                              if (s.sample((a + b + c) / 3.0, F, g)) {
+                                  votedArea[t] = area;
+                                  if (sign * g.dot((b - a).cross(c - a)) > 0.0) outwardArea[t] = area;
+                              }
+                          }
+                      });
+    std::vector<double> out(topo.components.size(), 0.0), voted(out.size(), 0.0);
+    for (std::size_t t = 0; t < T.size(); ++t) { // serial, in triangle order: deterministic
+        if (comp[t] == kNoComponent) continue;
+        out[comp[t]] += outwardArea[t];
+        voted[comp[t]] += votedArea[t];
+    }
+    std::vector<ComponentReport> reports(topo.components.size());
+    for (std::size_t c = 0; c < reports.size(); ++c) {
+        ComponentReport& cr = reports[c];
+        cr.topology = topo.components[c];
+        cr.outwardAreaFraction = voted[c] > 0.0 ? out[c] / voted[c] : 0.0;
+        if (!cr.topology.manifold || voted[c] <= 0.0) cr.orientation = ComponentOrientation::Mixed;
+        else if (cr.outwardAreaFraction >= 0.5) cr.orientation = ComponentOrientation::Outward;
+        else cr.orientation = ComponentOrientation::Inward;
+    }
+    return reports;
+}
+
+} // namespace detail
 
 const char* toString(ComponentOrientation o)
 {
@@ -410,8 +458,7 @@ QualityReport judgeMesh(const TriangleMesh& mesh, const Field& field, const Repo
         rep.vertexAccuracy = unweightedStats(used);
     }
 
-    // Accuracy at the area-weighted interior samples, and the orientation votes.
-    std::vector<double> outwardArea(T.size(), 0.0), votedArea(T.size(), 0.0);
+    // Accuracy at the area-weighted interior samples.
     {
         std::vector<std::size_t> offset(T.size() + 1, 0);
         std::vector<double> area(T.size(), 0.0);
@@ -422,7 +469,6 @@ QualityReport judgeMesh(const TriangleMesh& mesh, const Field& field, const Repo
             offset[t + 1] = offset[t] + static_cast<std::size_t>(k) * static_cast<std::size_t>(k);
         }
         std::vector<double> err(offset.back(), kNaN), weight(offset.back(), 0.0);
-        const double sign = field.outsideSign();
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, T.size(), 256),
                           [&](const tbb::blocked_range<std::size_t>& r) {
                               Field::Sampler s = field.sampler();
@@ -437,37 +483,13 @@ QualityReport judgeMesh(const TriangleMesh& mesh, const Field& field, const Repo
                                       weight[i] = w;
                                       ++i;
                                   });
-                                  if (!(area[t] > 0.0) || !std::isfinite(area[t])) continue;
-                                  double F = 0.0;
-                                  Vec3d g(0.0);
-                                  if (s.sample((a + b + c) / 3.0, F, g)) {
-                                      votedArea[t] = area[t];
-                                      if (sign * g.dot((b - a).cross(c - a)) > 0.0) outwardArea[t] = area[t];
-                                  }
                               }
                           });
         rep.surfaceAccuracy = weightedStats(err, weight);
     }
 
-    // Per-component orientation.
-    {
-        const std::vector<std::uint32_t> comp = componentOfTriangle(mesh, rep.topology);
-        std::vector<double> out(rep.topology.components.size(), 0.0), voted(out.size(), 0.0);
-        for (std::size_t t = 0; t < T.size(); ++t) {
-            if (comp[t] == kNone) continue;
-            out[comp[t]] += outwardArea[t];
-            voted[comp[t]] += votedArea[t];
-        }
-        rep.components.resize(rep.topology.components.size());
-        for (std::size_t c = 0; c < rep.components.size(); ++c) {
-            ComponentReport& cr = rep.components[c];
-            cr.topology = rep.topology.components[c];
-            cr.outwardAreaFraction = voted[c] > 0.0 ? out[c] / voted[c] : 0.0;
-            if (!cr.topology.manifold || voted[c] <= 0.0) cr.orientation = ComponentOrientation::Mixed;
-            else if (cr.outwardAreaFraction >= 0.5) cr.orientation = ComponentOrientation::Outward;
-            else cr.orientation = ComponentOrientation::Inward;
-        }
-    }
+    rep.components = detail::judgeComponents(mesh, field, rep.topology,
+                                             detail::componentOfTriangle(mesh, rep.topology));
 
     if (settings.coverage) computeCoverage(mesh, field, rep);
 
