@@ -296,4 +296,45 @@ TEST_F(CliTest, FailedRunDoesNotClobberAnExistingFile)
     EXPECT_EQ(slurp(pts), "precious");
 }
 
+TEST_F(CliTest, MeshFailingItsSelfCheckExitsSevenAndIsNotWritten)
+{
+    // VPI_DEBUG_DROP_TRIANGLES (a test hook of the command) drops a triangle before the check.
+    struct Env
+    {
+        Env() { ::setenv("VPI_DEBUG_DROP_TRIANGLES", "1", 1); }
+        ~Env() { ::unsetenv("VPI_DEBUG_DROP_TRIANGLES"); }
+    } env;
+    const std::string mesh = path("m.ply"), pts = path("p.vdb"), png = path("p.png");
+    const std::string stats = path("s.json"), report = path("r.json");
+    const std::string outputs = " -o " + mesh + " --points " + pts + " --preview " + png +
+                                " --stats " + stats + " --report " + report;
+    RunResult r = run(sphere + outputs + " -q");
+    EXPECT_EQ(r.status, 7) << r.err;
+    EXPECT_TRUE(r.out.empty());
+    EXPECT_EQ(r.err, "vdb_particle_iso: error: " + sphere + ": the mesh fails its self-check: " +
+                         "1 of 1 component open, 3 boundary edges\n");
+    for (const auto& f : {mesh, pts, png}) EXPECT_FALSE(fs::exists(f)) << f << " was written";
+    EXPECT_NE(slurp(stats).find("\"summary\": \"1 of 1 component open, 3 boundary edges\""),
+              std::string::npos) << slurp(stats);
+    EXPECT_NE(slurp(report).find("\"boundary_edges\": 3"), std::string::npos);
+
+    // --keep-failed writes them all, and the status still says the mesh failed.
+    r = run(sphere + outputs + " -q --keep-failed");
+    EXPECT_EQ(r.status, 7) << r.err;
+    for (const auto& f : {mesh, pts, png}) EXPECT_TRUE(fs::exists(f)) << f << " not written";
+    EXPECT_EQ(vpi::analyzeTopology(vpi::readMesh(mesh)).boundaryEdges, 3u);
+}
+
+TEST_F(CliTest, EveryWrittenMeshPassedItsSelfCheck)
+{
+    const std::string mesh = path("m.ply"), stats = path("s.json");
+    const RunResult r = run(sphere + " -o " + mesh + " --stats " + stats + " -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(r.err.empty()) << r.err;
+    const std::string json = slurp(stats);
+    for (const char* key :
+         {"\"self_check\"", "\"ok\": true", "\"summary\": \"\"", "\"left_out\": []"})
+        EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+}
+
 } // namespace

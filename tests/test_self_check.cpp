@@ -24,7 +24,10 @@ using openvdb::Vec3d;
 
 namespace {
 
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+bool contains(const std::string& s, const std::string& part)
+{
+    return s.find(part) != std::string::npos;
+}
 
 /// OpenVDB's dense surface of @a grid, wound outward unless @a inward.
 vpi::TriangleMesh denseMesh(const openvdb::FloatGrid& grid, bool inward = false)
@@ -156,7 +159,8 @@ TEST(SelfCheck, TinySphereIsLeftOutAndSaid)
     EXPECT_NEAR(r.leftOut[0].center.x(), 45.0, 0.5);
     EXPECT_LT(r.leftOut[0].sizeVoxels, 8.0);
     EXPECT_EQ(r.leftOut[0].genus, 0);
-    EXPECT_TRUE(contains(r.summary, "left out 1 isosurface component too small for the level of detail ("))
+    EXPECT_TRUE(contains(r.summary,
+                         "left out 1 isosurface component too small for the level of detail ("))
         << r.summary;
     EXPECT_TRUE(contains(r.summary, " voxels across)")) << r.summary;
 

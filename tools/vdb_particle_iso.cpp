@@ -3,11 +3,12 @@
 //   vdb_particle_iso INPUT -o OUTPUT [--grid NAME] [--iso S] [--scale K] [--target-verts N]
 //                    [--points FILE.vdb]
 //                    [--stats FILE.json] [--report FILE.json] [--preview FILE.png [--view AZ EL]]
-//                    [--threads N] [--triangulation front|consensus]
+//                    [--threads N] [--triangulation front|consensus] [--keep-failed]
 //                    [-q|-v] [--help] [--version]
 //
 // stdout stays clean; messages and progress go to stderr. Every failure is one line on
-// stderr and a non-zero exit status (2 usage or settings, 3 input, 4 output, 5 internal).
+// stderr and a non-zero exit status (2 usage or settings, 3 input, 4 output, 5 internal,
+// 7 the mesh fails its self-check).
 #include "cli_common.h"
 
 #include "vdb_particle_iso/atomic_file.h"
@@ -17,6 +18,7 @@
 #include "vdb_particle_iso/point_io.h"
 #include "vdb_particle_iso/preview.h"
 #include "vdb_particle_iso/quality_report.h"
+#include "vdb_particle_iso/self_check.h"
 #include "vdb_particle_iso/volume.h"
 
 #include <CLI/CLI.hpp>
@@ -25,6 +27,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <optional>
 #include <thread>
@@ -49,6 +52,7 @@ struct Options
     int threads = 0;
     std::string triangulation;   // empty: the library's default
     bool noFit = false;
+    bool keepFailed = false;
     bool quiet = false;
     bool verbose = false;
 };
@@ -197,7 +201,7 @@ int run(const Options& opt)
     if (opt.triangulation == "consensus")
         settings.triangulation.method = vpi::TriangulationMethod::Consensus;
     ProgressPrinter printer(!opt.quiet);
-    const vpi::ExtractResult result = vpi::extractIsosurface(
+    vpi::ExtractResult result = vpi::extractIsosurface(
         vol, settings, [&](const char* stage, double f) { return printer(stage, f); });
 
     if (opt.verbose) {
@@ -222,15 +226,35 @@ int run(const Options& opt)
                          result.budget.adjustments());
         }
     }
-    if (!opt.points.empty()) {
+    // VPI_DEBUG_DROP_TRIANGLES=N is a test hook only: it drops the first N triangles so that the
+    // tests can give the self-check a broken mesh.
+    if (const char* drop = std::getenv("VPI_DEBUG_DROP_TRIANGLES")) {
+        auto& T = result.mesh.triangles;
+        const std::size_t n = std::min<std::size_t>(std::strtoul(drop, nullptr, 10), T.size());
+        T.erase(T.begin(), T.begin() + std::ptrdiff_t(n));
+    }
+    const auto tc = std::chrono::steady_clock::now();
+    const vpi::SelfCheck check = vpi::checkOutputContract(result.mesh, *result.field);
+    const double checkSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - tc).count();
+    const bool write = check.ok || opt.keepFailed;   // the mesh, --points and --preview
+    if (check.ok && !check.summary.empty() && !opt.quiet) {
+        std::fprintf(stderr, "%s: warning: %s: %s\n", kName, opt.input.c_str(),
+                     check.summary.c_str());
+    }
+
+    if (write && !opt.points.empty()) {
         vpi::writePoints(opt.points, result.particles, vol.grid->transform());
         if (!opt.quiet) std::fprintf(stderr, "%s: wrote %zu particles to %s\n", kName, result.particles.size(), opt.points.c_str());
     }
     if (!opt.stats.empty()) {
-        const std::string text = statsJson(opt, vol, result, loadSeconds).dump(2) + "\n";
+        nlohmann::json stats = statsJson(opt, vol, result, loadSeconds);
+        stats["self_check"] = nlohmann::json::parse(vpi::selfCheckJson(check));
+        stats["self_check"]["seconds"] = checkSeconds;
+        const std::string text = stats.dump(2) + "\n";
         vpi::writeFileAtomically(opt.stats, [&](std::ostream& os) { os << text; });
     }
-    if (!opt.output.empty()) {
+    if (write && !opt.output.empty()) {
         vpi::writeMesh(opt.output, result.mesh);
         if (!opt.quiet) {
             std::fprintf(stderr, "%s: wrote %zu vertices, %zu triangles to %s\n", kName,
@@ -242,11 +266,16 @@ int run(const Options& opt)
         vpi::writeFileAtomically(opt.report, [&](std::ostream& os) { os << text; });
         if (!opt.quiet) std::fprintf(stderr, "%s: wrote quality report %s\n", kName, opt.report.c_str());
     }
-    if (!opt.preview.empty()) {
+    if (write && !opt.preview.empty()) {
         vpi::PreviewSettings ps;
         if (opt.view.size() == 2) ps.view = vpi::View{opt.view[0], opt.view[1]};
         vpi::writePreviewPng(opt.preview, result.mesh, ps);
         if (!opt.quiet) std::fprintf(stderr, "%s: wrote preview %s\n", kName, opt.preview.c_str());
+    }
+    if (!check.ok) {
+        std::fprintf(stderr, "%s: error: %s: the mesh fails its self-check: %s\n", kName,
+                     opt.input.c_str(), check.summary.c_str());
+        return 7;
     }
     return 0;
 }
@@ -280,6 +309,9 @@ int main(int argc, char** argv)
         ->check(CLI::IsMember({"front", "consensus"}));
     app.add_flag("--no-fit", opt.noFit,
                  "Keep the vertices at the particles, on the isosurface (default: fit the mesh to it)");
+    app.add_flag("--keep-failed", opt.keepFailed,
+                 "Write the mesh, --points and --preview even when the mesh fails its self-check "
+                 "(the exit status is still 7)");
     app.add_option("--threads", opt.threads, "Number of threads (default: all cores)")
         ->check(CLI::PositiveNumber);
     auto* quiet = app.add_flag("-q,--quiet", opt.quiet, "Print nothing but errors");

@@ -135,7 +135,7 @@ double det3(const Vec3d& a, const Vec3d& b, const Vec3d& c) { return a.dot(b.cro
 // Topology
 // ------------------------------------------------------------------------------------------------
 
-TopologyReport analyzeTopology(const TriangleMesh& mesh)
+TopologyReport analyzeTopology(const TriangleMesh& mesh, std::vector<std::uint32_t>* componentOf)
 {
     validate(mesh);
     const std::size_t nv = mesh.vertices.size();
@@ -480,6 +480,7 @@ TopologyReport analyzeTopology(const TriangleMesh& mesh)
         C.manifold = !compBad[c];
         rep.boundaryLoops += C.boundaryLoops;
     }
+    if (componentOf) *componentOf = std::move(comp);
     return rep;
 }
 

@@ -90,7 +90,10 @@ struct TopologyReport
 };
 
 /// Topology of @a mesh, see TopologyReport. Linear time; about 0.2 s per million triangles.
-TopologyReport analyzeTopology(const TriangleMesh& mesh);
+/// With @a componentOf, also each triangle's index into components (#F; 0xffffffff for
+/// index-degenerate triangles).
+TopologyReport analyzeTopology(const TriangleMesh& mesh,
+                               std::vector<std::uint32_t>* componentOf = nullptr);
 
 /// Relative tolerance of findSelfIntersections: distances are compared with
 /// kIntersectionTolerance * (longest edge of the two triangles in the pair).

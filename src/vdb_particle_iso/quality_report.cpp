@@ -163,17 +163,6 @@ void computeCoverage(const TriangleMesh& mesh, const Field& field, QualityReport
     rep.coverageComputed = true;
 }
 
-// ---- per-component orientation ------------------------------------------------------------
-
-std::uint32_t findRoot(std::vector<std::uint32_t>& parent, std::uint32_t x)
-{
-    while (parent[x] != x) {
-        parent[x] = parent[parent[x]];
-        x = parent[x];
-    }
-    return x;
-}
-
 } // namespace
 
 namespace detail {
@@ -195,7 +184,8 @@ TriangleMesh referenceSurface(const Field& field)
     return ref;
 }
 
-NearestTriangle::NearestTriangle(const TriangleMesh& mesh, double voxelLength) : mMesh(mesh)
+NearestTriangle::NearestTriangle(const TriangleMesh& mesh, double voxelLength)
+    : mMesh(mesh), mBoxes(mesh.triangles.size())
 {
     const auto& V = mesh.vertices;
     openvdb::BBoxd box;
@@ -208,6 +198,10 @@ NearestTriangle::NearestTriangle(const TriangleMesh& mesh, double voxelLength) :
         const double longest = std::max({(b - a).length(), (c - b).length(), (a - c).length()});
         if (!((b - a).cross(c - a).length() > 1e-12 * longest * longest)) continue; // zero area
         mTris.push_back(t);
+        openvdb::BBoxd tb(a, a);
+        tb.expand(b);
+        tb.expand(c);
+        mBoxes[t] = tb;
         edgeSum += (b - a).length() + (c - b).length() + (a - c).length();
         box.expand(a);
         box.expand(b);
@@ -238,9 +232,7 @@ NearestTriangle::NearestTriangle(const TriangleMesh& mesh, double voxelLength) :
             fill.assign(mStart.begin(), mStart.end() - 1);
         }
         for (std::uint32_t t : mTris) {
-            const Tri& tri = mesh.triangles[t];
-            openvdb::BBoxd tb;
-            for (int k = 0; k < 3; ++k) tb.expand(V[tri[k]]);
+            const openvdb::BBoxd& tb = mBoxes[t];
             std::array<std::int64_t, 3> lo, hi;
             for (int i = 0; i < 3; ++i) {
                 lo[i] = clampCell(i, cellOf(tb.min()[i], i));
@@ -263,18 +255,23 @@ double NearestTriangle::distance(const Vec3d& p, std::uint32_t* triangle) const
     if (mTris.empty() || !finite(p)) return kInf;
     std::array<std::int64_t, 3> c;
     std::int64_t r0 = 0, rMax = 0;
+    double margin = mH; // distance from p to the faces of its cell
     for (int i = 0; i < 3; ++i) {
         const double f = std::floor((p[i] - mOrigin[i]) / mH);
         c[i] = static_cast<std::int64_t>(std::clamp(f, -1e15, 1e15));
         r0 = std::max({r0, -c[i], c[i] - (mDim[i] - 1)});
         rMax = std::max({rMax, c[i], mDim[i] - 1 - c[i]});
+        const double lo = p[i] - (mOrigin[i] + static_cast<double>(c[i]) * mH);
+        margin = std::min({margin, lo, mH - lo});
     }
+    margin = std::max(margin, 0.0);
     double best2 = kInf;
     std::uint32_t bestTri = kNone;
     const auto& V = mMesh.vertices;
     for (std::int64_t r = r0; r <= rMax; ++r) {
-        if (r > 0) {
-            const double bound = static_cast<double>(r - 1) * mH;
+        // A triangle outside the rings visited so far is farther than their margin from p.
+        if (r > r0) {
+            const double bound = static_cast<double>(r - 1) * mH + margin;
             if (best2 <= bound * bound) break;
         }
         const std::int64_t x0 = std::max(-r, -c[0]), x1 = std::min(r, mDim[0] - 1 - c[0]);
@@ -287,6 +284,15 @@ double NearestTriangle::distance(const Vec3d& p, std::uint32_t* triangle) const
                     if (z < 0 || z >= mDim[2]) return;
                     const std::size_t cell = index(c[0] + dx, c[1] + dy, z);
                     for (std::size_t k = mStart[cell]; k < mStart[cell + 1]; ++k) {
+                        // Not nearer than its bounding box: skip it when that is too far.
+                        const openvdb::BBoxd& tb = mBoxes[mItems[k]];
+                        double box2 = 0.0;
+                        for (int i = 0; i < 3; ++i) {
+                            const double d =
+                                std::max({tb.min()[i] - p[i], 0.0, p[i] - tb.max()[i]});
+                            box2 += d * d;
+                        }
+                        if (box2 > best2) continue;
                         const Tri& tri = mMesh.triangles[mItems[k]];
                         Vec3d uvw;
                         const Vec3d q = openvdb::math::closestPointOnTriangleToPoint(
@@ -327,45 +333,6 @@ std::size_t NearestTriangle::index(std::int64_t x, std::int64_t y, std::int64_t 
     return static_cast<std::size_t>((x * mDim[1] + y) * mDim[2] + z);
 }
 
-// Components are edge-connected as in analyzeTopology and matched by firstTriangle.
-std::vector<std::uint32_t> componentOfTriangle(const TriangleMesh& mesh, const TopologyReport& topo)
-{
-    const std::size_t nT = mesh.triangles.size();
-    struct EdgeRef { std::uint32_t a, b, t; };
-    std::vector<EdgeRef> edges;
-    edges.reserve(3 * nT);
-    for (std::uint32_t t = 0; t < nT; ++t) {
-        const Tri& tri = mesh.triangles[t];
-        if (indexDegenerate(tri)) continue;
-        for (int k = 0; k < 3; ++k) {
-            const std::uint32_t u = tri[k], v = tri[(k + 1) % 3];
-            edges.push_back({std::min(u, v), std::max(u, v), t});
-        }
-    }
-    std::sort(edges.begin(), edges.end(), [](const EdgeRef& x, const EdgeRef& y) {
-        return std::tie(x.a, x.b, x.t) < std::tie(y.a, y.b, y.t);
-    });
-    std::vector<std::uint32_t> parent(nT);
-    std::iota(parent.begin(), parent.end(), 0u);
-    for (std::size_t i = 1; i < edges.size(); ++i) {
-        if (edges[i].a == edges[i - 1].a && edges[i].b == edges[i - 1].b) {
-            std::uint32_t x = findRoot(parent, edges[i].t), y = findRoot(parent, edges[i - 1].t);
-            if (x != y) parent[std::max(x, y)] = std::min(x, y); // root = smallest triangle
-        }
-    }
-    std::vector<std::uint32_t> byFirst(nT, kNoComponent);
-    for (std::size_t c = 0; c < topo.components.size(); ++c) {
-        const std::uint32_t f = topo.components[c].firstTriangle;
-        if (f < nT) byFirst[f] = static_cast<std::uint32_t>(c);
-    }
-    std::vector<std::uint32_t> comp(nT, kNoComponent);
-    for (std::uint32_t t = 0; t < nT; ++t) {
-        if (indexDegenerate(mesh.triangles[t])) continue;
-        comp[t] = byFirst[findRoot(parent, t)];
-    }
-    return comp;
-}
-
 std::vector<ComponentReport> judgeComponents(const TriangleMesh& mesh, const Field& field,
                                              const TopologyReport& topo,
                                              const std::vector<std::uint32_t>& comp)
@@ -386,7 +353,8 @@ std::vector<ComponentReport> judgeComponents(const TriangleMesh& mesh, const Fie
                               Vec3d g(0.0);
                               if (s.sample((a + b + c) / 3.0, F, g)) {
                                   votedArea[t] = area;
-                                  if (sign * g.dot((b - a).cross(c - a)) > 0.0) outwardArea[t] = area;
+                                  if (sign * g.dot((b - a).cross(c - a)) > 0.0)
+                                      outwardArea[t] = area;
                               }
                           }
                       });
@@ -427,7 +395,8 @@ QualityReport judgeMesh(const TriangleMesh& mesh, const Field& field, const Repo
                                                std::to_string(settings.samplesPerVoxelArea));
     }
     QualityReport rep;
-    rep.topology = analyzeTopology(mesh); // validates the indices (throws Kind::Input)
+    std::vector<std::uint32_t> comp;
+    rep.topology = analyzeTopology(mesh, &comp); // validates the indices (throws Kind::Input)
     rep.vertices = mesh.vertices.size();
     rep.triangles = mesh.triangles.size();
     rep.voxelLength = field.voxelLength();
@@ -488,8 +457,7 @@ QualityReport judgeMesh(const TriangleMesh& mesh, const Field& field, const Repo
         rep.surfaceAccuracy = weightedStats(err, weight);
     }
 
-    rep.components = detail::judgeComponents(mesh, field, rep.topology,
-                                             detail::componentOfTriangle(mesh, rep.topology));
+    rep.components = detail::judgeComponents(mesh, field, rep.topology, comp);
 
     if (settings.coverage) computeCoverage(mesh, field, rep);
 

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <cmath>
@@ -156,17 +157,18 @@ std::string summarize(const SelfCheck& c, const SelfCheckSettings& settings,
                         (expected == 1 ? " isosurface component" : " isosurface components") +
                         " missing");
     if (c.mergedComponents > 0)
-        parts.push_back(plural(c.mergedComponents, "isosurface component", "isosurface components") +
+        parts.push_back(plural(c.mergedComponents, "isosurface component",
+                               "isosurface components") +
                         " joined to another in one mesh component");
     if (c.unmatchedComponents > 0)
-        parts.push_back(plural(c.components, "component", "components") + " where the isosurface has " +
-                        std::to_string(expected));
+        parts.push_back(plural(c.components, "component", "components") +
+                        " where the isosurface has " + std::to_string(expected));
     if (c.genusMismatches > 0)
         parts.push_back("genus " + genusList(wrongMesh) + " where the isosurface has genus " +
                         genusList(wrongIso));
     if (c.coverageVoxels > settings.coverageVoxels)
-        parts.push_back("isosurface " + voxels(c.coverageVoxels) + " voxels from the mesh (at most " +
-                        voxels(settings.coverageVoxels) + ")");
+        parts.push_back("isosurface " + voxels(c.coverageVoxels) +
+                        " voxels from the mesh (at most " + voxels(settings.coverageVoxels) + ")");
     if (!c.leftOut.empty()) {
         double largest = 0.0;
         for (const LeftOutComponent& l : c.leftOut) largest = std::max(largest, l.sizeVoxels);
@@ -191,9 +193,20 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
     requirePositive(settings.edgeRadiusVoxels, "edgeRadiusVoxels");
     const double voxel = field.voxelLength();
 
+    // The reference surface and its topology, built while the mesh is judged.
+    TriangleMesh ref;
+    TopologyReport refTopo;
+    std::vector<std::uint32_t> refComp;
+    tbb::task_group reference;
+    auto build = [&] {
+        ref = isosurfaceReference(field);
+        refTopo = analyzeTopology(ref, &refComp);
+    };
+    reference.run(build);
+
     SelfCheck sc;
-    const TopologyReport topo = analyzeTopology(mesh); // validates the indices
-    const std::vector<std::uint32_t> comp = detail::componentOfTriangle(mesh, topo);
+    std::vector<std::uint32_t> comp;
+    const TopologyReport topo = analyzeTopology(mesh, &comp); // validates the indices
     sc.components = topo.components.size();
     sc.nonManifoldEdges = topo.nonManifoldEdges;
     sc.nonManifoldVertices = topo.nonManifoldVertices;
@@ -216,8 +229,8 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
                                   for (std::size_t i = r.begin(); i != r.end(); ++i) {
                                       const Vec3d& a = mesh.vertices[edges[i].first[0]];
                                       const Vec3d& b = mesh.vertices[edges[i].first[1]];
-                                      const double radius =
-                                          settings.edgeRadiusVoxels * voxel + 0.5 * (b - a).length();
+                                      const double radius = settings.edgeRadiusVoxels * voxel +
+                                                            0.5 * (b - a).length();
                                       inside[i] = s.edgeNear(0.5 * (a + b), radius) ? 0 : 1;
                                   }
                               });
@@ -244,9 +257,7 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
 
     // The isosurface's components: reference vertices, their component and their distance to
     // the mesh (and the mesh component of the nearest triangle).
-    const TriangleMesh ref = isosurfaceReference(field);
-    const TopologyReport refTopo = analyzeTopology(ref);
-    const std::vector<std::uint32_t> refComp = detail::componentOfTriangle(ref, refTopo);
+    reference.wait();
     const std::size_t nRef = refTopo.components.size();
     std::vector<std::uint32_t> vertexComp(ref.vertices.size(), kNone);
     for (std::size_t t = 0; t < ref.triangles.size(); ++t) {
@@ -365,7 +376,8 @@ std::string selfCheckJson(const SelfCheck& c)
     auto number = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
     json leftOut = json::array();
     for (const LeftOutComponent& l : c.leftOut) {
-        leftOut.push_back({{"center", {number(l.center[0]), number(l.center[1]), number(l.center[2])}},
+        const json center = {number(l.center[0]), number(l.center[1]), number(l.center[2])};
+        leftOut.push_back({{"center", center},
                            {"size_voxels", number(l.sizeVoxels)},
                            {"genus", l.genus}});
     }

@@ -41,6 +41,7 @@ private:
 
     const TriangleMesh& mMesh;
     std::vector<std::uint32_t> mTris;
+    std::vector<openvdb::BBoxd> mBoxes; // per triangle of the mesh (those in mTris set)
     double mH = 1.0;
     openvdb::Vec3d mOrigin{0.0};
     std::array<std::int64_t, 3> mDim{{1, 1, 1}};
@@ -48,13 +49,11 @@ private:
     std::vector<std::uint32_t> mItems;
 };
 
-/// Index into topo.components of every triangle of @a mesh (kNoComponent for index-degenerate
-/// ones); @a topo must be analyzeTopology(mesh).
+/// What analyzeTopology's componentOf holds for an index-degenerate triangle.
 constexpr std::uint32_t kNoComponent = 0xffffffffu;
-std::vector<std::uint32_t> componentOfTriangle(const TriangleMesh& mesh, const TopologyReport& topo);
 
-/// Per component of @a topo (= analyzeTopology(mesh), same order) its orientation by the field
-/// (ComponentReport); @a comp is componentOfTriangle(mesh, topo).
+/// Per component of @a topo (= analyzeTopology(mesh, &comp), same order) its orientation by the
+/// field (ComponentReport).
 std::vector<ComponentReport> judgeComponents(const TriangleMesh& mesh, const Field& field,
                                              const TopologyReport& topo,
                                              const std::vector<std::uint32_t>& comp);
