@@ -71,7 +71,7 @@ void expectPasses(const vpi::SelfCheck& r)
     EXPECT_EQ(r.boundaryEdges, 0u);
     EXPECT_EQ(r.intersectingPairs, 0u);
     EXPECT_EQ(r.isosurfaceGenera, r.meshGenera);
-    EXPECT_LE(r.coverageVoxels, vpi::SelfCheckSettings().coverageVoxels);
+    EXPECT_LE(r.coverageVoxels, r.coverageLimitVoxels);
 }
 
 /// A failed verdict whose summary is exactly @a summary.
@@ -169,6 +169,23 @@ TEST(SelfCheck, TinySphereIsLeftOutAndSaid)
     const vpi::SelfCheck fine = vpi::checkOutputContract(dense, *c.field);
     expectFails(fine, "1 of 2 isosurface components missing");
     EXPECT_TRUE(fine.leftOut.empty());
+}
+
+TEST(SelfCheck, SurfaceFarFromTheMeshFailsNamingCoverage)
+{
+    // A sphere of 30 voxels with a bump (a sphere of 8 centred on its surface); the mesh is the
+    // sphere without the bump, edges of about 4 voxels: the limit is 0.75 of them.
+    auto bumped = sphereGrid(30.f, openvdb::Vec3f(0.f));
+    openvdb::tools::csgUnion(*bumped, *sphereGrid(8.f, openvdb::Vec3f(30.f, 0.f, 0.f)));
+    const Case c(bumped);
+    const vpi::SelfCheck r = vpi::checkOutputContract(icosphere(3, Vec3d(0.0), 30.0), *c.field);
+    EXPECT_FALSE(r.ok);
+    EXPECT_NEAR(r.coverageLimitVoxels, 0.75 * r.meanEdgeVoxels, 1e-12);
+    EXPECT_GT(r.coverageVoxels, 6.0);
+    EXPECT_TRUE(contains(r.summary, "isosurface ")) << r.summary;
+    EXPECT_TRUE(contains(r.summary, " voxels from the mesh (at most ")) << r.summary;
+    EXPECT_EQ(r.meshGenera, std::vector<int>{0});   // matched: only the coverage fails
+    EXPECT_EQ(r.summary.find(','), std::string::npos) << r.summary;
 }
 
 TEST(SelfCheck, GenusMismatchFails)

@@ -124,8 +124,8 @@ std::string voxels(double v)
     return buf;
 }
 
-std::string summarize(const SelfCheck& c, const SelfCheckSettings& settings,
-                      const std::vector<int>& wrongMesh, const std::vector<int>& wrongIso)
+std::string summarize(const SelfCheck& c, const std::vector<int>& wrongMesh,
+                      const std::vector<int>& wrongIso)
 {
     std::vector<std::string> parts;
     auto count = [&](std::size_t n, const char* one, const char* many) {
@@ -166,9 +166,9 @@ std::string summarize(const SelfCheck& c, const SelfCheckSettings& settings,
     if (c.genusMismatches > 0)
         parts.push_back("genus " + genusList(wrongMesh) + " where the isosurface has genus " +
                         genusList(wrongIso));
-    if (c.coverageVoxels > settings.coverageVoxels)
+    if (c.coverageVoxels > c.coverageLimitVoxels)
         parts.push_back("isosurface " + voxels(c.coverageVoxels) +
-                        " voxels from the mesh (at most " + voxels(settings.coverageVoxels) + ")");
+                        " voxels from the mesh (at most " + voxels(c.coverageLimitVoxels) + ")");
     if (!c.leftOut.empty()) {
         double largest = 0.0;
         for (const LeftOutComponent& l : c.leftOut) largest = std::max(largest, l.sizeVoxels);
@@ -189,6 +189,11 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
                               const SelfCheckSettings& settings)
 {
     requirePositive(settings.coverageVoxels, "coverageVoxels");
+    if (!(settings.coverageEdges >= 0.0) || !std::isfinite(settings.coverageEdges)) {
+        throw Error(Error::Kind::Settings,
+                    "self-check: SelfCheckSettings::coverageEdges must be a number >= 0, not " +
+                        std::to_string(settings.coverageEdges));
+    }
     requirePositive(settings.smallComponentEdges, "smallComponentEdges");
     requirePositive(settings.edgeRadiusVoxels, "edgeRadiusVoxels");
     const double voxel = field.voxelLength();
@@ -283,6 +288,12 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
                           }
                       });
 
+    const double meanEdge = meanEdgeLength(mesh);
+    sc.meanEdgeVoxels = meanEdge / voxel;
+    sc.coverageLimitVoxels =
+        std::max(settings.coverageVoxels, settings.coverageEdges * sc.meanEdgeVoxels);
+    const double limit = sc.coverageLimitVoxels;
+
     // Per reference component: its size and the mesh component nearest the most of its covered
     // vertices (ties: the smaller index).
     std::vector<openvdb::BBoxd> box(nRef);
@@ -290,7 +301,7 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
     for (std::size_t v = 0; v < ref.vertices.size(); ++v) {
         if (vertexComp[v] == kNone) continue;
         box[vertexComp[v]].expand(ref.vertices[v]);
-        if (nearComp[v] != kNone && dist[v] <= settings.coverageVoxels)
+        if (nearComp[v] != kNone && dist[v] <= limit)
             votes.emplace_back(vertexComp[v], nearComp[v]);
     }
     std::sort(votes.begin(), votes.end());
@@ -308,7 +319,7 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
     }
 
     // Assign: the components the level of detail can hold first, then the small ones.
-    const double small = settings.smallComponentEdges * meanEdgeLength(mesh);
+    const double small = settings.smallComponentEdges * meanEdge;
     std::vector<char> isSmall(nRef, 0), counted(nRef, 0);
     std::vector<char> present(nRef, 0); // with a vertex in the domain: isosurface, not cap
     for (std::size_t r = 0; r < nRef; ++r) {
@@ -365,8 +376,8 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
             sc.inwardComponents == 0 && sc.unorientedComponents == 0 &&
             sc.intersectingPairs == 0 && sc.missingComponents == 0 &&
             sc.mergedComponents == 0 && sc.unmatchedComponents == 0 &&
-            sc.genusMismatches == 0 && !(sc.coverageVoxels > settings.coverageVoxels);
-    sc.summary = summarize(sc, settings, wrongMesh, wrongIso);
+            sc.genusMismatches == 0 && !(sc.coverageVoxels > limit);
+    sc.summary = summarize(sc, wrongMesh, wrongIso);
     return sc;
 }
 
@@ -396,6 +407,7 @@ std::string selfCheckJson(const SelfCheck& c)
         {"unoriented_components", c.unorientedComponents},
         {"intersecting_pairs", c.intersectingPairs},
         {"intersections_capped", c.intersectionsCapped},
+        {"mean_edge_voxels", number(c.meanEdgeVoxels)},
         {"isosurface_components", c.isosurfaceComponents},
         {"missing_components", c.missingComponents},
         {"merged_components", c.mergedComponents},
@@ -404,6 +416,7 @@ std::string selfCheckJson(const SelfCheck& c)
         {"isosurface_genera", c.isosurfaceGenera},
         {"mesh_genera", c.meshGenera},
         {"coverage_voxels", number(c.coverageVoxels)},
+        {"coverage_limit_voxels", number(c.coverageLimitVoxels)},
         {"left_out", leftOut},
     };
     return j.dump();

@@ -13,17 +13,20 @@
 //  - the isosurface's components and genus. The truth is the dense reference of the quality
 //    report (OpenVDB volumeToMesh at the isovalue, adaptivity 0) without its caps (triangles
 //    whose centroid is out of the field's domain). Each reference component is matched to the
-//    mesh component nearest the most of its vertices within coverageVoxels; one matched by no
+//    mesh component nearest the most of its vertices within the coverage limit; one matched by no
 //    vertex is missing. A reference component whose bounding-box diagonal is under
 //    smallComponentEdges mean edge lengths of the mesh is too small for the mesh's level of
 //    detail: missing, or matched only to a mesh component a larger one already holds, it is left
 //    out (reported, not a failure). Every other reference component must have its own mesh
 //    component of the same genus, and every mesh component must be matched;
 //  - coverage: every in-domain vertex of a reference component that is neither missing nor
-//    left out lies within coverageVoxels of the mesh.
+//    left out lies within the coverage limit of the mesh: the larger of coverageVoxels and
+//    coverageEdges mean edge lengths (long edges cut under curved and sharp parts of the surface
+//    by a share of their length: half an edge at the corners of a coarse octahedron).
 // Units: mesh positions in world space of the field; distances in voxels (Field::voxelLength()).
 // Threads: TBB; the verdict is independent of the thread count.
-// Throws vpi::Error (Kind::Input) when a triangle references a vertex index >= #V.
+// Throws vpi::Error (Kind::Input) when a triangle references a vertex index >= #V; Kind::Settings
+// naming the member when a setting is out of range.
 #pragma once
 
 #include "vdb_particle_iso/field.h"
@@ -37,8 +40,10 @@ namespace vpi {
 
 struct SelfCheckSettings
 {
-    /// Largest distance, in voxels, from a reference vertex to the mesh.
+    /// Largest distance, in voxels, from a reference vertex to the mesh ...
     double coverageVoxels = 2.0;
+    /// ... or, when larger, this many mean edge lengths of the mesh (>= 0; 0: voxels only).
+    double coverageEdges = 0.75;
     /// Reference components under this many mean mesh edge lengths across (bounding-box
     /// diagonal) may be left out.
     double smallComponentEdges = 2.0;
@@ -79,6 +84,8 @@ struct SelfCheck
     std::size_t intersectingPairs = 0;
     bool intersectionsCapped = false;    ///< the count stopped at maxIntersectionPairs
 
+    double meanEdgeVoxels = 0.0;          ///< the mesh's level of detail, voxels
+
     // Against the reference surface.
     std::size_t isosurfaceComponents = 0; ///< reference components (caps removed)
     std::size_t missingComponents = 0;    ///< not in the mesh, and not small
@@ -87,7 +94,10 @@ struct SelfCheck
     std::size_t genusMismatches = 0;      ///< matched pairs of a different genus
     std::vector<int> isosurfaceGenera;    ///< of the matched reference components, ascending
     std::vector<int> meshGenera;          ///< of their mesh components, ascending
-    double coverageVoxels = 0.0;          ///< largest reference-vertex distance to the mesh
+    /// Largest distance from an in-domain vertex of a matched or joined reference component to
+    /// the mesh, voxels (infinite when the mesh has no usable triangle).
+    double coverageVoxels = 0.0;
+    double coverageLimitVoxels = 0.0;     ///< the coverage limit (see the header comment)
     std::vector<LeftOutComponent> leftOut;
 };
 
