@@ -17,6 +17,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
 
@@ -72,6 +74,14 @@ void expectPasses(const vpi::SelfCheck& r)
     EXPECT_EQ(r.intersectingPairs, 0u);
     EXPECT_EQ(r.isosurfaceGenera, r.meshGenera);
     EXPECT_LE(r.coverageVoxels, r.coverageLimitVoxels);
+}
+
+/// @a v with one decimal, as the summaries write it.
+std::string voxels(double v)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f", v);
+    return buf;
 }
 
 /// A failed verdict whose summary is exactly @a summary.
@@ -139,7 +149,9 @@ TEST(SelfCheck, MissingSphereFailsNamingTheComponent)
     ASSERT_LT(one.triangles.size(), both.triangles.size());
     expectPasses(vpi::checkOutputContract(both, *pair.field));
     const vpi::SelfCheck r = vpi::checkOutputContract(one, *pair.field);
-    expectFails(r, "1 of 2 isosurface components missing");
+    expectFails(r, "1 of 2 isosurface components missing (" + voxels(r.largestMissingVoxels) +
+                       " voxels across)");
+    EXPECT_NEAR(r.largestMissingVoxels, 24.0 * std::sqrt(3.0), 2.0); // a sphere of radius 12
     EXPECT_EQ(r.isosurfaceComponents, 2u);
     EXPECT_EQ(r.missingComponents, 1u);
 }
@@ -167,7 +179,9 @@ TEST(SelfCheck, TinySphereIsLeftOutAndSaid)
     // At the level of detail of OpenVDB's dense surface the same sphere is not small: missing.
     const vpi::TriangleMesh dense = denseMesh(*sphereGrid(30.f, openvdb::Vec3f(0.f)));
     const vpi::SelfCheck fine = vpi::checkOutputContract(dense, *c.field);
-    expectFails(fine, "1 of 2 isosurface components missing");
+    expectFails(fine, "1 of 2 isosurface components missing (" +
+                          voxels(fine.largestMissingVoxels) + " voxels across)");
+    EXPECT_LT(fine.largestMissingVoxels, 8.0);
     EXPECT_TRUE(fine.leftOut.empty());
 }
 

@@ -155,7 +155,8 @@ std::string summarize(const SelfCheck& c, const std::vector<int>& wrongMesh,
     if (c.missingComponents > 0)
         parts.push_back(std::to_string(c.missingComponents) + " of " + std::to_string(expected) +
                         (expected == 1 ? " isosurface component" : " isosurface components") +
-                        " missing");
+                        " missing (" + (c.missingComponents == 1 ? "" : "largest ") +
+                        voxels(c.largestMissingVoxels) + " voxels across)");
     if (c.mergedComponents > 0)
         parts.push_back(plural(c.mergedComponents, "isosurface component",
                                "isosurface components") +
@@ -356,6 +357,8 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
                 counted[r] = 1;
             } else {
                 ++sc.missingComponents;
+                sc.largestMissingVoxels = std::max(sc.largestMissingVoxels,
+                                                   (box[r].max() - box[r].min()).length() / voxel);
             }
         }
     }
@@ -410,6 +413,7 @@ std::string selfCheckJson(const SelfCheck& c)
         {"mean_edge_voxels", number(c.meanEdgeVoxels)},
         {"isosurface_components", c.isosurfaceComponents},
         {"missing_components", c.missingComponents},
+        {"largest_missing_voxels", number(c.largestMissingVoxels)},
         {"merged_components", c.mergedComponents},
         {"unmatched_components", c.unmatchedComponents},
         {"genus_mismatches", c.genusMismatches},

@@ -89,6 +89,7 @@ struct SelfCheck
     // Against the reference surface.
     std::size_t isosurfaceComponents = 0; ///< reference components (caps removed)
     std::size_t missingComponents = 0;    ///< not in the mesh, and not small
+    double largestMissingVoxels = 0.0;    ///< bounding-box diagonal of the largest missing one
     std::size_t mergedComponents = 0;     ///< sharing a mesh component with a larger one
     std::size_t unmatchedComponents = 0;  ///< mesh components no reference component matched
     std::size_t genusMismatches = 0;      ///< matched pairs of a different genus
