@@ -3,8 +3,8 @@
 //
 // The contract (what tools/contract_sweep/check.py judges offline from a quality report):
 //  - closed: no boundary edges, except where the field's domain is open (Field::hasEdge()):
-//    there a boundary edge must lie at the domain's edge (Sampler::edgeNear within
-//    edgeRadiusVoxels of its midpoint), as the hyperboloid's two sheets end;
+//    there a boundary edge must lie at the domain's edge (Sampler::edgeNear of its midpoint
+//    within edgeRadiusVoxels plus half its length), as the hyperboloid's two sheets end;
 //  - edge-manifold: no non-manifold edges or vertices, no misoriented edges, no duplicate or
 //    degenerate triangles (analyzeTopology);
 //  - outward: every component wound outward by the field (quality_report.h,
