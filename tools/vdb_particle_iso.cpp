@@ -3,14 +3,14 @@
 //   vdb_particle_iso INPUT -o OUTPUT [--format obj|ply|stl] [--grid NAME] [--iso S] [--scale K]
 //                    [--target-verts N] [--points FILE.vdb]
 //                    [--stats FILE.json] [--report FILE.json] [--preview FILE.png [--view AZ EL]]
-//                    [--threads N] [--triangulation front|consensus]
+//                    [--threads N] [--triangulation front|consensus] [--keep-failed]
 //                    [-q|-v] [--help] [--version]
 //
 // stdout carries only what is asked for it (-o -, --stats -, --report -); messages go to stderr,
 // each line naming the input file, progress only to a terminal or with -v. Every option and
 // output path is checked before any work, and the outputs are committed together at the end.
 // Every failure is one line on stderr and a non-zero exit status (2 usage or settings, 3 input,
-// 4 output, 5 internal).
+// 4 output, 5 internal, 7 the mesh fails its self-check).
 #include "cli_common.h"
 
 #include "vdb_particle_iso/atomic_file.h"
@@ -20,6 +20,7 @@
 #include "vdb_particle_iso/point_io.h"
 #include "vdb_particle_iso/preview.h"
 #include "vdb_particle_iso/quality_report.h"
+#include "vdb_particle_iso/self_check.h"
 #include "vdb_particle_iso/volume.h"
 
 #include <CLI/CLI.hpp>
@@ -33,6 +34,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <iostream>
 #include <optional>
 #include <ostream>
 #include <vector>
@@ -67,6 +69,7 @@ struct Options
     int threads = 0;
     std::string triangulation;   // empty: the library's default
     bool noFit = false;
+    bool keepFailed = false;
     bool quiet = false;
     bool verbose = false;
 };
@@ -413,9 +416,23 @@ int run(const Options& opt)
     describeVolume(log, vol, opt, loadSeconds);
 
     ProgressPrinter printer(log, !opt.quiet && (opt.verbose || ::isatty(STDERR_FILENO)));
-    const vpi::ExtractResult result = vpi::extractIsosurface(
+    vpi::ExtractResult result = vpi::extractIsosurface(
         vol, settings, [&](const char* stage, double f) { return printer(stage, f); });
     logResult(log, opt, result);
+
+    // VPI_DEBUG_DROP_TRIANGLES=N is a test hook only: it drops the first N triangles so that the
+    // tests can give the self-check a broken mesh.
+    if (const char* drop = std::getenv("VPI_DEBUG_DROP_TRIANGLES")) {
+        auto& T = result.mesh.triangles;
+        const std::size_t n = std::min<std::size_t>(std::strtoul(drop, nullptr, 10), T.size());
+        T.erase(T.begin(), T.begin() + std::ptrdiff_t(n));
+    }
+    const auto tc = std::chrono::steady_clock::now();
+    const vpi::SelfCheck check = vpi::checkOutputContract(result.mesh, *result.field);
+    const double checkSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - tc).count();
+    const bool write = check.ok || opt.keepFailed;   // the mesh, --points and --preview
+    if (check.ok && !check.summary.empty()) log.info("warning: " + check.summary);
 
     // Every output goes to its temporary file (or memory) first; nothing is in place until all
     // of them were written.
@@ -430,16 +447,19 @@ int run(const Options& opt)
         }
         wrote.push_back("wrote " + what + " to " + (path == kStdout ? "standard output" : path));
     };
-    if (!opt.points.empty()) {
+    if (write && !opt.points.empty()) {
         add(opt.points, [&](std::ostream& os) {
             vpi::writePoints(os, result.particles, vol.grid->transform());
         }, formatted("%zu particles", result.particles.size()));
     }
     if (!opt.stats.empty()) {
-        const std::string text = statsJson(opt, vol, result, loadSeconds).dump(2) + "\n";
+        nlohmann::json stats = statsJson(opt, vol, result, loadSeconds);
+        stats["self_check"] = nlohmann::json::parse(vpi::selfCheckJson(check));
+        stats["self_check"]["seconds"] = checkSeconds;
+        const std::string text = stats.dump(2) + "\n";
         add(opt.stats, [&](std::ostream& os) { os << text; }, "stats");
     }
-    if (!opt.output.empty()) {
+    if (write && !opt.output.empty()) {
         add(opt.output, [&](std::ostream& os) { vpi::writeMesh(os, result.mesh, meshFormat(opt)); },
             formatted("%zu vertices, %zu triangles", result.mesh.vertices.size(),
                    result.mesh.triangles.size()));
@@ -448,7 +468,7 @@ int run(const Options& opt)
         const std::string text = vpi::reportJson(vpi::judgeMesh(result.mesh, *result.field)) + "\n";
         add(opt.report, [&](std::ostream& os) { os << text; }, "quality report");
     }
-    if (!opt.preview.empty()) {
+    if (write && !opt.preview.empty()) {
         const std::vector<std::uint8_t> png =
             vpi::encodePng(vpi::renderPreview(result.mesh, preview), preview.width, preview.height);
         add(opt.preview, [&](std::ostream& os) {
@@ -457,6 +477,11 @@ int run(const Options& opt)
     }
     files.commit();
     for (const std::string& w : wrote) log.info(w);
+    if (!check.ok) {
+        std::fprintf(stderr, "%s: error: %s\n", kName,
+                     vpi::cli::oneLine(opt.input + ": the mesh fails its self-check: " + check.summary).c_str());
+        return 7;
+    }
     return 0;
 }
 
@@ -512,6 +537,9 @@ int main(int argc, char** argv)
         ->check(cli::oneOf("--triangulation", {"front", "consensus"}));
     app.add_flag("--no-fit", opt.noFit,
                  "Keep the vertices at the particles, on the isosurface (default: fit the mesh to it)");
+    app.add_flag("--keep-failed", opt.keepFailed,
+                 "Write the mesh, --points and --preview even when the mesh fails its self-check "
+                 "(the exit status is still 7)");
     app.add_option("--threads", opt.threads, "Number of threads (default: all cores)")
         ->check(cli::positiveInteger<int>("--threads"));
     auto* quiet = app.add_flag("-q,--quiet", opt.quiet, "Print nothing but errors");
