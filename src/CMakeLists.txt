@@ -1,5 +1,6 @@
 # The library: one stage of the method per module (see README, "Code map").
 add_library(vdb_particle_iso_core STATIC
+  vdb_particle_iso/progress.cpp
   vdb_particle_iso/volume.cpp
   vdb_particle_iso/field.cpp
   vdb_particle_iso/seeding.cpp

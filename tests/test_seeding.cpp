@@ -1,4 +1,5 @@
 // Seeding: one seed per crossing edge, on the interpolated surface, in a fixed order.
+#include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/seeding.h"
 
 #include <openvdb/tools/LevelSetSphere.h>
@@ -7,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 
 namespace {
@@ -152,6 +154,38 @@ TEST(Seeding, CountEqualsTheSeeds)
     auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(12.f, openvdb::Vec3f(0.f), 0.5f);
     const vpi::Field field(vpi::makeVolume(g), 0.0);
     EXPECT_EQ(vpi::countSeeds(field), vpi::seedParticles(field).positions.size());
+}
+
+TEST(Seeding, ProgressIsToldAndCanCancel)
+{
+    auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(12.f, openvdb::Vec3f(0.f), 0.5f);
+    std::vector<double> fractions;
+    const vpi::Progress record = [&](const char* stage, double f) {
+        EXPECT_STREQ(stage, "gradients");
+        fractions.push_back(f);
+        return true;
+    };
+    const vpi::Field field(vpi::makeVolume(g), 0.0, vpi::Boundary::Auto, record);
+    ASSERT_FALSE(fractions.empty());
+    EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
+    EXPECT_TRUE(std::is_sorted(fractions.begin(), fractions.end()));
+    fractions.clear();
+    const vpi::Seeds seeds = vpi::seedParticles(field, [&](const char* stage, double f) {
+        EXPECT_STREQ(stage, "seeding");
+        fractions.push_back(f);
+        return true;
+    });
+    EXPECT_FALSE(seeds.positions.empty());
+    ASSERT_FALSE(fractions.empty());
+    EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
+    const vpi::Progress cancel = [](const char*, double) { return false; };
+    try {
+        vpi::seedParticles(field, cancel);
+        ADD_FAILURE() << "not cancelled";
+    } catch (const vpi::Error& e) {
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::Cancelled);
+    }
+    EXPECT_THROW(vpi::Field(vpi::makeVolume(g), 0.0, vpi::Boundary::Auto, cancel), vpi::Error);
 }
 
 } // namespace

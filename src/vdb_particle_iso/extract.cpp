@@ -111,21 +111,21 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
     std::shared_ptr<const Field> field;
     {
         StageClock clock(result.times, "gradients", progress);
-        field = std::make_shared<const Field>(volume, result.isovalue, settings.boundary);
+        field = std::make_shared<const Field>(volume, result.isovalue, settings.boundary, progress);
     }
     result.field = field;
     Seeds seeds;
     {
         StageClock clock(result.times, "seeding", progress);
         if (settings.maxMemoryBytes > 0) {
-            const std::size_t n = countSeeds(*field);
+            const std::size_t n = countSeeds(*field, progress);
             const std::size_t bytes = estimatePeakBytes(field->memoryBytes(), n);
             if (bytes > settings.maxMemoryBytes) {
                 throw memoryError("the field and " + std::to_string(n) +
                                   " particles seeded on its crossing edges", bytes);
             }
         }
-        seeds = seedParticles(*field);
+        seeds = seedParticles(*field, progress);
     }
     result.seedCount = seeds.positions.size();
     if (seeds.positions.empty()) throw noIsosurface(volume, *field);

@@ -27,7 +27,8 @@ namespace {
 /// goes into @a edge (field.h, Domain): the pieces of the shell that hold a face neighbour of an
 /// active voxel on the other side of @a iso.
 openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool levelSet, bool open,
-                                        double iso, openvdb::MaskTree& edge)
+                                        double iso, openvdb::MaskTree& edge,
+                                        const Progress& progress)
 {
     auto out = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));
     out->setTransform(grid.transform().copy());
@@ -44,7 +45,7 @@ openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool lev
     const auto map = grid.transform().baseMap();
     openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(out->tree());
     std::vector<openvdb::util::NodeMask<3>> edges(leaves.leafCount());   // per leaf
-    leaves.foreach([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t n) {
+    const auto gradientsOf = [&](openvdb::Vec3STree::LeafNodeType& leaf, size_t n) {
         openvdb::math::GradStencil<openvdb::FloatGrid> st(grid, 1.0);
         auto acc = grid.getConstAccessor();
         for (auto it = leaf.beginValueOn(); it; ++it) {
@@ -84,6 +85,14 @@ openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool lev
             }
             it.setValue(openvdb::Vec3s(map->applyIJT(g, ijk.asVec3d())));
         }
+    };
+    // Batches of leaves (about a million voxels each), the progress told after each.
+    inBatches(leaves.leafCount(), 2048, "gradients", progress, [&](std::size_t begin, std::size_t end) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+                              for (std::size_t n = r.begin(); n != r.end(); ++n)
+                                  gradientsOf(leaves.leaf(n), n);
+                          });
     });
     for (std::size_t n = 0; n < leaves.leafCount(); ++n)
         if (!edges[n].isOff()) edge.touchLeaf(leaves.leaf(n).origin())->setValueMask(edges[n]);
@@ -113,7 +122,7 @@ openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool lev
 
 } // namespace
 
-Field::Field(const Volume& volume, double isovalue, Boundary boundary)
+Field::Field(const Volume& volume, double isovalue, Boundary boundary, const Progress& progress)
     : mGrid(volume.grid), mIso(isovalue), mLevelSet(volume.levelSet),
       mOpen(boundary == Boundary::Open || (boundary == Boundary::Auto && volume.dense)),
       mOutsideSign((volume.levelSet ? 1.0 : -1.0) * (volume.inverted ? -1.0 : 1.0))
@@ -135,7 +144,7 @@ Field::Field(const Volume& volume, double isovalue, Boundary boundary)
     }
     mEdge = openvdb::MaskGrid::create(false);
     mEdge->setTransform(mGrid->transform().copy());
-    const openvdb::Vec3SGrid::Ptr gradients = sampleGradients(*mGrid, mLevelSet, mOpen, mIso, mEdge->tree());
+    const openvdb::Vec3SGrid::Ptr gradients = sampleGradients(*mGrid, mLevelSet, mOpen, mIso, mEdge->tree(), progress);
     mHasEdge = !mEdge->tree().empty();
 
     // The corner rows (field.h): per gradient leaf, (value, gradient) of every voxel; the

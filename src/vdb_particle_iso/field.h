@@ -29,6 +29,7 @@
 // difference is one-sided towards an inactive neighbour, which is not data there.
 #pragma once
 
+#include "vdb_particle_iso/progress.h"
 #include "vdb_particle_iso/volume.h"
 
 #include <openvdb/openvdb.h>
@@ -45,8 +46,11 @@ class Field
 public:
     using Vec3d = openvdb::Vec3d;
 
-    /// @throw vpi::Error (Settings) when @a isovalue is not finite.
-    Field(const Volume& volume, double isovalue, Boundary boundary = Boundary::Auto);
+    /// @a progress is told the fraction of the gradients done ("gradients").
+    /// @throw vpi::Error (Settings) when @a isovalue is not finite; (Cancelled) when progress
+    /// returns false.
+    Field(const Volume& volume, double isovalue, Boundary boundary = Boundary::Auto,
+          const Progress& progress = {});
 
     double isovalue() const { return mIso; }
     bool levelSet() const { return mLevelSet; }

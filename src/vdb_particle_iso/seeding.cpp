@@ -15,13 +15,16 @@ namespace {
 /// leaf n of @a tree to its neighbour along @a axis in direction @a dir, values a and b, in
 /// parallel over the leaves (in order within a leaf).
 template<typename Visit>
-void forEachCrossing(const Field& field, const openvdb::FloatTree& tree, Visit&& visit)
+void forEachCrossing(const Field& field, const openvdb::FloatTree& tree, const Progress& progress,
+                     Visit&& visit)
 {
     const double s = field.isovalue();
     // Inactive voxels are data unless the boundary is open (field.h, Domain).
     const bool inactiveIsData = !field.openBoundary();
     openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(tree);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount()),
+    // Batches of leaves (about a million voxels each), the progress told after each.
+    inBatches(leaves.leafCount(), 2048, "seeding", progress, [&](std::size_t begin, std::size_t end) {
+      tbb::parallel_for(tbb::blocked_range<size_t>(begin, end),
         [&](const tbb::blocked_range<size_t>& range) {
             openvdb::tree::ValueAccessor<const openvdb::FloatTree> acc(tree);
             for (size_t n = range.begin(); n != range.end(); ++n) {
@@ -45,6 +48,7 @@ void forEachCrossing(const Field& field, const openvdb::FloatTree& tree, Visit&&
                 }
             }
         });
+    });
 }
 
 /// The grid's tree, with active tiles voxelized in a copy (rare in level sets, common inside
@@ -60,12 +64,12 @@ const openvdb::FloatTree& voxelTree(const Field& field, std::unique_ptr<openvdb:
 
 } // namespace
 
-std::size_t countSeeds(const Field& field)
+std::size_t countSeeds(const Field& field, const Progress& progress)
 {
     std::unique_ptr<openvdb::FloatTree> copy;
     const openvdb::FloatTree& tree = voxelTree(field, copy);
     std::vector<std::size_t> perLeaf(tree.leafCount(), 0);
-    forEachCrossing(field, tree, [&](size_t n, const openvdb::Coord&, int, int, double, double) {
+    forEachCrossing(field, tree, progress, [&](size_t n, const openvdb::Coord&, int, int, double, double) {
         ++perLeaf[n];
     });
     std::size_t total = 0;
@@ -73,7 +77,7 @@ std::size_t countSeeds(const Field& field)
     return total;
 }
 
-Seeds seedParticles(const Field& field)
+Seeds seedParticles(const Field& field, const Progress& progress)
 {
     const double s = field.isovalue();
     const auto& xform = field.grid().transform();
@@ -82,7 +86,7 @@ Seeds seedParticles(const Field& field)
 
     std::vector<Seeds> perLeaf(tree.leafCount());
     tbb::enumerable_thread_specific<Field::Sampler> samplers([&] { return field.sampler(); });
-    forEachCrossing(field, tree, [&](size_t n, const openvdb::Coord& ijk, int axis, int dir,
+    forEachCrossing(field, tree, progress, [&](size_t n, const openvdb::Coord& ijk, int axis, int dir,
                                      double a, double b) {
         const double t = (s - a) / (b - a);
         openvdb::Vec3d p = ijk.asVec3d();

@@ -24,10 +24,12 @@ struct Seeds
 };
 
 /// Seed particles on every crossing edge of @a field. Returns an empty set when no edge crosses.
-Seeds seedParticles(const Field& field);
+/// @a progress is told the fraction done ("seeding"); @throw vpi::Error (Cancelled) when it
+/// returns false.
+Seeds seedParticles(const Field& field, const Progress& progress = {});
 
 /// The number of seeds seedParticles() makes, counted without making them (for a memory
 /// estimate before the seeds and particles are allocated).
-std::size_t countSeeds(const Field& field);
+std::size_t countSeeds(const Field& field, const Progress& progress = {});
 
 } // namespace vpi
