@@ -1,6 +1,7 @@
 # The library: one stage of the method per module (see README, "Code map").
 add_library(vdb_particle_iso_core STATIC
   vdb_particle_iso/volume.cpp
+  vdb_particle_iso/vdb_file_check.cpp
   vdb_particle_iso/field.cpp
   vdb_particle_iso/seeding.cpp
   vdb_particle_iso/particle_settings.cpp

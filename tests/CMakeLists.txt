@@ -4,6 +4,7 @@ include(GoogleTest)
 # One test file per module.
 set(VPI_TESTS
   test_volume
+  test_vdb_file_check
   test_field
   test_seeding
   test_particle_settings
@@ -31,6 +32,8 @@ foreach(t ${VPI_TESTS})
   vpi_set_warnings(${t})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()
+# test_vdb_file_check also reads the samples.
+target_compile_definitions(test_vdb_file_check PRIVATE VPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # test_quality_report also runs the vdb_mesh_report command.
 target_link_libraries(test_quality_report PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(test_quality_report PRIVATE VPI_MESH_REPORT_PATH="$<TARGET_FILE:vdb_mesh_report>")
@@ -54,3 +57,4 @@ if(TARGET vpi_compare)
   vpi_set_warnings(test_peers)
   gtest_discover_tests(test_peers DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
+

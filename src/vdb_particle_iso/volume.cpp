@@ -1,6 +1,7 @@
 #include "vdb_particle_iso/volume.h"
 
 #include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/vdb_file_check.h"
 
 #include <openvdb/tools/Count.h>
 #include <openvdb/tree/LeafManager.h>
@@ -110,6 +111,7 @@ Volume makeVolume(openvdb::FloatGrid::Ptr grid, const std::string& name)
 Volume loadVolume(const std::string& path, const std::string& gridName)
 {
     initialize();
+    checkVdbFile(path);   // bounds what OpenVDB's reader may allocate (vdb_file_check.h)
     {
         std::ifstream probe(path, std::ios::binary);
         if (!probe) {
