@@ -350,4 +350,43 @@ TEST(Field, RefusesNonFiniteIsovalue)
     EXPECT_THROW(vpi::Field(vol, std::nan("")), vpi::Error);
 }
 
+/// A level set sphere of radius 5 voxels, background 3.
+vpi::Volume ball()
+{
+    using openvdb::tools::createLevelSetSphere;
+    return vpi::makeVolume(createLevelSetSphere<openvdb::FloatGrid>(5.f, openvdb::Vec3f(0.f), 1.f),
+                           "ball");
+}
+
+TEST(Field, RefusesTheBackgroundAsIsovalue)
+{
+    try {
+        vpi::Field(ball(), 3.0);
+        FAIL() << "no error";
+    } catch (const vpi::Error& e) {
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
+        EXPECT_STREQ(e.what(), "grid 'ball' has no isosurface at --iso 3: that is its background "
+                               "value, the value of every inactive voxel");
+    }
+}
+
+TEST(Field, PositionsBeyondTheIndexRangeAreOutsideEveryDomain)
+{
+    // A level set's domain is everywhere the index coordinates fit (+-2^30): beyond, and at NaN,
+    // every sampler call is false (a runaway step must not become a cell of overflowed ints).
+    const vpi::Field field(ball(), 0.0);
+    vpi::Field::Sampler s = field.sampler();
+    double F = 0.0;
+    Vec3d grad(0.0);
+    EXPECT_TRUE(s.sample(Vec3d(1e9, 0, 0), F, grad));
+    EXPECT_TRUE(s.inDomain(Vec3d(0, -1e9, 0)));
+    for (const Vec3d& far : {Vec3d(1e300, 0, 0), Vec3d(0, -3e9, 0), Vec3d(0, 0, std::nan(""))}) {
+        EXPECT_FALSE(s.sample(far, F, grad)) << far;
+        EXPECT_FALSE(s.value(far, F)) << far;
+        EXPECT_FALSE(s.gradient(far, grad)) << far;
+        EXPECT_FALSE(s.inDomain(far)) << far;
+        EXPECT_TRUE(s.edgeNear(far, 1.0)) << far;
+    }
+}
+
 } // namespace

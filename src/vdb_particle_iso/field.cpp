@@ -122,6 +122,13 @@ Field::Field(const Volume& volume, double isovalue)
         os << "--iso: the isovalue must be a finite number, not " << isovalue;
         throw Error(Error::Kind::Settings, os.str());
     }
+    if (isovalue == double(mGrid->background())) {
+        // Like an isovalue outside the values (extract.cpp): no surface in this grid.
+        std::ostringstream os;
+        os << "grid '" << volume.gridName << "' has no isosurface at --iso " << isovalue
+           << ": that is its background value, the value of every inactive voxel";
+        throw Error(Error::Kind::Input, os.str());
+    }
     const openvdb::Vec3d vs = mGrid->voxelSize();
     mVoxelLength = std::cbrt(vs[0] * vs[1] * vs[2]);
     {
@@ -202,7 +209,18 @@ Field::Sampler::Sampler(const Field& field)
 
 namespace {
 
-/// int(std::floor(x)) without the library call (same result wherever both are defined).
+/// Index coordinates are sampled within +-2^30 only: there a cell's corners, the origins of
+/// its blocks and the edge search box stay far inside the int range. A position beyond (or NaN,
+/// which a runaway step can make) is outside the domain of every field, a level set's included.
+constexpr double kIndexLimit = 1073741824.0;
+
+inline bool inIndexRange(const openvdb::Vec3d& p)
+{
+    return std::abs(p[0]) < kIndexLimit && std::abs(p[1]) < kIndexLimit &&
+           std::abs(p[2]) < kIndexLimit;
+}
+
+/// int(std::floor(x)) without the library call, for |x| < kIndexLimit.
 inline int floorToInt(double x)
 {
     const int i = int(x);
@@ -327,6 +345,7 @@ template<bool WithValue, bool WithGradient>
 bool Field::Sampler::eval(const Vec3d& xyz, double* F, Vec3d* gradient)
 {
     const Vec3d p = toIndex(xyz);
+    if (!inIndexRange(p)) return false;
     const openvdb::Coord i0(floorToInt(p[0]), floorToInt(p[1]), floorToInt(p[2]));
     const double t[3] = {p[0] - i0[0], p[1] - i0[1], p[2] - i0[2]};
     if (!mLoaded || i0 != mCell) loadCell(i0);
@@ -418,16 +437,18 @@ bool Field::Sampler::gradient(const Vec3d& xyz, Vec3d& gradient)
 
 bool Field::Sampler::inDomain(const Vec3d& xyz)
 {
-    return mField->mHasEdge ? eval<true, false>(xyz, nullptr, nullptr) : true;
+    return mField->mHasEdge ? eval<true, false>(xyz, nullptr, nullptr) : inIndexRange(toIndex(xyz));
 }
 
 bool Field::Sampler::edgeNear(const Vec3d& xyz, double radius)
 {
-    if (!mField->mHasEdge) return false;
     // The index box of the world box around the ball, grown by the one voxel around an edge
     // voxel whose cells are out of the domain; then the edge leaves it meets, voxel by voxel.
+    // A box that leaves the index range has positions out of the domain.
     const openvdb::BBoxd world(xyz - Vec3d(radius), xyz + Vec3d(radius));
     const openvdb::BBoxd index = mField->transform().worldToIndex(world);
+    if (!inIndexRange(index.min()) || !inIndexRange(index.max())) return true;
+    if (!mField->mHasEdge) return false;
     const openvdb::CoordBBox box(
         openvdb::Coord(floorToInt(index.min()[0]) - 1, floorToInt(index.min()[1]) - 1,
                        floorToInt(index.min()[2]) - 1),
