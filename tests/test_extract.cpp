@@ -15,6 +15,7 @@
 //     most SurfaceFitSettings::maxOffset of its shortest edge), and vertex normals are the
 //     field's outward gradient direction at the particle.
 // Sizes are small so that each test takes a few seconds in a Release build.
+#include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/quality_report.h"
@@ -32,6 +33,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <sstream>
 
 using namespace vpi;
 using Vec3d = openvdb::math::Vec3d;
@@ -441,4 +443,34 @@ TEST(ExtractContract, MeshByteIdenticalForOneAndTwoThreads)
     EXPECT_EQ(0, std::memcmp(one.data(), two.data(), one.size() * sizeof(one[0])));
     EXPECT_EQ(s1.flips, s2.flips);
     EXPECT_EQ(s1.removedVertices, s2.removedVertices);
+}
+
+TEST(ExtractContract, MirroredTransformsMeshClosedAndOutward)
+{
+    // A transform with a negative determinant is valid: index and world space differ in
+    // handedness, and the mesh must still close and face outward.
+    for (const Vec3d& mirror : {Vec3d(-1, 1, 1), Vec3d(-1, -1, -1)}) {
+        openvdb::FloatGrid::Ptr torus = samples::torus(12.0, 5.0);
+        openvdb::Mat4d m = openvdb::Mat4d::identity();
+        m.preScale(mirror);
+        torus->setTransform(openvdb::math::Transform::createLinearTransform(m));
+        std::ostringstream name;
+        name << "torus mirrored " << mirror;
+        checkContract(name.str(), extract(torus, "torus"), {{1}, {0}});
+    }
+}
+
+TEST(ExtractContract, OneVoxelGridIsTooSmallToMesh)
+{
+    auto g = openvdb::FloatGrid::create(3.f);
+    g->setGridClass(openvdb::GRID_LEVEL_SET);
+    g->tree().setValue(openvdb::Coord(4, 5, 6), -1.f);
+    try {
+        extract(g, "dot");
+        FAIL() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), Error::Kind::Input);
+        EXPECT_STREQ(e.what(), "grid 'dot' is too small to mesh: its active voxels fit in "
+                               "1 x 1 x 1 voxels (an isosurface needs 3 across)");
+    }
 }

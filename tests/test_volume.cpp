@@ -11,7 +11,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <cstring>
 #include <fstream>
+#include <iterator>
 
 
 namespace fs = std::filesystem;
@@ -163,6 +165,50 @@ TEST_F(VolumeTest, EmptyGrid)
     const std::string file = path("e.vdb");
     write(file, {g});
     expectError(file, "", {"e.vdb", "empty", "no active voxels"});
+}
+
+/// @a grid (with a uniform scale map) written to @a file with the map's stored values (scale,
+/// voxel size, inverse, inverse squared, half inverse) made those of @a scale, as a corrupt or
+/// hostile file may hold them: OpenVDB refuses to build such maps, but reads them.
+std::string withScale(const std::string& file, openvdb::FloatGrid::Ptr grid,
+                      const openvdb::Vec3d& scale)
+{
+    {
+        openvdb::io::File f(file);
+        f.write({grid});
+        f.close();
+    }
+    std::ifstream in(file, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    const openvdb::Vec3d inv(1.0 / scale[0], 1.0 / scale[1], 1.0 / scale[2]);
+    const openvdb::Vec3d values[5] = {scale, openvdb::math::Abs(scale), inv, inv * inv, inv * 0.5};
+    std::memcpy(&bytes[bytes.find("UniformScaleMap") + 15], values, sizeof values);
+    std::ofstream(file, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+    return file;
+}
+
+TEST_F(VolumeTest, VoxelSizesTheMesherCannotUseAreNamed)
+{
+    auto sphereWithScale = [](const std::string& file, const openvdb::Vec3d& scale) {
+        return withScale(file, sphere(), scale);
+    };
+    expectError(sphereWithScale(path("a.vdb"), openvdb::Vec3d(1e-10)), "",
+                {"a.vdb", "grid 'surface' has voxels of [1e-10, 1e-10, 1e-10] world units",
+                 "under 6e-5"});
+    expectError(sphereWithScale(path("b.vdb"), openvdb::Vec3d(1e-30)), "", {"under 6e-5"});
+    expectError(sphereWithScale(path("c.vdb"), openvdb::Vec3d(1, 1, 2000)), "",
+                {"over 1000 times longer on one axis"});
+    expectError(sphereWithScale(path("d.vdb"), openvdb::Vec3d(1e-30, 1, 1e30)), "",
+                {"[1e-30, 1, 1e+30]"});
+    expectError(sphereWithScale(path("e.vdb"), openvdb::Vec3d(0)), "", {"transform"});
+    expectError(sphereWithScale(path("f.vdb"), openvdb::Vec3d(std::nan(""))), "", {"transform"});
+    auto huge = sphere();
+    huge->setTransform(openvdb::math::Transform::createLinearTransform(1e150));
+    EXPECT_THROW(vpi::makeVolume(huge), vpi::Error);
+    // Absurd but usable, and mirrored: read as they are.
+    EXPECT_DOUBLE_EQ(vpi::loadVolume(sphereWithScale(path("g.vdb"), openvdb::Vec3d(1e30)))
+                         .grid->voxelSize()[0], 1e30);
+    EXPECT_NO_THROW(vpi::loadVolume(sphereWithScale(path("h.vdb"), openvdb::Vec3d(-1, 1, 1))));
 }
 
 } // namespace

@@ -4,6 +4,7 @@
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/seeding.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -88,6 +89,16 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         if (!volume.file.empty()) os << " in '" << volume.file << "'";
         os << " has no isosurface at --iso " << result.isovalue << ": its values range from "
            << volume.minValue << " to " << volume.maxValue;
+        throw Error(Error::Kind::Input, os.str());
+    }
+
+    const openvdb::Coord dim = volume.grid->evalActiveVoxelDim();
+    if (std::max({dim[0], dim[1], dim[2]}) < 3) {
+        // The particles' curvature probes reach 2 voxels at least.
+        std::ostringstream os;
+        os << "grid '" << volume.gridName << "' is too small to mesh: its active voxels fit in "
+           << dim[0] << " x " << dim[1] << " x " << dim[2]
+           << " voxels (an isosurface needs 3 across)";
         throw Error(Error::Kind::Input, os.str());
     }
 

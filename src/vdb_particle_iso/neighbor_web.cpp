@@ -26,7 +26,10 @@ struct Bins::Impl
     // its cost); an internal node left without leaves holds no points and is never reached.
     PointDataGrid::Ptr grid = PointDataGrid::create();
     openvdb::points::AttributeSet::Descriptor::Ptr positionOnly, descriptor;   // "P"; "P", "id"
-    openvdb::math::Transform::Ptr xform;
+    // Bin coordinates are positions times invBinSize (what a uniform scale map computes, inline:
+    // OpenVDB's maps refuse scales under about 1.4e-5, and world units may be that small).
+    double invBinSize = 0.0;
+    bool built = false;
     double binSize = 0.0;
     std::vector<PointDataLeaf*> leaves;          // tree order
     std::vector<std::size_t> leafStart;          // size leaves + 1, into ids
@@ -71,8 +74,8 @@ void Bins::build(const std::vector<Vec3d>& positions, double binSize,
     constexpr std::uint32_t none = ~0u;
     constexpr openvdb::Index kVoxels = PointDataLeaf::NUM_VOXELS;
     m.binSize = binSize;
-    m.xform = openvdb::math::Transform::createLinearTransform(binSize);
-    m.grid->setTransform(m.xform);
+    m.invBinSize = 1.0 / binSize;
+    m.built = true;
     PointDataGrid::TreeType& tree = m.grid->tree();
     {
         std::vector<PointDataLeaf*> old;
@@ -82,12 +85,11 @@ void Bins::build(const std::vector<Vec3d>& positions, double binSize,
     const std::size_t n = positions.size();
     m.binOf.resize(n);
     m.leafOf.resize(n);
-    const openvdb::math::Transform& xform = *m.xform;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
             const Vec3d& p = positions[i];
             const bool finite = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
-            m.binOf[i] = finite ? xform.worldToIndexCellCentered(p) : openvdb::Coord();
+            m.binOf[i] = finite ? openvdb::Coord::round(p * m.invBinSize) : openvdb::Coord();
             m.leafOf[i] = finite ? 0 : none;
         }
     });
@@ -173,7 +175,7 @@ void Bins::build(const std::vector<Vec3d>& positions, double binSize,
                     id(leaf.attributeArray(idIndex));
                 for (std::size_t k = 0; k < count; ++k) {
                     const std::uint32_t i = m.ids[first + k];
-                    P.set(openvdb::Index(k), openvdb::Vec3f(xform.worldToIndex(positions[i]) -
+                    P.set(openvdb::Index(k), openvdb::Vec3f(positions[i] * m.invBinSize -
                                                             m.binOf[i].asVec3d()));
                     id.set(openvdb::Index(k), std::int32_t(binOrder ? first + k : i));
                 }
@@ -263,9 +265,9 @@ const std::uint32_t* Bins::leafIds(std::size_t leaf, std::size_t& count) const
 void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out, double reach) const
 {
     const Impl& m = *mImpl;
-    if (!m.xform) return;
-    const Vec3d q = m.xform->worldToIndex(p);
-    const openvdb::Coord c = m.xform->worldToIndexCellCentered(p);
+    if (!m.built) return;
+    const Vec3d q = p * m.invBinSize;
+    const openvdb::Coord c = openvdb::Coord::round(q);
     // Not registered with the tree (the tree does not change while the bins are searched).
     openvdb::tree::ValueAccessor<const PointDataGrid::TreeType, false> acc(m.grid->constTree());
     // Bin b holds the positions whose index coordinates round to b: the box [b - 1/2, b + 1/2]

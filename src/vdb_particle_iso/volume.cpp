@@ -6,6 +6,7 @@
 #include <openvdb/tools/Count.h>
 #include <openvdb/tree/LeafManager.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <limits>
 
@@ -90,6 +91,20 @@ Volume makeVolume(openvdb::FloatGrid::Ptr grid, const std::string& name)
 
     if (grid->tree().activeVoxelCount() == 0) {
         throw inputError(label + " is empty (no active voxels)");
+    }
+    {
+        // OpenVDB's scale maps refuse scales under 1.4e-5 and the mesher builds transforms down
+        // to a quarter voxel; particles are sized by the voxel's cube root.
+        const openvdb::Vec3d vs = grid->voxelSize();
+        const double lo = std::min({vs[0], vs[1], vs[2]}), hi = std::max({vs[0], vs[1], vs[2]});
+        std::ostringstream os;
+        os << label << " has voxels of " << vs << " world units";
+        if (!(lo > 0.0) || !std::isfinite(hi)) os << ": not a valid transform";
+        else if (lo < 6e-5) os << ", under 6e-5 (OpenVDB's transforms stop at 1.4e-5); rescale it";
+        else if (hi > 1e100) os << ", over 1e100 (squared distances would overflow); rescale it";
+        else if (hi > 1000.0 * lo) os << ", over 1000 times longer on one axis than another";
+        else os.str("");
+        if (!os.str().empty()) throw inputError(os.str());
     }
     if (!std::isfinite(grid->background())) {
         throw inputError(label + " has a non-finite background value");
