@@ -12,6 +12,7 @@ endif()
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(Dependencies)   # OpenVDB, TBB, CLI11, ... (Debian packages only)
 include(Warnings)       # vpi_set_warnings(target)
+include(Sanitizers)     # VPI_SANITIZE=address,undefined
 
 option(VPI_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VPI_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)

@@ -58,3 +58,15 @@ if(TARGET vpi_compare)
   gtest_discover_tests(test_peers DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
 
+# A bounded run of the fuzz harness (tools/fuzz/README.md): 40 mutants of two samples, each in
+# a child process; any crash, hang, internal error or malformed message fails it. The address
+# sanitizer reserves more address space than any memory limit allows, so it runs without one.
+if(VPI_SANITIZE)
+  set(VPI_FUZZ_MEMORY 0)
+else()
+  set(VPI_FUZZ_MEMORY 2048)
+endif()
+add_test(NAME fuzz_samples
+         COMMAND vdb_fuzz --count 40 --seed 1 --memory-mb ${VPI_FUZZ_MEMORY}
+                 ${PROJECT_SOURCE_DIR}/samples/torus.vdb ${PROJECT_SOURCE_DIR}/samples/hydrogen.vdb)
+set_tests_properties(fuzz_samples PROPERTIES TIMEOUT 1800)

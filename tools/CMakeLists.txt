@@ -29,3 +29,5 @@ if(CGAL_FOUND AND Eigen3_FOUND)
 else()
   message(STATUS "CGAL or Eigen not found (Debian packages libcgal-dev, libeigen3-dev): vdb_iso_compare and test_peers are not built")
 endif()
+# tools/fuzz: corrupt and hostile .vdb files through loadVolume + extractIsosurface.
+add_subdirectory(fuzz)
