@@ -358,15 +358,16 @@ vpi::Volume ball()
                            "ball");
 }
 
-TEST(Field, RefusesTheBackgroundAsIsovalue)
+TEST(Field, RefusesTheEndOfALevelSetsBandAsIsovalue)
 {
     try {
+        EXPECT_THROW(vpi::Field(ball(), -3.0), vpi::Error);
         vpi::Field(ball(), 3.0);
         FAIL() << "no error";
     } catch (const vpi::Error& e) {
         EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
-        EXPECT_STREQ(e.what(), "grid 'ball' has no isosurface at --iso 3: that is its background "
-                               "value, the value of every inactive voxel");
+        EXPECT_STREQ(e.what(), "level set 'ball' has no isosurface at --iso 3: that is the end of "
+                               "its narrow band, the value of its inactive voxels");
     }
 }
 

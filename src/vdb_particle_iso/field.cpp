@@ -122,11 +122,12 @@ Field::Field(const Volume& volume, double isovalue)
         os << "--iso: the isovalue must be a finite number, not " << isovalue;
         throw Error(Error::Kind::Settings, os.str());
     }
-    if (isovalue == double(mGrid->background())) {
-        // Like an isovalue outside the values (extract.cpp): no surface in this grid.
+    if (mLevelSet && std::abs(isovalue) == std::abs(double(mGrid->background()))) {
+        // A level set's inactive values are +-background, the ends of its narrow band: like an
+        // isovalue outside the values (extract.cpp), no surface there.
         std::ostringstream os;
-        os << "grid '" << volume.gridName << "' has no isosurface at --iso " << isovalue
-           << ": that is its background value, the value of every inactive voxel";
+        os << "level set '" << volume.gridName << "' has no isosurface at --iso " << isovalue
+           << ": that is the end of its narrow band, the value of its inactive voxels";
         throw Error(Error::Kind::Input, os.str());
     }
     const openvdb::Vec3d vs = mGrid->voxelSize();
