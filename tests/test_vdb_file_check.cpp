@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -187,6 +188,30 @@ TEST_F(VdbFileCheckTest, CountsAndOffsets)
     // The descriptor's three offsets follow its empty instance parent name.
     const std::size_t offsets = find(data, "Tree_float_5_4_3") + 16 + 4;
     expectRefused(patched(file, offsets + 16, std::uint32_t(0x7fffffff)), "has offsets");
+}
+
+TEST_F(VdbFileCheckTest, LeafValueChunkSizes)
+{
+    // OpenVDB reads an uncompressed chunk of the size the file states into the leaf's buffer
+    // before comparing it with the buffer's size (a heap overflow), and trusts Blosc's header.
+    const std::string file = writeSphere("a.vdb");
+    const std::string data = bytes(file);
+    // The descriptor's offsets follow its empty instance parent name; the first leaf's buffer
+    // starts at the block offset: its value mask, its flags, then what they announce.
+    std::int64_t blockPos = 0;
+    std::memcpy(&blockPos, &data[find(data, "Tree_float_5_4_3") + 16 + 4 + 8], 8);
+    std::size_t at = std::size_t(blockPos) + 64;
+    const int flags = data[at++];
+    if (flags == 2 || flags == 4 || flags == 5) at += 4;
+    if (flags == 5) at += 4;
+    if (flags == 3 || flags == 4 || flags == 5) at += 64;
+    std::int64_t size = 0;
+    std::memcpy(&size, &data[at], 8);
+    ASSERT_GT(size, 16) << "the sphere's first leaf is not Blosc-compressed";
+    expectRefused(patched(file, at, std::int64_t(-4096)), "a chunk of 4096 bytes of values where");
+    std::ostringstream claim;
+    claim << "a compressed chunk of " << size << " bytes whose header claims 1073741824";
+    expectRefused(patched(file, at + 8 + 12, std::uint32_t(1u << 30)), claim.str());
 }
 
 TEST_F(VdbFileCheckTest, TruncatedAnywhere)

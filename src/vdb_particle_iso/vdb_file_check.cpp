@@ -254,14 +254,108 @@ std::uint64_t scalarValueBytes(const std::string& gridType)
     return 0;
 }
 
-/// One grid from its position (GridDescriptor::getGridPos()): compression flags, metadata,
-/// transform and, for a float or double grid that is not an instance, the tree's header, which
-/// must end before @a blockPos.
-void checkGrid(Reader& in, const std::string& where, std::uint32_t version,
-               const std::string& gridType, bool instance, std::uint64_t blockPos)
+/// The tree of a float or double grid (format 222 on), node by node as Tree::readTopology()
+/// and readBuffers() read it, every chunk of values checked as io::readCompressedValues() and
+/// readData() read it: OpenVDB reads an uncompressed chunk of the size the file states into a
+/// buffer of the size the node needs before comparing the two, and trusts a Blosc header's
+/// compressed size.
+struct TreeWalk
 {
+    Reader& in;
+    const std::string& where;
+    std::uint32_t compression;
+    std::uint64_t valueBytes;   // sizeof(ValueType)
+    bool half;                  // values saved as half floats
+    std::vector<std::uint16_t> leafActive;   // per leaf in file order: its active voxels
+
+    /// A chunk of @a bytes bytes of values, compressed or not.
+    void chunk(std::uint64_t bytes)
+    {
+        using namespace openvdb::io;
+        if (!(compression & (COMPRESS_BLOSC | COMPRESS_ZIP))) {
+            in.skip(bytes, where + " values");
+            return;
+        }
+        const std::int64_t n = in.get<std::int64_t>(where + " value chunk size");
+        if (n <= 0) {
+            if (std::uint64_t(-n) != bytes) {
+                std::ostringstream os;
+                os << where << " has a chunk of " << -n << " bytes of values where " << bytes
+                   << " belong";
+                in.fail(os.str());
+            }
+            in.skip(bytes, where + " values");
+            return;
+        }
+        if (compression & COMPRESS_BLOSC) {
+            // Blosc's header: 4 bytes, then the uncompressed, block and compressed sizes.
+            std::uint32_t header[4];
+            if (n < std::int64_t(sizeof header))
+                in.fail(where + " has a value chunk shorter than its header");
+            in.bytes(header, sizeof header, where + " value chunk");
+            // Blosc reads as many compressed bytes as its header says.
+            if (header[3] > std::uint64_t(n)) {
+                std::ostringstream os;
+                os << where << " has a compressed chunk of " << n << " bytes whose header claims "
+                   << header[3];
+                in.fail(os.str());
+            }
+            in.skip(std::uint64_t(n) - sizeof header, where + " value chunk");
+        } else {
+            in.skip(std::uint64_t(n), where + " value chunk");
+        }
+    }
+
+    /// io::readCompressedValues() of @a count values of which @a active are active.
+    void values(std::uint64_t count, std::uint64_t active)
+    {
+        const std::int8_t meta = in.get<std::int8_t>(where + " value chunk flags");
+        if (meta < 0 || meta > 6) in.fail(where + " has an unknown value compression flag");
+        // 2, 4: one inactive value; 5: two; 3, 4, 5: a selection mask; 6: every value stored.
+        if (meta == 2 || meta == 4 || meta == 5) in.skip(valueBytes, where + " inactive value");
+        if (meta == 5) in.skip(valueBytes, where + " inactive value");
+        if (meta == 3 || meta == 4 || meta == 5) in.skip(count / 8, where + " selection mask");
+        const bool maskCompressed = compression & openvdb::io::COMPRESS_ACTIVE_MASK;
+        const std::uint64_t stored = maskCompressed && meta != 6 ? active : count;
+        if (half && stored == 0) return;   // HalfReader reads nothing then
+        chunk(stored * (half ? 2 : valueBytes));
+    }
+
+    /// An internal node of 2^(3 log2dim) values: child mask, value mask, values, children.
+    void internal(int log2dim)
+    {
+        const std::size_t words = (std::size_t(1) << (3 * log2dim)) / 64;
+        std::vector<std::uint64_t> childMask(words), valueMask(words);
+        in.bytes(childMask.data(), words * 8, where + " node child mask");
+        in.bytes(valueMask.data(), words * 8, where + " node value mask");
+        std::uint64_t active = 0;
+        for (std::uint64_t w : valueMask) active += std::uint64_t(__builtin_popcountll(w));
+        values(words * 64, active);
+        for (std::size_t w = 0; w < words; ++w)
+            for (std::uint64_t bits = childMask[w]; bits; bits &= bits - 1) {
+                if (log2dim == 5) {
+                    internal(4);
+                    continue;
+                }
+                std::uint64_t leafMask[8];
+                in.bytes(leafMask, sizeof leafMask, where + " leaf value mask");
+                std::uint16_t on = 0;
+                for (std::uint64_t m : leafMask) on = std::uint16_t(on + __builtin_popcountll(m));
+                leafActive.push_back(on);
+            }
+    }
+};
+
+/// One grid from its position (GridDescriptor::getGridPos()): compression flags, metadata,
+/// transform and, for a float or double grid that is not an instance, the tree: its root's
+/// counts must fit before @a blockPos, and the whole tree (format 222 on) before @a endPos.
+void checkGrid(Reader& in, const std::string& where, std::uint32_t version,
+               const std::string& gridType, bool half, bool instance, std::uint64_t blockPos,
+               std::uint64_t endPos)
+{
+    std::uint32_t compression = 0;
     if (version >= openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION)
-        in.get<std::uint32_t>(where + " compression flags");
+        compression = in.get<std::uint32_t>(where + " compression flags");
     checkMetaMap(in, where);
     if (version < openvdb::OPENVDB_FILE_VERSION_GRID_INSTANCING) return;   // topology first
     checkTransform(in, where, version);
@@ -289,6 +383,21 @@ void checkGrid(Reader& in, const std::string& where, std::uint32_t version,
            << " children, which need " << need << " bytes; its topology has " << room;
         in.fail(os.str());
     }
+    if (version < openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION) return;
+
+    TreeWalk walk{in, where, compression, valueBytes, half, {}};
+    in.skip(std::uint64_t(tiles) * (12 + valueBytes + 1), where + " root tiles");
+    for (std::uint32_t c = 0; c < children; ++c) {
+        in.skip(12, where + " root child origin");
+        walk.internal(5);
+    }
+    // The leaves' buffers follow the topology: each its value mask (as in the topology) and its
+    // values.
+    for (const std::uint16_t active : walk.leafActive) {
+        in.skip(64, where + " leaf value mask");
+        walk.values(512, active);
+    }
+    if (in.pos() > endPos) in.fail(where + " has a tree that overruns its data");
 }
 
 /// What OpenVDB's reader logs (its warnings go to stdout by default) goes to stderr: Debian's
@@ -374,10 +483,10 @@ void checkVdbFile(const std::string& path)
         const std::string uniqueName = in.string(label.str() + " name");
         const std::string where = "grid " + shown(uniqueName);
         std::string type = in.string(where + " type name");
-        const std::string half = "_HalfFloat";   // GridDescriptor's suffix for half floats
-        if (type.size() > half.size() &&
-            type.compare(type.size() - half.size(), half.size(), half) == 0)
-            type.erase(type.size() - half.size());
+        const std::string suffix = "_HalfFloat";   // GridDescriptor's suffix for half floats
+        const bool half = type.size() > suffix.size() &&
+                          type.compare(type.size() - suffix.size(), suffix.size(), suffix) == 0;
+        if (half) type.erase(type.size() - suffix.size());
         bool instance = false;
         if (version >= openvdb::OPENVDB_FILE_VERSION_GRID_INSTANCING)
             instance = !in.string(where + " instance parent name").empty();
@@ -389,7 +498,7 @@ void checkVdbFile(const std::string& path)
         if (!hasGridOffsets) {
             // A stream without offsets holds its grids inline: only the first one's header can
             // be reached without reading its tree.
-            checkGrid(in, where, version, type, instance, in.size());
+            checkGrid(in, where, version, type, half, instance, in.size(), in.size());
             return;
         }
         // An instance has no tree, and its block offset is 0.
@@ -403,9 +512,8 @@ void checkVdbFile(const std::string& path)
             in.fail(os.str());
         }
         in.seek(gridPos, where);
-        checkGrid(in, where, version, type, instance, std::uint64_t(dataPos));
-        if (in.pos() > std::uint64_t(dataPos))
-            in.fail(where + " has a header that overruns its data");
+        checkGrid(in, where, version, type, half, instance, std::uint64_t(dataPos),
+                  std::uint64_t(endPos));
         in.seek(endPos, where);
     }
 }
