@@ -70,3 +70,7 @@ add_test(NAME fuzz_samples
          COMMAND vdb_fuzz --count 40 --seed 1 --memory-mb ${VPI_FUZZ_MEMORY}
                  ${PROJECT_SOURCE_DIR}/samples/torus.vdb ${PROJECT_SOURCE_DIR}/samples/hydrogen.vdb)
 set_tests_properties(fuzz_samples PROPERTIES TIMEOUT 1800)
+if(VPI_SANITIZE)
+  set_tests_properties(fuzz_samples PROPERTIES
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tools/fuzz/lsan.supp:print_suppressions=0")
+endif()
