@@ -4,6 +4,7 @@ include(GoogleTest)
 # One test file per module.
 set(VPI_TESTS
   test_volume
+  test_vdb_file_check
   test_field
   test_seeding
   test_particle_settings
@@ -32,6 +33,8 @@ foreach(t ${VPI_TESTS})
   vpi_set_warnings(${t})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()
+# test_vdb_file_check also reads the samples.
+target_compile_definitions(test_vdb_file_check PRIVATE VPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # test_quality_report also runs the vdb_mesh_report command.
 target_link_libraries(test_quality_report PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(test_quality_report PRIVATE VPI_MESH_REPORT_PATH="$<TARGET_FILE:vdb_mesh_report>")
@@ -54,4 +57,21 @@ if(TARGET vpi_compare)
   add_dependencies(test_peers vdb_iso_compare)
   vpi_set_warnings(test_peers)
   gtest_discover_tests(test_peers DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()
+
+# A bounded run of the fuzz harness (tools/fuzz/README.md): 40 mutants of two samples, each in
+# a child process; any crash, hang, internal error or malformed message fails it. The address
+# sanitizer reserves more address space than any memory limit allows, so it runs without one.
+if(VPI_SANITIZE)
+  set(VPI_FUZZ_MEMORY 0)
+else()
+  set(VPI_FUZZ_MEMORY 2048)
+endif()
+add_test(NAME fuzz_samples
+         COMMAND vdb_fuzz --count 40 --seed 1 --memory-mb ${VPI_FUZZ_MEMORY}
+                 ${PROJECT_SOURCE_DIR}/samples/torus.vdb ${PROJECT_SOURCE_DIR}/samples/hydrogen.vdb)
+set_tests_properties(fuzz_samples PROPERTIES TIMEOUT 1800)
+if(VPI_SANITIZE)
+  set_tests_properties(fuzz_samples PROPERTIES
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tools/fuzz/lsan.supp:print_suppressions=0")
 endif()

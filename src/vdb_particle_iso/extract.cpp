@@ -130,6 +130,16 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
     result.seedCount = seeds.positions.size();
     if (seeds.positions.empty()) throw noIsosurface(volume, *field);
 
+    const openvdb::Coord dim = volume.grid->evalActiveVoxelDim();
+    if (std::max({dim[0], dim[1], dim[2]}) < 3) {
+        // The particles' curvature probes reach 2 voxels at least.
+        std::ostringstream os;
+        os << "grid '" << volume.gridName << "' is too small to mesh: its active voxels fit in "
+           << dim[0] << " x " << dim[1] << " x " << dim[2]
+           << " voxels (an isosurface needs 3 across)";
+        throw Error(Error::Kind::Input, os.str());
+    }
+
     if (settings.seedsOnly) {
         result.particles = particlesFromSeeds(seeds, field->voxelLength());
         return result;
