@@ -512,7 +512,7 @@ int main(int argc, char** argv)
     app.add_option("--boundary", opt.boundary,
                    "Where the data ends: open (the surface ends at the active voxels' edge) or "
                    "closed (inactive voxels hold the background); default: open for a dense "
-                   "block of samples, closed otherwise")
+                   "fog volume (a block of samples), closed otherwise")
         ->check(cli::oneOf("--boundary", {"open", "closed"}));
     app.add_option("--max-memory", opt.maxMemory,
                    "Refuse up front a run whose estimated peak memory exceeds this size (8G, "

@@ -35,7 +35,7 @@ struct ExtractSettings
     /// own, else 0 for level sets and 0.5 for fog volumes and masks).
     std::optional<double> isovalue;
     /// Where the isosurface may end open (field.h, Domain); Auto: open only at the faces of a
-    /// dense block of samples.
+    /// dense fog volume's block of samples.
     Boundary boundary = Boundary::Auto;
     /// The particle system's settings; particles.scale is the level of detail (paper,
     /// section 4): larger gives fewer, larger particles.

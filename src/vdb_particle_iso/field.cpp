@@ -124,7 +124,8 @@ openvdb::Vec3SGrid::Ptr sampleGradients(const openvdb::FloatGrid& grid, bool lev
 
 Field::Field(const Volume& volume, double isovalue, Boundary boundary, const Progress& progress)
     : mGrid(volume.grid), mIso(isovalue), mLevelSet(volume.levelSet),
-      mOpen(boundary == Boundary::Open || (boundary == Boundary::Auto && volume.dense)),
+      mOpen(boundary == Boundary::Open ||
+            (boundary == Boundary::Auto && volume.dense && !volume.levelSet)),
       mOutsideSign((volume.levelSet ? 1.0 : -1.0) * (volume.inverted ? -1.0 : 1.0))
 {
     if (!std::isfinite(isovalue)) {

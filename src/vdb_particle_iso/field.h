@@ -15,8 +15,8 @@
 // there (Closed: binary and smoothed masks, label volumes, sparse fogs, level sets). The data
 // ends only where a dense block of samples ends (Open: the active voxels fill their bounding box,
 // as in a raw scanner volume or the hyperboloid sample): there the voxels outside the block are
-// not data, and the isosurface ends open at the block's faces. Auto picks Open for a dense
-// volume and Closed otherwise. With an open boundary, the inactive voxels that share a cell with
+// not data, and the isosurface ends open at the block's faces. Auto picks Open for a dense fog
+// volume and Closed otherwise (a level set's background carries its sign). With an open boundary, the inactive voxels that share a cell with
 // an active one (the shell) and face an active voxel across the isovalue mark where the surface
 // runs out of the data; their face-connected pieces of the shell are the edge, edgeMask(), and
 // the domain is the cells none of whose corners with non-zero weight is in it. Samplers never
@@ -55,7 +55,7 @@ public:
     double isovalue() const { return mIso; }
     bool levelSet() const { return mLevelSet; }
     /// True when the data ends at the edge of the active voxels (Boundary::Open, or Auto on a
-    /// dense volume).
+    /// dense fog volume).
     bool openBoundary() const { return mOpen; }
     /// +1 when F > 0 is outside, -1 when F < 0 is outside (see Sign above).
     double outsideSign() const { return mOutsideSign; }
