@@ -654,6 +654,32 @@ TEST(ExtractContract, MirroredTransformsMeshClosedAndOutward)
     }
 }
 
+// Raw voxels of a level set without a band, rods of four at the corners of a box 10^6 voxels
+// across (a corrupt or hostile file): each piece of the isosurface is half a voxel thick, too small
+// at any level of detail, which is the volume's fault, not the scale's.
+TEST(ExtractContract, IsosurfacePiecesUnderTwoVoxelsAreTooSmallToMesh)
+{
+    auto g = openvdb::FloatGrid::create(3.f);
+    g->setGridClass(openvdb::GRID_LEVEL_SET);
+    for (int k = 0; k < 4; ++k) {   // a rod of four voxels at each corner
+        g->tree().setValue(openvdb::Coord(k, 0, 0), -1.f);
+        g->tree().setValue(openvdb::Coord(1000000 - k, 1000000, 1000000), -1.f);
+    }
+    for (double scale : {1.0, 0.25}) {
+        ExtractSettings s;
+        s.particles.scale = scale;
+        try {
+            extractIsosurface(makeVolume(g, "specks"), s);
+            FAIL() << "no error";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), Error::Kind::Input) << e.what();
+            EXPECT_STREQ(e.what(), "grid 'specks' is too small to mesh: every piece of its "
+                                   "isosurface is at most 0.5 voxels wide (an isosurface needs 2 "
+                                   "across in two directions)");
+        }
+    }
+}
+
 TEST(ExtractContract, OneVoxelGridIsTooSmallToMesh)
 {
     auto g = openvdb::FloatGrid::create(3.f);

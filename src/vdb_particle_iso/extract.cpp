@@ -5,8 +5,11 @@
 #include "vdb_particle_iso/seeding.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <numeric>
 #include <sstream>
 
 namespace vpi {
@@ -45,6 +48,56 @@ Particles particlesFromSeeds(const Seeds& seeds, double voxelLength)
     p.onBoundary.assign(n, 0);
     p.neighbors.assign(n, {});
     return p;
+}
+
+/// Under this width, in voxels, a piece of isosurface is smaller than the particles can mesh
+/// at any level of detail (a blob 2.5 voxels across is meshed; one voxel of a level set gives a
+/// surface 0.5 across).
+constexpr double kMinVoxelsAcross = 2.0;
+
+/// The largest width of the clusters of @a seeds, in voxels: the middle side of a cluster's
+/// bounding box (a rod of voxels is as thin as one voxel), two seeds being in one cluster when a
+/// chain of seeds under 1.5 voxels apart joins them.
+double widestSeedCluster(const Seeds& seeds, double voxel)
+{
+    const std::size_t n = seeds.positions.size();
+    const double cell = 1.5 * voxel;
+    std::vector<std::uint32_t> parent(n);
+    std::iota(parent.begin(), parent.end(), 0u);
+    const auto root = [&](std::uint32_t i) {
+        while (parent[i] != i) i = parent[i] = parent[parent[i]];
+        return i;
+    };
+    std::map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>> cells;
+    const auto key = [&](const openvdb::Vec3d& x) {
+        return std::array<std::int64_t, 3>{std::int64_t(std::floor(x[0] / cell)),
+                                           std::int64_t(std::floor(x[1] / cell)),
+                                           std::int64_t(std::floor(x[2] / cell))};
+    };
+    for (std::uint32_t i = 0; i < n; ++i) cells[key(seeds.positions[i])].push_back(i);
+    for (const auto& [k, members] : cells)
+        for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dz = -1; dz <= 1; ++dz) {
+                    const auto it = cells.find({k[0] + dx, k[1] + dy, k[2] + dz});
+                    if (it == cells.end()) continue;
+                    for (std::uint32_t i : members)
+                        for (std::uint32_t j : it->second)
+                            if ((seeds.positions[i] - seeds.positions[j]).lengthSqr() < cell * cell)
+                                parent[root(i)] = root(j);
+                }
+    std::map<std::uint32_t, openvdb::BBoxd> boxes;
+    for (std::uint32_t i = 0; i < n; ++i) {
+        auto [it, fresh] = boxes.try_emplace(root(i), seeds.positions[i], seeds.positions[i]);
+        if (!fresh) it->second.expand(seeds.positions[i]);
+    }
+    double widest = 0.0;
+    for (const auto& [r, box] : boxes) {
+        openvdb::Vec3d e = box.extents();
+        std::sort(e.asPointer(), e.asPointer() + 3);
+        widest = std::max(widest, e[1] / voxel);
+    }
+    return widest;
 }
 
 /// The refusal of a volume without a crossing of the isovalue, with the range of values the
@@ -180,8 +233,19 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         result.budget.rounds.push_back(round);
     }
     if (result.mesh.triangles.empty()) {
-        // Nothing to write is a failure, not a result: the level of detail asked for is coarser
-        // than the surface (a few particles do not make a triangle).
+        // Nothing to write is a failure, not a result. When every piece of the isosurface is
+        // smaller than the particles can mesh at any level of detail, the volume is to blame;
+        // otherwise the level of detail asked for is coarser than the surface (a few particles
+        // do not make a triangle).
+        const double widest = widestSeedCluster(seeds, field->voxelLength());
+        if (widest < kMinVoxelsAcross) {
+            std::ostringstream os;
+            os.precision(3);
+            os << "grid '" << volume.gridName << "' is too small to mesh: every piece of its "
+               << "isosurface is at most " << widest << " voxels wide (an isosurface needs "
+               << kMinVoxelsAcross << " across in two directions)";
+            throw Error(Error::Kind::Input, os.str());
+        }
         std::ostringstream os;
         if (settings.targetVertices) os << "--target-verts " << *settings.targetVertices;
         else os << "--scale " << settings.particles.scale;

@@ -142,11 +142,12 @@ std::string makeMutant(std::size_t index, std::uint64_t seed,
         writeGrid(path, grid);
         writeBytes(path, withScale(path, s));
     } else if (kind == 8) {
-        // A few voxels (a fog volume) or two small spheres (a level set, narrow band and all) at
-        // opposite corners of a box 10^6 voxels across.
-        const bool levelSet = rng() % 2;
+        // A few voxels (a fog volume, or a level set's raw voxels without a band) or two small
+        // spheres (a level set, narrow band and all) at opposite corners of a box 10^6 voxels
+        // across.
+        const unsigned variant = rng() % 3;
         openvdb::FloatGrid::Ptr grid;
-        if (levelSet) {
+        if (variant == 1) {
             const float r = 3.f + float(rng() % 4);
             what << "level set, spheres of radius " << r
                  << " at opposite corners of a 10^6-voxel box";
@@ -155,13 +156,16 @@ std::string makeMutant(std::size_t index, std::uint64_t seed,
             auto far = createLevelSetSphere<openvdb::FloatGrid>(r, openvdb::Vec3f(999999.f), 1.f);
             grid->tree().merge(far->tree());
         } else {
-            grid = openvdb::FloatGrid::create(0.f);
-            grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+            const bool levelSet = variant == 2;
+            grid = openvdb::FloatGrid::create(levelSet ? 3.f : 0.f);
+            grid->setGridClass(levelSet ? openvdb::GRID_LEVEL_SET : openvdb::GRID_FOG_VOLUME);
             const int n = 1 + int(rng() % 4);
-            what << "fog volume, " << n << " voxels at each corner of a 10^6-voxel box";
+            what << (levelSet ? "level set, " : "fog volume, ") << n
+                 << " voxels at each corner of a 10^6-voxel box";
+            const float inside = levelSet ? -1.f : 1.f;
             for (int k = 0; k < n; ++k) {
-                grid->tree().setValue(openvdb::Coord(k, 0, 0), 1.f);
-                grid->tree().setValue(openvdb::Coord(999999 - k, 999999, 999999), 1.f);
+                grid->tree().setValue(openvdb::Coord(k, 0, 0), inside);
+                grid->tree().setValue(openvdb::Coord(999999 - k, 999999, 999999), inside);
             }
         }
         writeGrid(path, grid);
