@@ -451,6 +451,12 @@ TEST(ExtractContract, BinaryMasksWithAnisotropicVoxelsAreClosed)
     EXPECT_FALSE(rs.field->openBoundary());
     checkContract("binary mask sphere", rs, {{0}, {0}});
     checkContract("binary mask torus", extractIsosurface(makeVolume(torus, "mask torus"), s), {{1}, {0}});
+    // At scale 0.5, two particles 0.44 apart sit on either side of a long edge where the mask's
+    // flat band meets its curve; no single vertex removal mends the two 16.8-degree triangles
+    // there; the quality repair's removal of the pair does.
+    s.particles.scale = 0.5;
+    checkContract("binary mask torus scale 0.5", extractIsosurface(makeVolume(torus, "mask torus"), s),
+                  {{1}, {0}});
 }
 
 // A smoothed mask of three overlapping blobs on a 400 x 350 x 160 lattice with voxels

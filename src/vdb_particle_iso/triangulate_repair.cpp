@@ -40,7 +40,8 @@
 //   4. Quality (class QualityRepair): Lawson flips of the edges of triangles under
 //      qualityTargetDeg that raise the pair's smallest angle, then removal of vertices whose
 //      link, re-triangulated by the max-min-angle fill, beats their fan (slivers between two
-//      particles much closer to each other than to the rest, which no flip can mend); each
+//      particles much closer to each other than to the rest, which no flip can mend), or of a
+//      pair of vertices when no single removal mends a triangle under removeBelowDeg; each
 //      change is checked like the repair's (step-2 rules, outward, no duplicate, no crossing)
 //      and taken back otherwise, so the guarantees of steps 2-3 survive. Removed particles stay
 //      in the vertex array, unreferenced (TriangulationStats::removedVertices).
@@ -1116,6 +1117,12 @@ private:
 ///      if a triangle stays on its other side). V -1, E -(k + 1) + (k - 2) + 1 = -2, F -1:
 ///      V - E + F unchanged, one border loop as before, and it still runs between boundary
 ///      particles.
+///      A triangle under removeBelowDeg that no single removal mends (two particles much
+///      closer to each other than to the ends of the long edge between them: every fill of
+///      either link keeps that edge) has the two vertices opposite its longest edge removed
+///      together: their two fans are one disk, whose border is filled the same way (V -2,
+///      E -6, F -4 on a disk of m border vertices: m + 2 triangles become m - 2; V - E + F
+///      unchanged).
 ///   c. Budget. Removing vertices trades detail for angles, so beyond the triangles under
 ///      removeBelowDeg (which are always worked on: the contract allows none) the triangles
 ///      under qualityTargetDeg are worked on, worst first, only while more than
@@ -1523,6 +1530,69 @@ private:
         return false;
     }
 
+    /// Removes the interior vertices c and d opposite the longest edge of @a t and of the
+    /// triangle across it, and fills the border of their two fans together (one disk: the
+    /// longest edge goes with them), when that fill beats the smallest angle of the two fans
+    /// and passes every rule; else the mesh is left as it was. For two particles much closer to
+    /// each other than to the ends of the edge between them, where every fill of one link keeps
+    /// the edge. @return true when removed.
+    bool removePair(const Tri& t, double target, std::size_t& underTarget, std::size_t& live)
+    {
+        int e = 0;   // the longest edge t[e] -> t[e + 1]
+        for (int k = 1; k < 3; ++k)
+            if ((mP.positions[t[(k + 1) % 3]] - mP.positions[t[k]]).lengthSqr() >
+                (mP.positions[t[(e + 1) % 3]] - mP.positions[t[e]]).lengthSqr())
+                e = k;
+        const std::uint32_t a = t[e], b = t[(e + 1) % 3], c = t[(e + 2) % 3];
+        const std::int64_t across = mMesh.triangleWith(b, a);
+        if (across < 0) return false;
+        const Tri& u = mMesh.triangles()[std::size_t(across)];
+        const std::uint32_t d = u[0] != a && u[0] != b ? u[0] : u[1] != a && u[1] != b ? u[1] : u[2];
+        if (mBorder[c] || mBorder[d] || c == d || mMesh.edgeExists(c, d)) return false;
+        // The two fans and the border of their union, counter-clockwise as a link is.
+        std::vector<std::uint32_t> ids(mMesh.incident(c).begin(), mMesh.incident(c).end());
+        ids.insert(ids.end(), mMesh.incident(d).begin(), mMesh.incident(d).end());
+        std::sort(ids.begin(), ids.end());
+        ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+        std::unordered_map<std::uint32_t, std::uint32_t> next;
+        double oldQ = kPi;
+        for (std::uint32_t id : ids) {
+            const Tri& x = mMesh.triangles()[id];
+            oldQ = std::min(oldQ, quality(x));
+            for (int k = 0; k < 3; ++k) {
+                const std::uint32_t p = x[k], q = x[(k + 1) % 3];
+                const std::int64_t twin = mMesh.triangleWith(q, p);
+                if (twin < 0) return false;
+                if (std::binary_search(ids.begin(), ids.end(), std::uint32_t(twin))) continue;
+                if (p == c || p == d || q == c || q == d || !next.emplace(p, q).second) return false;
+            }
+        }
+        if (next.empty()) return false;
+        std::vector<std::uint32_t> poly;
+        std::uint32_t x = std::min_element(next.begin(), next.end())->first;   // a fixed start
+        const std::uint32_t start = x;
+        do {
+            poly.push_back(x);
+            const auto it = next.find(x);
+            if (it == next.end() || poly.size() > next.size()) return false;
+            x = it->second;
+        } while (x != start);
+        if (poly.size() != next.size()) return false;   // not one loop: not a disk
+        std::vector<Tri> old;
+        for (std::uint32_t id : ids) old.push_back(mMesh.triangles()[id]);
+        for (std::uint32_t id : ids) mMesh.remove(id);
+        std::vector<Tri> fill;
+        const double q = bestFill(poly, false, fill);
+        if (q > oldQ + kAngleEps && addChecked(fill)) {
+            for (const Tri& o : old) underTarget -= quality(o) < target;
+            for (const Tri& f : fill) underTarget += quality(f) < target;
+            live = live + fill.size() - old.size();
+            return true;
+        }
+        for (const Tri& o : old) add(o);
+        return false;
+    }
+
     /// One pass of step b over the triangles under @a below, worst first; with @a budget, only
     /// while more than maxFractionUnderTarget of the triangles are under @a target. Returns the
     /// number of vertices removed.
@@ -1546,14 +1616,21 @@ private:
                 order[std::size_t(i)] = {budget ? -gain : 0, -q, i};
             }
             std::sort(order.begin(), order.end());
+            bool done = false;
             for (const auto& [negGain, negQ, i] : order) {
                 if (negQ > 0.0) continue;               // no fill beats the fan
                 if (budget && negGain >= 0) continue;   // takes no triangle out of the count
                 if (remove(t[std::size_t(i)], target, under, live)) {
                     ++removed;
+                    done = true;
                     break;
                 }
             }
+            // A triangle the contract allows none of that no single removal mends: the pair
+            // of vertices opposite its longest edge.
+            if (!done && !budget && mStats.removedVertices + removed + 2 <= cap &&
+                removePair(t, target, under, live))
+                removed += 2;
         }
         mStats.removedVertices += removed;
         return removed;
