@@ -183,14 +183,17 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
     result.seedCount = seeds.positions.size();
     if (seeds.positions.empty()) throw noIsosurface(volume, *field);
 
+    // The volume's fault, not the settings': no level of detail meshes it.
+    const auto tooSmall = [&](const std::string& why) {
+        return Error(Error::Kind::Input, "grid '" + volume.gridName + "' is too small to mesh: " + why);
+    };
     const openvdb::Coord dim = volume.grid->evalActiveVoxelDim();
     if (std::max({dim[0], dim[1], dim[2]}) < 3) {
         // The particles' curvature probes reach 2 voxels at least.
         std::ostringstream os;
-        os << "grid '" << volume.gridName << "' is too small to mesh: its active voxels fit in "
-           << dim[0] << " x " << dim[1] << " x " << dim[2]
+        os << "its active voxels fit in " << dim[0] << " x " << dim[1] << " x " << dim[2]
            << " voxels (an isosurface needs 3 across)";
-        throw Error(Error::Kind::Input, os.str());
+        throw tooSmall(os.str());
     }
 
     if (settings.seedsOnly) {
@@ -241,10 +244,10 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         if (widest < kMinVoxelsAcross) {
             std::ostringstream os;
             os.precision(3);
-            os << "grid '" << volume.gridName << "' is too small to mesh: every piece of its "
-               << "isosurface is at most " << widest << " voxels wide (an isosurface needs "
-               << kMinVoxelsAcross << " across in two directions)";
-            throw Error(Error::Kind::Input, os.str());
+            os << "every piece of its isosurface is at most " << widest
+               << " voxels wide (an isosurface needs " << kMinVoxelsAcross
+               << " across in two directions)";
+            throw tooSmall(os.str());
         }
         std::ostringstream os;
         if (settings.targetVertices) os << "--target-verts " << *settings.targetVertices;

@@ -21,7 +21,8 @@
 // runs out of the data; their face-connected pieces of the shell are the edge, edgeMask(), and
 // the domain is the cells none of whose corners with non-zero weight is in it. Samplers never
 // read outside the domain silently: they return false there. With a closed boundary, or an open
-// one that the surface never meets, the edge is empty and the domain is everywhere.
+// one that the surface never meets, the edge is empty and the domain is everywhere within
+// +-2^30 index units (beyond, every sampler returns false).
 //
 // Gradients: central differences of the stored values at every active voxel and, for a fog
 // volume (whose surface may lie between an active voxel and the inactive background), at every
