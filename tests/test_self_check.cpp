@@ -128,6 +128,26 @@ TEST(SelfCheck, HoleFailsNamingBoundaryEdges)
     EXPECT_EQ(r.openComponents, 1u);
 }
 
+TEST(SelfCheck, OneReferenceJudgesSeveralMeshesAlike)
+{
+    const Case c(sphereGrid(20.f, openvdb::Vec3f(0.f)));
+    const vpi::ContractReference reference = vpi::makeContractReference(*c.field);
+    EXPECT_FALSE(reference.mesh.triangles.empty());
+    ASSERT_EQ(reference.topology.components.size(), 1u);
+    vpi::TriangleMesh holed = icosphere(3, Vec3d(0.0), 20.0);
+    holed.triangles.erase(holed.triangles.begin(), holed.triangles.begin() + 4);
+    for (const vpi::TriangleMesh& m : {icosphere(3, Vec3d(0.0), 20.0), holed,
+                                       icosphere(3, Vec3d(0.0), 15.0)}) {
+        const vpi::SelfCheck alone = vpi::checkOutputContract(m, *c.field);
+        const vpi::SelfCheck shared = vpi::checkOutputContract(m, *c.field, reference);
+        EXPECT_EQ(shared.ok, alone.ok);
+        EXPECT_EQ(shared.summary, alone.summary);
+        EXPECT_EQ(vpi::selfCheckJson(shared), vpi::selfCheckJson(alone));
+    }
+    // The smaller sphere lies 5 voxels inside the isosurface: a failure either way.
+    EXPECT_FALSE(vpi::checkOutputContract(icosphere(3, Vec3d(0.0), 15.0), *c.field, reference).ok);
+}
+
 TEST(SelfCheck, InsideOutFailsNamingOrientation)
 {
     const Case c(sphereGrid(20.f, openvdb::Vec3f(0.f)));

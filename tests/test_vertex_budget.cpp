@@ -7,6 +7,7 @@
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/seeding.h"
+#include "vdb_particle_iso/self_check.h"
 
 #include "scratch_dir.h"
 
@@ -311,23 +312,26 @@ TEST(VertexBudget, BudgetBelowTheFeatureFloorIsReachedByFineTuning)
 /// until no repair passed (min angle 19.7 degrees); they now take the bounded particles last.
 /// The model as vdb_particle_iso_samples writes model.vdb (distances stored as half floats),
 /// the input on which the 19.7 degrees were seen.
+openvdb::FloatGrid::Ptr halfFloatModel()
+{
+    vpi::initialize();
+    const vpi_test::ScratchDir dir("budget");
+    openvdb::FloatGrid::Ptr model = vpi::samples::model(200.0);
+    model->setSaveFloatAsHalf(true);
+    openvdb::io::File out(dir.path("model.vdb"));
+    out.write({model});
+    out.close();
+    openvdb::io::File in(dir.path("model.vdb"));
+    in.open();
+    openvdb::FloatGrid::Ptr grid = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid("model"));
+    in.close();
+    return grid;
+}
+
 TEST(VertexBudget, RealModelFarBelowTheFreeCountKeepsTheSurface)
 {
     if (!vpi::samples::modelAvailable()) GTEST_SKIP() << "the real model's mesh is not installed";
-    vpi::initialize();
-    const vpi_test::ScratchDir dir("budget");
-    openvdb::FloatGrid::Ptr grid;
-    {
-        openvdb::FloatGrid::Ptr model = vpi::samples::model(200.0);
-        model->setSaveFloatAsHalf(true);
-        openvdb::io::File out(dir.path("model.vdb"));
-        out.write({model});
-        out.close();
-        openvdb::io::File in(dir.path("model.vdb"));
-        in.open();
-        grid = openvdb::gridPtrCast<openvdb::FloatGrid>(in.readGrid("model"));
-        in.close();
-    }
+    const openvdb::FloatGrid::Ptr grid = halfFloatModel();
     ASSERT_TRUE(grid);
     for (const double target : {1500.0, 500.0}) {
         SCOPED_TRACE(target);
@@ -346,6 +350,32 @@ TEST(VertexBudget, RealModelFarBelowTheFreeCountKeepsTheSurface)
         const vpi::TriangleQuality q = vpi::triangleQuality(r.mesh);
         EXPECT_GE(q.minAngleDeg, 20.0);
         EXPECT_LE(q.fractionUnder30, 0.02);
+    }
+}
+
+/// The real model at 300 vertices, below what its ears can be held with: the fine-tuning to
+/// ~300 kept the genus and the one component but cut an ear off (the isosurface 70 voxels from
+/// the mesh), and that mesh was returned and failed the self-check. Rounds that fail the output
+/// contract the first round met are now not kept: the mesh returned meets it, and every round
+/// closer to the target lost the surface.
+TEST(VertexBudget, BudgetTooCoarseForAThinPartReturnsACoveringMesh)
+{
+    if (!vpi::samples::modelAvailable()) GTEST_SKIP() << "the real model's mesh is not installed";
+    const openvdb::FloatGrid::Ptr grid = halfFloatModel();
+    ASSERT_TRUE(grid);
+    const std::size_t target = 300;
+    const vpi::ExtractResult r = extractToBudget(grid, "model", target);
+    ASSERT_TRUE(r.field);
+    const vpi::SelfCheck check = vpi::checkOutputContract(r.mesh, *r.field);
+    EXPECT_TRUE(check.ok) << check.summary;
+    const auto& chosen = r.budget.rounds[std::size_t(r.budget.chosenRound)];
+    EXPECT_TRUE(chosen.topologyKept);
+    auto miss = [&](std::size_t v) { return std::abs(double(v) - double(target)); };
+    for (const vpi::BudgetRound& round : r.budget.rounds) {
+        if (miss(round.vertices) < miss(chosen.vertices)) {
+            SCOPED_TRACE(round.vertices);
+            EXPECT_FALSE(round.topologyKept);
+        }
     }
 }
 

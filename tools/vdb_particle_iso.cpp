@@ -383,9 +383,19 @@ void logResult(const Log& log, const Options& opt, const vpi::ExtractResult& res
                           b.iterations, b.stopReason.c_str()));
     }
     if (!result.budget.reached) {
+        // Why it stopped short: a closer round lost part of the surface the first round had.
+        const std::size_t chosen = result.mesh.vertices.size();
+        auto miss = [&](std::size_t v) {
+            return v > opt.targetVerts ? v - opt.targetVerts : opt.targetVerts - v;
+        };
+        bool closerLost = false;
+        for (const vpi::BudgetRound& b : result.budget.rounds)
+            closerLost = closerLost || (!b.topologyKept && miss(b.vertices) < miss(chosen));
         log.info(formatted("warning: --target-verts %zu: ended at %zu vertices after %d scale "
-                        "adjustments", opt.targetVerts, result.mesh.vertices.size(),
-                        result.budget.adjustments()));
+                        "adjustments%s", opt.targetVerts, chosen, result.budget.adjustments(),
+                        closerLost ? "; meshes closer to the target lost part of the isosurface "
+                                     "(a component, its genus or a thin part)"
+                                   : ""));
     }
 }
 

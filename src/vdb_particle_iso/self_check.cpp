@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <exception>
 #include <limits>
 #include <utility>
 
@@ -184,10 +185,8 @@ std::string summarize(const SelfCheck& c, const std::vector<int>& wrongMesh,
     return s;
 }
 
-} // namespace
 
-SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
-                              const SelfCheckSettings& settings)
+void validate(const SelfCheckSettings& settings)
 {
     requirePositive(settings.coverageVoxels, "coverageVoxels");
     if (!(settings.coverageEdges >= 0.0) || !std::isfinite(settings.coverageEdges)) {
@@ -197,19 +196,14 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
     }
     requirePositive(settings.smallComponentEdges, "smallComponentEdges");
     requirePositive(settings.edgeRadiusVoxels, "edgeRadiusVoxels");
+}
+
+/// The check; @a getReference returns the reference, waiting for it if it is still being built.
+template<typename GetReference>
+SelfCheck judge(const TriangleMesh& mesh, const Field& field, const SelfCheckSettings& settings,
+                GetReference&& getReference)
+{
     const double voxel = field.voxelLength();
-
-    // The reference surface and its topology, built while the mesh is judged.
-    TriangleMesh ref;
-    TopologyReport refTopo;
-    std::vector<std::uint32_t> refComp;
-    tbb::task_group reference;
-    auto build = [&] {
-        ref = isosurfaceReference(field);
-        refTopo = analyzeTopology(ref, &refComp);
-    };
-    reference.run(build);
-
     SelfCheck sc;
     std::vector<std::uint32_t> comp;
     const TopologyReport topo = analyzeTopology(mesh, &comp); // validates the indices
@@ -263,7 +257,10 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
 
     // The isosurface's components: reference vertices, their component and their distance to
     // the mesh (and the mesh component of the nearest triangle).
-    reference.wait();
+    const ContractReference& reference = getReference();
+    const TriangleMesh& ref = reference.mesh;
+    const TopologyReport& refTopo = reference.topology;
+    const std::vector<std::uint32_t>& refComp = reference.triangleComponent;
     const std::size_t nRef = refTopo.components.size();
     std::vector<std::uint32_t> vertexComp(ref.vertices.size(), kNone);
     for (std::size_t t = 0; t < ref.triangles.size(); ++t) {
@@ -382,6 +379,47 @@ SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
             sc.genusMismatches == 0 && !(sc.coverageVoxels > limit);
     sc.summary = summarize(sc, wrongMesh, wrongIso);
     return sc;
+}
+
+} // namespace
+
+ContractReference makeContractReference(const Field& field)
+{
+    ContractReference r;
+    r.mesh = isosurfaceReference(field);
+    r.topology = analyzeTopology(r.mesh, &r.triangleComponent);
+    return r;
+}
+
+SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
+                              const SelfCheckSettings& settings)
+{
+    validate(settings);
+    ContractReference reference;
+    std::exception_ptr failed;
+    tbb::task_group building;
+    building.run([&] {
+        try {
+            reference = makeContractReference(field);
+        } catch (...) {
+            failed = std::current_exception();
+        }
+    });
+    // The task must be waited for also when judging the mesh throws.
+    struct Join { tbb::task_group& g; ~Join() { g.wait(); } } join{building};
+    return judge(mesh, field, settings, [&]() -> const ContractReference& {
+        building.wait();
+        if (failed) std::rethrow_exception(failed);
+        return reference;
+    });
+}
+
+SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
+                              const ContractReference& reference,
+                              const SelfCheckSettings& settings)
+{
+    validate(settings);
+    return judge(mesh, field, settings, [&]() -> const ContractReference& { return reference; });
 }
 
 std::string selfCheckJson(const SelfCheck& c)

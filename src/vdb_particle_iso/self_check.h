@@ -31,6 +31,7 @@
 
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/mesh.h"
+#include "vdb_particle_iso/mesh_analysis.h"
 
 #include <cstddef>
 #include <string>
@@ -102,8 +103,25 @@ struct SelfCheck
     std::vector<LeftOutComponent> leftOut;
 };
 
-/// Judge @a mesh against @a field's isosurface; see the header comment.
+/// The truth a mesh is judged against: the dense reference surface of one field and its
+/// topology (see the header comment). Build it once to judge several meshes of the same field.
+struct ContractReference
+{
+    TriangleMesh mesh;                          ///< volumeToMesh at the isovalue, adaptivity 0
+    TopologyReport topology;
+    std::vector<std::uint32_t> triangleComponent; ///< per triangle (analyzeTopology)
+};
+
+ContractReference makeContractReference(const Field& field);
+
+/// Judge @a mesh against @a field's isosurface; see the header comment. The reference is built
+/// while the mesh is analysed.
 SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
+                              const SelfCheckSettings& settings = {});
+
+/// The same against a reference built by makeContractReference(@a field).
+SelfCheck checkOutputContract(const TriangleMesh& mesh, const Field& field,
+                              const ContractReference& reference,
                               const SelfCheckSettings& settings = {});
 
 /// The verdict as one-line JSON: {"ok", "summary", every figure above in snake case,

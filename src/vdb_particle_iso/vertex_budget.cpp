@@ -2,6 +2,7 @@
 
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/mesh_analysis.h"
+#include "vdb_particle_iso/self_check.h"
 
 #include <algorithm>
 #include <chrono>
@@ -122,6 +123,11 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
     double scale = startScale;
     long change = 0;   // forced population change of the next round (fine-tuning)
     std::vector<std::tuple<bool, int, std::size_t>> reference;   // the first round's topology
+    // The first round's verdict on the output contract (self_check.h): when it met it, a round
+    // that does not (a coarse mesh that cut off a thin part: 200-voxel bunny at 300 vertices,
+    // an ear 70 voxels from the mesh) has not kept the first round's surface either.
+    const ContractReference contract = makeContractReference(field);
+    bool firstMetContract = false;
     bool bestKept = true;
     bool floor = false;   // the count met its floor (VertexBudget::floorExponent)
     // The round the current fine-tuning started from, and the one a fine-tuning that lost the
@@ -143,19 +149,22 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
             current.triangulationStats = TriangulationStats{};
             current.mesh = triangulate(current.particles, field, triangulation, &current.triangulationStats);
             current.particleOfVertex = dropUnreferencedVertices(current.mesh);
-            return topologySignature(current.mesh);
+            const bool met = checkOutputContract(current.mesh, field, contract).ok;
+            if (round == 0) {
+                reference = topologySignature(current.mesh);
+                firstMetContract = met;
+            }
+            return topologySignature(current.mesh) == reference && (met || !firstMetContract);
         };
-        auto signature = mesh();
-        if (round == 0) reference = signature;
+        bool kept = mesh();
         BudgetRound r;
         // A redistribution that went wrong starts again from the seeds (see restartLeftOut).
         const double leftOut = double(current.particles.size() - current.mesh.vertices.size());
         if (round > 0 && change == 0 &&
-            (signature != reference ||
-             leftOut > budget.restartLeftOut * double(current.particles.size()))) {
+            (!kept || leftOut > budget.restartLeftOut * double(current.particles.size()))) {
             system.restart(seeds, scale);
             system.run(progress);
-            signature = mesh();
+            kept = mesh();
             r.restarted = true;
         }
         r.scale = scale;
@@ -163,7 +172,7 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
         r.iterations = system.stats().iterations - before;
         r.stopReason = system.stats().stopReason;
         r.populationChange = made;
-        r.topologyKept = signature == reference;
+        r.topologyKept = kept;
         r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         out.budget.rounds.push_back(r);
         // Keep the round closest to the target (the first one on ties); a mesh without

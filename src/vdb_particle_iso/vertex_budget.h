@@ -33,8 +33,9 @@
 // where the mesh fell apart (hyperboloid at 125: 13 open pieces). Fine-tuning sets the count.
 // The first round (the finest, at the caller's scale) gives the reference topology: a coarser
 // round whose mesh has other components, genus or borders (a surface too thin for the particle
-// size: hydrogen's ring at ~425 vertices can close up) is not returned while some round kept it,
-// and BudgetRound::topologyKept says which rounds did.
+// size: hydrogen's ring at ~425 vertices can close up), or that fails the output contract the
+// first round met (a thin part cut off), is not returned while some round kept both, and
+// BudgetRound::topologyKept says which rounds did.
 // Deterministic: the same input gives the same rounds at any thread count.
 #pragma once
 
@@ -93,8 +94,9 @@ struct BudgetRound
     int iterations = 0;          ///< particle-system iterations of this round
     std::string stopReason;      ///< of this round's particle run
     long populationChange = 0;   ///< forced births (> 0) or deaths (< 0) before the run
-    /// The mesh has the first round's topology (per component: closed, genus, boundary loops).
-    /// A round that lost it is returned only when no round kept it.
+    /// The mesh has the first round's topology (per component: closed, genus, boundary loops)
+    /// and, when the first round's mesh met the output contract (self_check.h), meets it too.
+    /// A round that lost either is returned only when no round kept them.
     bool topologyKept = true;
     /// The redistribution failed (VertexBudget::restartLeftOut) and the round started again from
     /// the seeds.
