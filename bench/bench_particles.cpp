@@ -8,8 +8,9 @@
 // BM_Model_Fixed100 stops after 100 iterations: nearly the same work (particle-steps) however
 // the particles are numbered, so it compares the speed of two versions better than BM_Model200.
 #include "vdb_particle_iso/particle_system.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/seeding.h"
+
+#include "samples/samples.h"
 
 #include <benchmark/benchmark.h>
 

@@ -24,10 +24,11 @@
 
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/particle_system.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/seeding.h"
 #include "vdb_particle_iso/triangulate.h"
 #include "vdb_particle_iso/volume.h"
+
+#include "samples/samples.h"
 
 #include <benchmark/benchmark.h>
 

@@ -1,42 +1,107 @@
-# The library: one stage of the method per module (see README, "Code map").
+# The library, one folder per stage of the method (README, "Code map"). The installed headers
+# are in include/vdb_particle_iso/; the headers next to the sources are internal.
+include(GNUInstallDirs)
+configure_file(${PROJECT_SOURCE_DIR}/cmake/version.h.in
+               ${PROJECT_BINARY_DIR}/include/vdb_particle_iso/version.h @ONLY)
+
+# vdb_particle_iso::core: volume in, mesh out. Needs OpenVDB and TBB only.
 add_library(vdb_particle_iso_core STATIC
-  vdb_particle_iso/progress.cpp
-  vdb_particle_iso/volume.cpp
-  vdb_particle_iso/vdb_file_check.cpp
-  vdb_particle_iso/field.cpp
-  vdb_particle_iso/seeding.cpp
-  vdb_particle_iso/particle_settings.cpp
-  vdb_particle_iso/neighbor_web.cpp
-  vdb_particle_iso/repulsion.cpp
-  vdb_particle_iso/curvature.cpp
-  vdb_particle_iso/population.cpp
-  vdb_particle_iso/integrator.cpp
-  vdb_particle_iso/particle_system.cpp
-  vdb_particle_iso/vertex_budget.cpp
-  vdb_particle_iso/triangulate.cpp
-  vdb_particle_iso/triangulate_front.cpp
-  vdb_particle_iso/triangulate_consensus.cpp
-  vdb_particle_iso/triangulate_repair.cpp
-  vdb_particle_iso/surface_fit.cpp
-  vdb_particle_iso/atomic_file.cpp
-  vdb_particle_iso/mesh_io.cpp
-  vdb_particle_iso/point_io.cpp
-  vdb_particle_iso/extract.cpp
-  vdb_particle_iso/samples.cpp
-  vdb_particle_iso/mesh_to_volume.cpp
-  vdb_particle_iso/mesh_analysis.cpp
-  vdb_particle_iso/quality_report.cpp
-  vdb_particle_iso/self_check.cpp
-  vdb_particle_iso/preview.cpp
+  # field: the volume, its sampled field and the seeds on its isosurface
+  field/volume.cpp
+  field/vdb_file_check.cpp
+  field/field.cpp
+  field/seeding.cpp
+  # particles: the particle system (paper, sections 3-6)
+  particles/particle_settings.cpp
+  particles/neighbor_web.cpp
+  particles/repulsion.cpp
+  particles/curvature.cpp
+  particles/population.cpp
+  particles/integrator.cpp
+  particles/particle_system.cpp
+  # budget: a vertex count by the level of detail (section 8)
+  budget/vertex_budget.cpp
+  # triangulate: the neighbor web to a mesh (section 7)
+  triangulate/triangulate.cpp
+  triangulate/triangulate_front.cpp
+  triangulate/triangulate_consensus.cpp
+  triangulate/triangulate_repair.cpp
+  # fit: vertices onto the isosurface
+  fit/surface_fit.cpp
+  # analysis: topology, quality and the output contract
+  analysis/mesh_analysis.cpp
+  analysis/quality_report.cpp
+  analysis/self_check.cpp
+  # extract: the whole method in one call
+  extract/progress.cpp
+  extract/extract.cpp
 )
 add_library(vdb_particle_iso::core ALIAS vdb_particle_iso_core)
-
-target_include_directories(vdb_particle_iso_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+set_target_properties(vdb_particle_iso_core PROPERTIES EXPORT_NAME core POSITION_INDEPENDENT_CODE ON)
+target_include_directories(vdb_particle_iso_core
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+         $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(vdb_particle_iso_core PUBLIC cxx_std_17)
-find_package(ZLIB REQUIRED)   # zlib1g-dev: samples.cpp reads the real model from a .tar.gz
-find_package(PNG REQUIRED)    # libpng-dev: preview.cpp writes the preview pictures
-target_link_libraries(vdb_particle_iso_core
-  PUBLIC OpenVDB::openvdb TBB::tbb
-  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB PNG::PNG)
-set_target_properties(vdb_particle_iso_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(vdb_particle_iso_core PUBLIC OpenVDB::openvdb TBB::tbb)
 vpi_set_warnings(vdb_particle_iso_core)
+
+# vdb_particle_iso::io: meshes (PLY, OBJ, STL) and particles (VDB points) to and from files,
+# written atomically; meshes turned into level sets.
+add_library(vdb_particle_iso_io STATIC
+  io/atomic_file.cpp
+  io/mesh_io.cpp
+  io/mesh_to_volume.cpp
+  io/point_io.cpp
+)
+add_library(vdb_particle_iso::io ALIAS vdb_particle_iso_io)
+set_target_properties(vdb_particle_iso_io PROPERTIES EXPORT_NAME io POSITION_INDEPENDENT_CODE ON)
+target_include_directories(vdb_particle_iso_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vdb_particle_iso_io PUBLIC vdb_particle_iso_core)
+vpi_set_warnings(vdb_particle_iso_io)
+
+if(VPI_BUILD_TOOLS)
+  # Private to the tools, tests and benchmarks (not installed); their headers are included as
+  # "analysis/report_json.h", "preview/preview.h", "samples/samples.h" and the internal headers
+  # of the stages, which tests reach through vpi_internal.
+  add_library(vpi_internal INTERFACE)
+  target_include_directories(vpi_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(vpi_internal INTERFACE vdb_particle_iso_core)
+
+  # The quality report and the self-check as JSON (nlohmann-json3-dev).
+  add_library(vpi_report STATIC analysis/report_json.cpp)
+  target_link_libraries(vpi_report PUBLIC vpi_internal PRIVATE nlohmann_json::nlohmann_json)
+  vpi_set_warnings(vpi_report)
+
+  # The preview pictures (libpng-dev).
+  add_library(vpi_preview STATIC preview/preview.cpp)
+  target_link_libraries(vpi_preview PUBLIC vpi_internal PRIVATE PNG::PNG)
+  vpi_set_warnings(vpi_preview)
+
+  # The sample volumes and the real model (zlib1g-dev: the model is read from a .tar.gz).
+  add_library(vpi_samples STATIC samples/samples.cpp)
+  target_link_libraries(vpi_samples PUBLIC vpi_internal vdb_particle_iso_io PRIVATE ZLIB::ZLIB)
+  vpi_set_warnings(vpi_samples)
+endif()
+
+# Installed: the two libraries, the public headers and a CMake package,
+# find_package(vdb_particle_iso CONFIG) giving vdb_particle_iso::core and vdb_particle_iso::io.
+include(CMakePackageConfigHelpers)
+install(TARGETS vdb_particle_iso_core vdb_particle_iso_io EXPORT vdb_particle_isoTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/vdb_particle_iso
+                  ${PROJECT_BINARY_DIR}/include/vdb_particle_iso
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(VPI_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/vdb_particle_iso)
+install(EXPORT vdb_particle_isoTargets NAMESPACE vdb_particle_iso:: DESTINATION ${VPI_CMAKE_DIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/vdb_particle_isoConfig.cmake.in
+                              ${PROJECT_BINARY_DIR}/vdb_particle_isoConfig.cmake
+                              INSTALL_DESTINATION ${VPI_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/vdb_particle_isoConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/vdb_particle_isoConfig.cmake
+              ${PROJECT_BINARY_DIR}/vdb_particle_isoConfigVersion.cmake
+              ${PROJECT_SOURCE_DIR}/cmake/vpiFindOpenVDB.cmake
+        DESTINATION ${VPI_CMAKE_DIR})

@@ -29,7 +29,8 @@ set(VPI_TESTS
 )
 foreach(t ${VPI_TESTS})
   add_executable(${t} ${t}.cpp)
-  target_link_libraries(${t} PRIVATE vdb_particle_iso::core GTest::gtest_main)
+  target_link_libraries(${t} PRIVATE vdb_particle_iso::io vpi_samples vpi_report vpi_preview
+                                     GTest::gtest_main)
   vpi_set_warnings(${t})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()
@@ -42,7 +43,7 @@ add_dependencies(test_quality_report vdb_mesh_report)
 
 # The command, run as a user runs it.
 add_executable(test_cli test_cli.cpp)
-target_link_libraries(test_cli PRIVATE vdb_particle_iso::core GTest::gtest_main)
+target_link_libraries(test_cli PRIVATE vdb_particle_iso::io vpi_internal GTest::gtest_main)
 target_compile_definitions(test_cli PRIVATE VPI_CLI_PATH="$<TARGET_FILE:vdb_particle_iso>"
                                            VPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_cli vdb_particle_iso)
@@ -52,7 +53,7 @@ gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 # The peers of vdb_iso_compare (tools/compare), only when CGAL was found for the tool.
 if(TARGET vpi_compare)
   add_executable(test_peers test_peers.cpp)
-  target_link_libraries(test_peers PRIVATE vpi_compare GTest::gtest_main)
+  target_link_libraries(test_peers PRIVATE vpi_compare vpi_samples GTest::gtest_main)
   target_compile_definitions(test_peers PRIVATE VPI_ISO_COMPARE_PATH="$<TARGET_FILE:vdb_iso_compare>")
   add_dependencies(test_peers vdb_iso_compare)
   vpi_set_warnings(test_peers)
@@ -75,3 +76,11 @@ if(VPI_SANITIZE)
   set_tests_properties(fuzz_samples PROPERTIES
     ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tools/fuzz/lsan.supp:print_suppressions=0")
 endif()
+
+# The installed package, used by a project of its own through find_package.
+add_test(NAME package_consumer
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/consumer.cmake)
+set_tests_properties(package_consumer PROPERTIES TIMEOUT 600)

@@ -1,7 +1,7 @@
 // Curvature estimate (paper, section 4) on spheres of known radius and on a plane.
-#include "vdb_particle_iso/curvature.h"
+#include "particles/curvature.h"
 
-#include "vdb_particle_iso/samples.h"
+#include "samples/samples.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/tools/LevelSetPlatonic.h>

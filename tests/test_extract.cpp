@@ -19,9 +19,11 @@
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/quality_report.h"
-#include "vdb_particle_iso/samples.h"
+
+#include "samples/samples.h"
 
 #include "mask_fixtures.h"
+#include "scratch_dir.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/tools/LevelSetPlatonic.h>
@@ -678,7 +680,7 @@ TEST(ExtractContract, IsosurfacePiecesUnderTwoVoxelsAreTooSmallToMesh)
             extractIsosurface(makeVolume(g, "specks"), s);
             FAIL() << "no error";
         } catch (const Error& e) {
-            EXPECT_EQ(e.kind(), Error::Kind::Input) << e.what();
+            EXPECT_EQ(e.kind(), Error::Kind::InvalidInput) << e.what();
             EXPECT_STREQ(e.what(), "grid 'specks' is too small to mesh: every piece of its "
                                    "isosurface is at most 0.5 voxels wide (an isosurface needs 2 "
                                    "across in two directions)");
@@ -695,8 +697,105 @@ TEST(ExtractContract, OneVoxelGridIsTooSmallToMesh)
         extract(g, "dot");
         FAIL() << "no error";
     } catch (const Error& e) {
-        EXPECT_EQ(e.kind(), Error::Kind::Input);
+        EXPECT_EQ(e.kind(), Error::Kind::InvalidInput);
         EXPECT_STREQ(e.what(), "grid 'dot' is too small to mesh: its active voxels fit in "
                                "1 x 1 x 1 voxels (an isosurface needs 3 across)");
+    }
+}
+
+namespace {
+
+/// Counts its polls and asks to stop at poll number @a stopAt (never when 0).
+struct CountingInterrupter : openvdb::util::NullInterrupter
+{
+    explicit CountingInterrupter(int stopAt = 0) : stopAt(stopAt) {}
+    void start(const char*) override { ++starts; }
+    void end() override { ++ends; }
+    bool wasInterrupted(int) override { return ++polls == stopAt; }
+    int stopAt;
+    int polls = 0, starts = 0, ends = 0;
+};
+
+} // namespace
+
+TEST(ExtractApi, GridInMeshOutMatchesTheVolumeCallAndLeavesTheGridAlone)
+{
+    const openvdb::FloatGrid::Ptr g = vpi::samples::torus(16.0, 6.0);
+    const openvdb::Index64 active = g->activeVoxelCount();
+    const std::size_t metadata = g->metaCount();
+    CountingInterrupter interrupter;
+    const ExtractResult viaGrid = extractIsosurface(*g, {}, &interrupter);
+    const ExtractResult viaVolume = extractIsosurface(makeVolume(g), ExtractSettings{});
+    EXPECT_EQ(viaGrid.mesh.vertices, viaVolume.mesh.vertices);
+    EXPECT_EQ(viaGrid.mesh.triangles, viaVolume.mesh.triangles);
+    EXPECT_EQ(analyzeTopology(viaGrid.mesh).components.at(0).genus, 1);
+    EXPECT_GT(interrupter.polls, 0);
+    EXPECT_EQ(interrupter.starts, 1);
+    EXPECT_EQ(interrupter.ends, 1);
+    // The grid is read, not changed; the result's field shares its voxels.
+    EXPECT_EQ(g->activeVoxelCount(), active);
+    EXPECT_EQ(g->metaCount(), metadata);
+    ASSERT_TRUE(viaGrid.field);
+    EXPECT_EQ(&viaGrid.field->grid().constTree(), &g->constTree());
+}
+
+TEST(ExtractApi, InterrupterCancelsAndIsEnded)
+{
+    const openvdb::FloatGrid::Ptr g = vpi::samples::torus(16.0, 6.0);
+    CountingInterrupter all;
+    extractIsosurface(*g, {}, &all);
+    ASSERT_GT(all.polls, 10);
+    for (const int stopAt : {1, all.polls / 2, all.polls}) {
+        SCOPED_TRACE(stopAt);
+        CountingInterrupter interrupter(stopAt);
+        try {
+            extractIsosurface(*g, {}, &interrupter);
+            FAIL() << "not cancelled";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), Error::Kind::Cancelled);
+        }
+        EXPECT_EQ(interrupter.polls, stopAt);   // no poll after the cancel
+        EXPECT_EQ(interrupter.ends, 1);
+    }
+}
+
+/// Every stage polls inside its work, not only as it starts: a cancel at a stage's second poll
+/// (its first is the stage's start) stops the run there.
+TEST(ExtractApi, EveryStageCanBeCancelledFromInside)
+{
+    const Volume volume = makeVolume(vpi::samples::torus(16.0, 6.0));
+    for (const std::string stage :
+         {"gradients", "seeding", "particles", "triangulation", "surface fit"}) {
+        SCOPED_TRACE(stage);
+        int calls = 0;
+        const Progress progress = [&](const char* s, double) {
+            calls += stage == s;
+            return calls < 2;
+        };
+        try {
+            extractIsosurface(volume, ExtractSettings{}, progress);
+            FAIL() << "not cancelled";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), Error::Kind::Cancelled);
+        }
+        EXPECT_EQ(calls, 2);
+    }
+}
+
+TEST(ExtractApi, FileInMeshOut)
+{
+    const vpi_test::ScratchDir dir("extract_api");
+    const openvdb::FloatGrid::Ptr g = vpi::samples::torus(16.0, 6.0);
+    g->setName("torus");
+    openvdb::io::File(dir.path("torus.vdb")).write({g});
+    const ExtractResult fromFile = extractIsosurface(dir.path("torus.vdb"), "torus");
+    const ExtractResult fromGrid = extractIsosurface(*g);
+    EXPECT_EQ(fromFile.mesh.triangles, fromGrid.mesh.triangles);
+    try {
+        extractIsosurface(dir.path("torus.vdb"), "nothing");
+        FAIL() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), Error::Kind::InvalidInput);
+        EXPECT_NE(std::string(e.what()).find("nothing"), std::string::npos) << e.what();
     }
 }

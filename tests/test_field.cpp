@@ -428,9 +428,9 @@ TEST(Field, RefusesTheEndOfALevelSetsBandAsIsovalue)
         vpi::Field(ball(), 3.0);
         FAIL() << "no error";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
-        EXPECT_STREQ(e.what(), "level set 'ball' has no isosurface at --iso 3: that is the end of "
-                               "its narrow band, the value of its inactive voxels");
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidInput);
+        EXPECT_STREQ(e.what(), "level set 'ball' has no isosurface at ExtractSettings::isovalue 3: that "
+                               "is the end of its narrow band, the value of its inactive voxels");
     }
 }
 

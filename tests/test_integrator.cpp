@@ -1,8 +1,8 @@
 // Motion (paper, section 5): the velocity equation and the Cash-Karp step, including the
 // domain boundary of a fog volume.
-#include "vdb_particle_iso/integrator.h"
+#include "particles/integrator.h"
 
-#include "vdb_particle_iso/samples.h"
+#include "samples/samples.h"
 
 #include <gtest/gtest.h>
 

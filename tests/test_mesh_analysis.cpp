@@ -399,7 +399,7 @@ TEST(MeshTopology, BadIndexThrows)
         vpi::analyzeTopology(m);
         FAIL() << "no exception";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidInput);
         EXPECT_NE(std::string(e.what()).find("triangle 4"), std::string::npos) << e.what();
     }
     EXPECT_THROW(vpi::findSelfIntersections(m), vpi::Error);

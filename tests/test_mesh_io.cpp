@@ -143,7 +143,7 @@ TEST(mesh_io, UnknownExtensionIsRefusedNamingPathAndKnownExtensions)
     const TriangleMesh m = testMesh();
     for (const std::string& path : {dir.file("mesh.xyz"), dir.file("mesh"), dir.file("dot.obj/mesh")}) {
         const Error e = expectError([&] { vpi::writeMesh(path, m); });
-        EXPECT_EQ(e.kind(), Error::Kind::Settings);
+        EXPECT_EQ(e.kind(), Error::Kind::InvalidSetting);
         const std::string msg = e.what();
         EXPECT_TRUE(contains(msg, path)) << msg;
         EXPECT_TRUE(contains(msg, ".obj") && contains(msg, ".ply") && contains(msg, ".stl")) << msg;
@@ -309,17 +309,17 @@ TEST(atomic_file, UnwritableDirectoryIsReportedBeforeAndDuringWriting)
     for (const std::string& path : {std::string("/nonexistent/dir/x.obj"), dir.file("somefile.txt/x.obj"),
              std::string("/proc/vpi_test_x.obj")}) {
         const Error e1 = expectError([&] { vpi::checkWritable(path); });
-        EXPECT_EQ(e1.kind(), Error::Kind::Output) << path;
+        EXPECT_EQ(e1.kind(), Error::Kind::IO) << path;
         EXPECT_TRUE(contains(e1.what(), path)) << e1.what();
         EXPECT_FALSE(contains(e1.what(), "\n"));
         const Error e2 = expectError([&] { vpi::writeMesh(path, m); });
-        EXPECT_EQ(e2.kind(), Error::Kind::Output) << path;
+        EXPECT_EQ(e2.kind(), Error::Kind::IO) << path;
         EXPECT_TRUE(contains(e2.what(), path)) << e2.what();
     }
     EXPECT_TRUE(contains(expectError([&] { vpi::checkWritable("/nonexistent/dir/x.obj"); }).what(),
         "does not exist"));
     // a directory is not a file
-    EXPECT_EQ(expectError([&] { vpi::checkWritable(dir.path()); }).kind(), Error::Kind::Output);
+    EXPECT_EQ(expectError([&] { vpi::checkWritable(dir.path()); }).kind(), Error::Kind::IO);
     EXPECT_EQ(dir.files(), std::vector<std::string>{"somefile.txt"});
 }
 
@@ -397,7 +397,7 @@ TEST(atomic_file, FullDiskIsDetectedFromTheStreamState)
     std::signal(SIGXFSZ, oldHandler);
 
     ASSERT_TRUE(threw);
-    EXPECT_EQ(e.kind(), Error::Kind::Output);
+    EXPECT_EQ(e.kind(), Error::Kind::IO);
     EXPECT_TRUE(contains(e.what(), good)) << e.what();
     EXPECT_EQ(slurp(good), "good content\n");
     EXPECT_EQ(dir.files(), std::vector<std::string>{"good.stl"});
@@ -408,7 +408,7 @@ TEST(atomic_file, FullDiskIsDetectedFromTheStreamState)
         const Error f = expectError([&] {
             vpi::writeFileAtomically("/dev/full", [](std::ostream& os) { os << std::string(1 << 16, 'x'); });
         });
-        EXPECT_EQ(f.kind(), Error::Kind::Output);
+        EXPECT_EQ(f.kind(), Error::Kind::IO);
         EXPECT_TRUE(contains(f.what(), "/dev/full")) << f.what();
         ASSERT_EQ(::stat("/dev/full", &st), 0);
         EXPECT_TRUE(S_ISCHR(st.st_mode));
@@ -556,20 +556,20 @@ TEST(mesh_io, BadFilesNameThePathAndWhere)
         const std::string path = dir.file(c.name);
         spit(path, c.content);
         const Error e = expectError([&] { vpi::readMesh(path); });
-        EXPECT_EQ(e.kind(), Error::Kind::Input) << c.name;
+        EXPECT_EQ(e.kind(), Error::Kind::InvalidInput) << c.name;
         const std::string msg = e.what();
         EXPECT_TRUE(contains(msg, path)) << msg;
         EXPECT_TRUE(contains(msg, c.where)) << c.name << ": " << msg;
         EXPECT_FALSE(contains(msg, "\n")) << msg;
     }
     const Error missing = expectError([&] { vpi::readMesh(dir.file("missing.obj")); });
-    EXPECT_EQ(missing.kind(), Error::Kind::Input);
+    EXPECT_EQ(missing.kind(), Error::Kind::InvalidInput);
     EXPECT_TRUE(contains(missing.what(), dir.file("missing.obj")));
     const Error ext = expectError([&] { vpi::readMesh(dir.file("x.off")); });   // .off is read: missing file
-    EXPECT_EQ(ext.kind(), Error::Kind::Input);
+    EXPECT_EQ(ext.kind(), Error::Kind::InvalidInput);
     EXPECT_TRUE(contains(ext.what(), "x.off"));
     const Error unknown = expectError([&] { vpi::readMesh(dir.file("x.xyz")); });
-    EXPECT_EQ(unknown.kind(), Error::Kind::Input);
+    EXPECT_EQ(unknown.kind(), Error::Kind::InvalidInput);
     EXPECT_TRUE(contains(unknown.what(), "x.xyz") && contains(unknown.what(), ".off")) << unknown.what();
 }
 
@@ -593,7 +593,7 @@ TEST(mesh_io, TruncatedFilesFailCleanly)
                 }
             } catch (const Error& e) {
                 ++errors;
-                EXPECT_EQ(e.kind(), Error::Kind::Input);
+                EXPECT_EQ(e.kind(), Error::Kind::InvalidInput);
                 EXPECT_TRUE(contains(e.what(), path)) << e.what();
             }
         }
@@ -667,7 +667,7 @@ TEST(mesh_io, ReadsFromAStreamNamingTheSourceInErrors)
     EXPECT_EQ(vpi::readMesh(off, vpi::MeshFormat::Off, "archive.tar.gz:m.off").triangles.size(), 1u);
     std::istringstream bad("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
     const Error e = expectError([&] { vpi::readMesh(bad, vpi::MeshFormat::Off, "archive.tar.gz:m.off"); });
-    EXPECT_EQ(e.kind(), Error::Kind::Input);
+    EXPECT_EQ(e.kind(), Error::Kind::InvalidInput);
     EXPECT_TRUE(contains(e.what(), "archive.tar.gz:m.off") && contains(e.what(), "line 6")) << e.what();
 }
 
@@ -676,9 +676,9 @@ TEST(mesh_io, OffIsReadOnly)
     TempDir dir;
     const TriangleMesh m = testMesh(3, 5);
     const Error e = expectError([&] { vpi::writeMesh(dir.file("m.off"), m); });
-    EXPECT_EQ(e.kind(), Error::Kind::Settings);
+    EXPECT_EQ(e.kind(), Error::Kind::InvalidSetting);
     EXPECT_TRUE(contains(e.what(), "m.off")) << e.what();
     std::ostringstream os;
-    EXPECT_EQ(expectError([&] { vpi::writeMesh(os, m, vpi::MeshFormat::Off); }).kind(), Error::Kind::Settings);
+    EXPECT_EQ(expectError([&] { vpi::writeMesh(os, m, vpi::MeshFormat::Off); }).kind(), Error::Kind::InvalidSetting);
     EXPECT_TRUE(dir.files().empty());
 }

@@ -158,18 +158,18 @@ TEST_F(MeshToVolumeTest, RefusalsNameTheProblem)
     };
     // reading errors are mesh_io's (test_mesh_io.cpp); the path overload passes them through
     const std::string bad = write("bad.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
-    expectError([&] { vpi::levelSetFromMesh(bad, 10.0); }, vpi::Error::Kind::Input, {bad, "line 6", "out of range"});
+    expectError([&] { vpi::levelSetFromMesh(bad, 10.0); }, vpi::Error::Kind::InvalidInput, {bad, "line 6", "out of range"});
     const std::string noFaces = write("nofaces.obj", "v 0 0 0\n");
-    expectError([&] { vpi::levelSetFromMesh(noFaces, 10.0); }, vpi::Error::Kind::Input, {noFaces, "no faces"});
+    expectError([&] { vpi::levelSetFromMesh(noFaces, 10.0); }, vpi::Error::Kind::InvalidInput, {noFaces, "no faces"});
     const std::string flat = write("point.off", "OFF\n3 1 0\n1 1 1\n1 1 1\n1 1 1\n3 0 1 2\n");
-    expectError([&] { vpi::levelSetFromMesh(flat, 10.0); }, vpi::Error::Kind::Input, {flat, "zero-size"});
+    expectError([&] { vpi::levelSetFromMesh(flat, 10.0); }, vpi::Error::Kind::InvalidInput, {flat, "zero-size"});
     vpi::TriangleMesh broken;
     broken.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
     broken.triangles = {{0, 1, 3}};
-    expectError([&] { vpi::levelSetFromMesh(broken, 10.0); }, vpi::Error::Kind::Input, {"vertex 3 of 3"});
+    expectError([&] { vpi::levelSetFromMesh(broken, 10.0); }, vpi::Error::Kind::InvalidInput, {"vertex 3 of 3"});
     const auto cube = vpi::readMesh(write("cube.off", cubeOff()));
-    expectError([&] { vpi::levelSetFromMesh(cube, 0.0); }, vpi::Error::Kind::Settings, {"voxelsAcross"});
-    expectError([&] { vpi::levelSetFromMesh(cube, 10.0, 0.5); }, vpi::Error::Kind::Settings, {"halfWidth"});
+    expectError([&] { vpi::levelSetFromMesh(cube, 0.0); }, vpi::Error::Kind::InvalidSetting, {"voxelsAcross"});
+    expectError([&] { vpi::levelSetFromMesh(cube, 10.0, 0.5); }, vpi::Error::Kind::InvalidSetting, {"halfWidth"});
 }
 
 } // namespace

@@ -1,5 +1,5 @@
 // The bins (a PointDataGrid) and the neighbor web (paper, section 3).
-#include "vdb_particle_iso/neighbor_web.h"
+#include "particles/neighbor_web.h"
 
 #include <gtest/gtest.h>
 

@@ -1,9 +1,9 @@
 // ParticleSettings::validate: nonsense values are refused with a message naming the option.
 #include "vdb_particle_iso/particle_settings.h"
 
+#include "samples/samples.h"
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
-#include "vdb_particle_iso/samples.h"
 
 #include <gtest/gtest.h>
 
@@ -16,7 +16,7 @@ std::string refusal(const vpi::ParticleSettings& s, const vpi::Field* field = nu
     try {
         if (field) s.validate(*field); else s.validate();
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Settings);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidSetting);
         return e.what();
     }
     return "";
@@ -31,11 +31,11 @@ TEST(ParticleSettings, RefusesZeroOrNegativeScale)
 {
     vpi::ParticleSettings s;
     s.scale = 0.0;
-    EXPECT_NE(refusal(s).find("--scale"), std::string::npos) << refusal(s);
+    EXPECT_EQ(refusal(s), "ParticleSettings::scale must be a positive number, not 0");
     s.scale = -1.0;
-    EXPECT_NE(refusal(s).find("--scale"), std::string::npos);
+    EXPECT_EQ(refusal(s), "ParticleSettings::scale must be a positive number, not -1");
     s.scale = std::nan("");
-    EXPECT_NE(refusal(s).find("--scale"), std::string::npos);
+    EXPECT_EQ(refusal(s).rfind("ParticleSettings::scale must be a positive number", 0), 0u);
 }
 
 TEST(ParticleSettings, RefusesNegativeAlpha)
@@ -43,8 +43,7 @@ TEST(ParticleSettings, RefusesNegativeAlpha)
     vpi::ParticleSettings s;
     s.alpha = -0.5;
     const std::string msg = refusal(s);
-    EXPECT_NE(msg.find("--alpha"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("-0.5"), std::string::npos) << msg;
+    EXPECT_EQ(msg, "ParticleSettings::alpha must be a positive number, not -0.5");
 }
 
 TEST(ParticleSettings, RefusesEpsilonLargerThanTheVolume)
@@ -56,7 +55,7 @@ TEST(ParticleSettings, RefusesEpsilonLargerThanTheVolume)
     EXPECT_EQ(refusal(s, &field), "");
     s.epsilon = 1000.0;
     const std::string msg = refusal(s, &field);
-    EXPECT_NE(msg.find("--epsilon"), std::string::npos) << msg;
+    EXPECT_EQ(msg.rfind("ParticleSettings::epsilon, the curvature probe distance", 0), 0u) << msg;
     EXPECT_NE(msg.find("larger than the volume"), std::string::npos) << msg;
 }
 
@@ -70,7 +69,7 @@ TEST(ParticleSettings, RefusesOtherNonsense)
     EXPECT_NE(refusal(s).find("maxRadiusRatio"), std::string::npos);
     s = {};
     s.threads = -2;
-    EXPECT_NE(refusal(s).find("--threads"), std::string::npos);
+    EXPECT_EQ(refusal(s), "ParticleSettings::threads must be zero (automatic) or positive, not -2");
     s = {};
     s.tolerance = 0.0;
     EXPECT_NE(refusal(s).find("tolerance"), std::string::npos);

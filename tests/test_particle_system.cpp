@@ -3,8 +3,9 @@
 #include "vdb_particle_iso/particle_system.h"
 
 #include "vdb_particle_iso/error.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/seeding.h"
+
+#include "samples/samples.h"
 
 #include <tbb/global_control.h>
 
@@ -290,8 +291,8 @@ TEST(ParticleSystem, BadSettingsRefused)
         vpi::runParticleSystem(field, seeds, s);
         FAIL() << "accepted epsilon = 500";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Settings);
-        EXPECT_NE(std::string(e.what()).find("--epsilon"), std::string::npos);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidSetting);
+        EXPECT_NE(std::string(e.what()).find("ParticleSettings::epsilon"), std::string::npos);
     }
 }
 

@@ -11,8 +11,9 @@
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/quality_report.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/volume.h"
+
+#include "samples/samples.h"
 
 #include <nlohmann/json.hpp>
 #include <openvdb/openvdb.h>
@@ -200,13 +201,13 @@ TEST(DecimateQuadric, BudgetAboveTheCountKeepsTheMeshAndBadInputThrows)
         vpi::compare::decimateQuadric(dense, 0);
         ADD_FAILURE() << "no throw";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Settings);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidSetting);
     }
     try {
         vpi::compare::decimateQuadric(TriangleMesh{}, 10);
         ADD_FAILURE() << "no throw";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidInput);
     }
 }
 

@@ -243,7 +243,7 @@ TEST_F(PointIo, BadInputAndUnwritablePathAreReported)
         vpi::writePoints(bad, sphereParticles(10), *xform);
         ADD_FAILURE() << "no exception";
     } catch (const Error& e) {
-        EXPECT_EQ(e.kind(), Error::Kind::Output);
+        EXPECT_EQ(e.kind(), Error::Kind::IO);
         EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
     }
 }

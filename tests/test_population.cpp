@@ -1,5 +1,5 @@
 // Radii and population (paper, section 4; W&H eq. 10 and the fission / death tests).
-#include "vdb_particle_iso/population.h"
+#include "particles/population.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // test_preview.cpp — the headless preview renderer and its PNG output (preview.h).
+#include "preview/preview.h"
 #include "vdb_particle_iso/error.h"
-#include "vdb_particle_iso/preview.h"
 
 #include "mesh_fixtures.h"
 #include "scratch_dir.h"
@@ -349,7 +349,7 @@ TEST(Preview, BadPathThrowsOutputErrorAndLeavesNoFile)
         vpi::writePreviewPng(bad, m, small(PreviewSettings::Style::Smooth));
         FAIL() << "expected vpi::Error";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Output);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::IO);
         EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
     }
     EXPECT_FALSE(std::filesystem::exists(bad));
@@ -375,7 +375,7 @@ TEST(Preview, BadPathThrowsOutputErrorAndLeavesNoFile)
         vpi::readPng(bad, w, h);
         FAIL() << "expected vpi::Error";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidInput);
         EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
     }
 }
@@ -388,7 +388,7 @@ TEST(Preview, SettingsAndInputErrors)
             vpi::renderPreview(m, s);
             FAIL() << "expected vpi::Error for " << name;
         } catch (const vpi::Error& e) {
-            EXPECT_EQ(e.kind(), vpi::Error::Kind::Settings);
+            EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidSetting);
             EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
         }
     };
@@ -430,7 +430,7 @@ TEST(Preview, SettingsAndInputErrors)
         vpi::renderPreview(broken, small(PreviewSettings::Style::Smooth));
         FAIL() << "expected vpi::Error";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidInput);
         EXPECT_NE(std::string(e.what()).find("vertex"), std::string::npos) << e.what();
     }
 }

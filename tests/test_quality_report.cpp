@@ -1,11 +1,12 @@
 // Quality report: accuracy, coverage, topology and orientation on meshes whose answers are known
 // (a level-set sphere's own dense volumeToMesh surface, with a hole, offset, or inward-wound),
 // and the vdb_mesh_report command run as a user runs it.
+#include "analysis/report_json.h"
+#include "samples/samples.h"
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/mesh_io.h"
 #include "vdb_particle_iso/quality_report.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/volume.h"
 
 #include <nlohmann/json.hpp>
@@ -280,7 +281,7 @@ TEST(QualityReport, BadSettingsAndBadMeshThrow)
         vpi::judgeMesh(s.mesh, s.field, rs);
         FAIL() << "no throw";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Settings);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidSetting);
     }
     vpi::TriangleMesh bad = s.mesh;
     bad.triangles.push_back({0, 1, static_cast<std::uint32_t>(bad.vertices.size())});
@@ -288,7 +289,7 @@ TEST(QualityReport, BadSettingsAndBadMeshThrow)
         vpi::judgeMesh(bad, s.field);
         FAIL() << "no throw";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidInput);
     }
 }
 

@@ -1,5 +1,5 @@
 // Repulsion (paper, section 3; W&H eqs. 8-9) against hand-computed values.
-#include "vdb_particle_iso/repulsion.h"
+#include "particles/repulsion.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // The bundled sample volumes: exact layouts and values where the math gives them, and the
 // topology each sample is meant to have (components, Euler characteristic of volumeToMesh).
+#include "samples/samples.h"
 #include "vdb_particle_iso/error.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/volume.h"
 
 #include <openvdb/tools/VolumeToMesh.h>
@@ -341,7 +341,7 @@ TEST(LevelSets, BadArgumentsThrowSettings)
             f();
             FAIL() << "no error";
         } catch (const vpi::Error& e) {
-            EXPECT_EQ(e.kind(), vpi::Error::Kind::Settings) << e.what();
+            EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidSetting) << e.what();
         }
     };
     expectSettings([] { s::sphere(-1.0); });
@@ -376,7 +376,7 @@ TEST(Model, RealModelIsOneClosedSurface)
         s::readTarGzMember(s::kModelArchive, "no/such/member.off");
         FAIL() << "no error";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidInput);
         EXPECT_NE(std::string(e.what()).find("no/such/member.off"), std::string::npos) << e.what();
     }
 }
@@ -387,7 +387,7 @@ TEST(Model, MissingArchiveIsAnInputError)
         s::readTarGzMember("/nonexistent/vpi/data.tar.gz", "x.off");
         FAIL() << "no error";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidInput);
         EXPECT_NE(std::string(e.what()).find("/nonexistent/vpi/data.tar.gz"), std::string::npos) << e.what();
     }
 }

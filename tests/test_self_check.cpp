@@ -1,11 +1,12 @@
 // Self-check: good meshes (the library's own output on a sphere, a torus and the hyperboloid's
 // open sheets; OpenVDB's dense surface; an analytic icosphere) pass; each way of breaking one
 // (a hole, inside out, a missing or tiny component, another genus) fails naming it.
+#include "analysis/report_json.h"
+#include "samples/samples.h"
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/mesh_analysis.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/self_check.h"
 #include "vdb_particle_iso/volume.h"
 
@@ -273,7 +274,7 @@ TEST(SelfCheck, RefusesNonsenseSettings)
         vpi::checkOutputContract(denseMesh(*c.volume.grid), *c.field, s);
         FAIL() << "no throw";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Settings);
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidSetting);
         EXPECT_TRUE(contains(e.what(), "SelfCheckSettings::coverageVoxels")) << e.what();
     }
 }

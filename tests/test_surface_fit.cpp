@@ -11,8 +11,9 @@
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/quality_report.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/volume.h"
+
+#include "samples/samples.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -344,7 +345,7 @@ TEST(SurfaceFit, RefusesBadSettingsAndInputs)
             fitToSurface(m, field, s);
             ADD_FAILURE() << "accepted " << word;
         } catch (const Error& e) {
-            EXPECT_EQ(e.kind(), Error::Kind::Settings);
+            EXPECT_EQ(e.kind(), Error::Kind::InvalidSetting);
             EXPECT_NE(std::string(e.what()).find(word), std::string::npos) << e.what();
         }
     };

@@ -2,13 +2,14 @@
 // (tests/particle_fixtures.h), judged by mesh_analysis.h.
 #include "particle_fixtures.h"
 
-#include "vdb_particle_iso/detail/triangulate_internal.h"
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
-#include "vdb_particle_iso/volume.h"
 #include "vdb_particle_iso/mesh_analysis.h"
-#include "vdb_particle_iso/neighbor_web.h"
 #include "vdb_particle_iso/triangulate.h"
+#include "vdb_particle_iso/volume.h"
+
+#include "particles/neighbor_web.h"
+#include "triangulate/triangulate_internal.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -304,7 +305,7 @@ TEST(Triangulate, RejectsInconsistentInput)
         triangulate(a);
         FAIL() << "no throw";
     } catch (const Error& e) {
-        EXPECT_EQ(e.kind(), Error::Kind::Input);
+        EXPECT_EQ(e.kind(), Error::Kind::InvalidInput);
     }
     Particles b = P;
     b.neighbors[3].push_back(std::uint32_t(P.size()));
@@ -318,7 +319,7 @@ TEST(Triangulate, RejectsInconsistentInput)
         triangulate(P, s);
         FAIL() << "no throw";
     } catch (const Error& e) {
-        EXPECT_EQ(e.kind(), Error::Kind::Settings);
+        EXPECT_EQ(e.kind(), Error::Kind::InvalidSetting);
     }
 }
 
@@ -422,7 +423,7 @@ TEST(Triangulate, RejectsBadQualitySettings)
             triangulate(P, s);
             ADD_FAILURE() << "no throw";
         } catch (const Error& e) {
-            EXPECT_EQ(e.kind(), Error::Kind::Settings);
+            EXPECT_EQ(e.kind(), Error::Kind::InvalidSetting);
         }
     };
     TriangulationSettings s;

@@ -1,7 +1,7 @@
 // The structure check of .vdb files: valid files pass, a corrupt length, count, offset or type
 // anywhere in the headers is refused in one short line before OpenVDB allocates for it.
+#include "field/vdb_file_check.h"
 #include "vdb_particle_iso/error.h"
-#include "vdb_particle_iso/vdb_file_check.h"
 #include "vdb_particle_iso/volume.h"
 
 #include <openvdb/tools/LevelSetSphere.h>
@@ -85,7 +85,7 @@ protected:
                 ADD_FAILURE() << "no error for " << file << (viaLoad ? " (loadVolume)" : "");
             } catch (const vpi::Error& e) {
                 const std::string msg = e.what();
-                EXPECT_EQ(e.kind(), vpi::Error::Kind::Input) << msg;
+                EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidInput) << msg;
                 EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
                 EXPECT_LT(msg.size(), 300u) << msg;
                 EXPECT_NE(msg.find(file), std::string::npos) << msg;

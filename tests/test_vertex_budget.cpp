@@ -5,9 +5,10 @@
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/mesh_analysis.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/seeding.h"
 #include "vdb_particle_iso/self_check.h"
+
+#include "samples/samples.h"
 
 #include "scratch_dir.h"
 
@@ -100,7 +101,7 @@ TEST(VertexBudget, ConvergesOnLawsThatAreNotPowerLaws)
     }
 }
 
-TEST(VertexBudget, BadBudgetsAreRefusedNamingTheOption)
+TEST(VertexBudget, BadBudgetsAreRefusedNamingTheSetting)
 {
     vpi::VertexBudget b;
     b.target = 0;
@@ -108,8 +109,8 @@ TEST(VertexBudget, BadBudgetsAreRefusedNamingTheOption)
         vpi::validate(b);
         FAIL() << "a zero target was accepted";
     } catch (const vpi::Error& e) {
-        EXPECT_EQ(e.kind(), vpi::Error::Kind::Settings);
-        EXPECT_NE(std::string(e.what()).find("--target-verts"), std::string::npos) << e.what();
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidSetting);
+        EXPECT_STREQ(e.what(), "VertexBudget::target must be a positive count");
     }
     b.target = 10;
     b.tolerance = 0.0;

@@ -53,7 +53,7 @@ protected:
             const std::string msg = e.what();
             EXPECT_EQ(msg.find('\n'), std::string::npos) << "not one line: " << msg;
             for (const auto& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << msg << " lacks " << p;
-            EXPECT_EQ(e.kind(), vpi::Error::Kind::Input);
+            EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidInput);
         }
     }
 
@@ -259,7 +259,8 @@ TEST_F(VolumeTest, ClasslessGridWithNegativeValuesButNoBandIsRefusedNamingClass)
     g->tree().setValue(openvdb::Coord(1, 0, 0), 2.f);
     const std::string file = path("mystery.vdb");
     write(file, {g});
-    expectError(file, "", {"mystery.vdb", "'mystery'", "no class metadata", "--class"});
+    expectError(file, "", {"mystery.vdb", "'mystery'", "no class metadata",
+                          "give its class (GridInterpretation::gridClass)"});
     // With the class given it reads.
     vpi::GridInterpretation ls;
     ls.gridClass = vpi::GridClass::LevelSet;

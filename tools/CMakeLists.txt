@@ -1,13 +1,14 @@
 # vdb_particle_iso_samples OUTDIR: writes the bundled sample volumes (samples/README.md).
 add_executable(vdb_particle_iso_samples make_samples.cpp)
-target_link_libraries(vdb_particle_iso_samples PRIVATE vdb_particle_iso::core CLI11::CLI11)
+target_link_libraries(vdb_particle_iso_samples PRIVATE vdb_particle_iso::io vpi_samples CLI11::CLI11)
 vpi_set_warnings(vdb_particle_iso_samples)
 add_executable(vdb_particle_iso vdb_particle_iso.cpp)
-target_link_libraries(vdb_particle_iso PRIVATE vdb_particle_iso::core CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(vdb_particle_iso PRIVATE vdb_particle_iso::io vpi_report vpi_preview
+                                               CLI11::CLI11 nlohmann_json::nlohmann_json)
 vpi_set_warnings(vdb_particle_iso)
 # vdb_mesh_report MESH VOLUME.vdb: judges any mesh against the volume (quality_report.h).
 add_executable(vdb_mesh_report vdb_mesh_report.cpp)
-target_link_libraries(vdb_mesh_report PRIVATE vdb_particle_iso::core CLI11::CLI11)
+target_link_libraries(vdb_mesh_report PRIVATE vdb_particle_iso::io vpi_report vpi_preview CLI11::CLI11)
 vpi_set_warnings(vdb_mesh_report)
 # vdb_iso_compare: ours against OpenVDB volumeToMesh and marching cubes + CGAL quadric decimation
 # at the same vertex count (issue 5). Optional: CGAL (libcgal-dev) is a dependency of this tool
@@ -18,7 +19,8 @@ if(CGAL_FOUND AND Eigen3_FOUND)
   include(CGAL_Eigen3_support)
   add_library(vpi_compare STATIC compare/peers.cpp compare/decimate.cpp compare/comparison.cpp compare/table.cpp)
   target_include_directories(vpi_compare PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(vpi_compare PUBLIC vdb_particle_iso::core nlohmann_json::nlohmann_json PRIVATE CGAL::CGAL CGAL::Eigen3_support)
+  target_link_libraries(vpi_compare PUBLIC vdb_particle_iso::io vpi_report nlohmann_json::nlohmann_json
+                                     PRIVATE CGAL::CGAL CGAL::Eigen3_support)
   vpi_set_warnings(vpi_compare)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")   # Eigen's own headers trip -Wmaybe-uninitialized
     set_source_files_properties(compare/decimate.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
@@ -29,5 +31,7 @@ if(CGAL_FOUND AND Eigen3_FOUND)
 else()
   message(STATUS "CGAL or Eigen not found (Debian packages libcgal-dev, libeigen3-dev): vdb_iso_compare and test_peers are not built")
 endif()
+# tools/contract_sweep: the sweeps' input makers.
+add_subdirectory(contract_sweep)
 # tools/fuzz: corrupt and hostile .vdb files through loadVolume + extractIsosurface.
 add_subdirectory(fuzz)

@@ -17,6 +17,7 @@
 #include <initializer_list>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <sys/stat.h>
@@ -240,16 +241,53 @@ inline int parse(CLI::App& app, int argc, char** argv, const char* name)
     return -1;
 }
 
+/// The commands' exit status for an error of @a kind: 2 a bad option, 3 an unusable input,
+/// 4 an output that cannot be written, 5 a bug, 6 cancelled.
+inline int exitCode(vpi::Error::Kind kind)
+{
+    switch (kind) {
+    case vpi::Error::Kind::InvalidSetting: return 2;
+    case vpi::Error::Kind::InvalidInput: return 3;
+    case vpi::Error::Kind::IO: return 4;
+    case vpi::Error::Kind::Internal: return 5;
+    case vpi::Error::Kind::Cancelled: return 6;
+    }
+    return 5;
+}
+
+/// @a message with the library's setting names ("ParticleSettings::scale") replaced by the
+/// options that set them ("--scale").
+inline std::string inOptions(std::string message)
+{
+    static const std::pair<const char*, const char*> kOptions[] = {
+        {"ExtractSettings::isovalue", "--iso"},
+        {"ExtractSettings::targetVertices", "--target-verts"},
+        {"VertexBudget::target", "--target-verts"},
+        {"ExtractSettings::maxMemoryBytes", "--max-memory"},
+        {"ExtractSettings::boundary", "--boundary"},
+        {"GridInterpretation::gridClass", "--class levelset or --class fog"},
+        {"ParticleSettings::scale", "--scale"},
+        {"ParticleSettings::threads", "--threads"},
+    };
+    for (const auto& [setting, option] : kOptions) {
+        const std::string from(setting);
+        for (std::size_t at = message.find(from); at != std::string::npos;
+             at = message.find(from, at + 1))
+            message.replace(at, from.size(), option);
+    }
+    return message;
+}
+
 /// Run @a body, turning every exception into one line on stderr and an exit status
-/// (vpi::Error::exitCode(), or 5 for anything unexpected).
+/// (exitCode(), or 5 for anything unexpected).
 template<typename Body>
 int guarded(const char* name, Body&& body)
 {
     try {
         return body();
     } catch (const vpi::Error& e) {
-        std::fprintf(stderr, "%s: error: %s\n", name, oneLine(e.what()).c_str());
-        return e.exitCode();
+        std::fprintf(stderr, "%s: error: %s\n", name, oneLine(inOptions(e.what())).c_str());
+        return exitCode(e.kind());
     } catch (const std::exception& e) {
         std::fprintf(stderr, "%s: internal error: %s\n", name, oneLine(e.what()).c_str());
         return 5;

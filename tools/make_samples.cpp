@@ -7,12 +7,15 @@
 // Each grid carries the metadata "vpi_isovalue" (the isovalue the sample is meant for). Files are
 // Blosc-compressed; the model's distances are stored as half floats (OpenVDB reads them back as
 // float; error below 0.002 voxel inside the band) to keep model.vdb under 2 MB.
-// Exit status: 0 on success, vpi::Error::exitCode() on failure; messages go to stderr.
+// Exit status: 0 on success, exitCode() of cli_common.h on failure; messages go to stderr.
+#include "cli_common.h"
+
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/mesh_io.h"
 #include "vdb_particle_iso/mesh_to_volume.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/volume.h"
+
+#include "samples/samples.h"
 
 #include <CLI/CLI.hpp>
 
@@ -42,13 +45,13 @@ void writeAtomically(const fs::path& dir, const std::string& fileName, openvdb::
     } catch (const std::exception& e) {
         std::error_code ec;
         fs::remove(temp, ec);
-        throw vpi::Error(vpi::Error::Kind::Output, temp.string() + ": cannot write: " + e.what());
+        throw vpi::Error(vpi::Error::Kind::IO, temp.string() + ": cannot write: " + e.what());
     }
     std::error_code ec;
     fs::rename(temp, target, ec);
     if (ec) {
         fs::remove(temp, ec);
-        throw vpi::Error(vpi::Error::Kind::Output, target.string() + ": cannot rename into place: " + ec.message());
+        throw vpi::Error(vpi::Error::Kind::IO, target.string() + ": cannot rename into place: " + ec.message());
     }
     if (!quiet)
         std::cerr << "wrote " << target.string() << " (grid '" << grid->getName() << "', "
@@ -80,7 +83,7 @@ int main(int argc, char** argv)
         std::error_code ec;
         fs::create_directories(dir, ec);
         if (ec || !fs::is_directory(dir))
-            throw vpi::Error(vpi::Error::Kind::Output, outDir + ": cannot create output directory");
+            throw vpi::Error(vpi::Error::Kind::IO, outDir + ": cannot create output directory");
 
         namespace s = vpi::samples;
         // A bad --mesh fails before anything is written.
@@ -88,7 +91,7 @@ int main(int argc, char** argv)
         if (!noModel && !meshFile.empty()) {
             mesh = vpi::readMesh(meshFile);
             if (mesh.triangles.empty())
-                throw vpi::Error(vpi::Error::Kind::Input, meshFile + ": mesh has no faces");
+                throw vpi::Error(vpi::Error::Kind::InvalidInput, meshFile + ": mesh has no faces");
         }
         writeAtomically(dir, "hyperboloid.vdb", s::hyperboloid(), s::kHyperboloidIso, quiet);
         writeAtomically(dir, "hydrogen.vdb", s::hydrogen(), s::kHydrogenIso, quiet);
@@ -112,10 +115,10 @@ int main(int argc, char** argv)
         }
     } catch (const vpi::Error& e) {
         std::cerr << "vdb_particle_iso_samples: " << e.what() << "\n";
-        return e.exitCode();
+        return vpi::cli::exitCode(e.kind());
     } catch (const std::exception& e) {
         std::cerr << "vdb_particle_iso_samples: internal error: " << e.what() << "\n";
-        return static_cast<int>(vpi::Error::Kind::Internal);
+        return vpi::cli::exitCode(vpi::Error::Kind::Internal);
     }
     return 0;
 }

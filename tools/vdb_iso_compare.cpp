@@ -85,7 +85,7 @@ int run(const Options& opt)
         std::error_code ec;
         std::filesystem::create_directories(opt.meshes, ec);
         if (ec || !std::filesystem::is_directory(opt.meshes)) {
-            throw vpi::Error(vpi::Error::Kind::Output,
+            throw vpi::Error(vpi::Error::Kind::IO,
                              "--meshes '" + opt.meshes + "': cannot create the directory");
         }
         vpi::checkWritable((std::filesystem::path(opt.meshes) / "probe.ply").string());

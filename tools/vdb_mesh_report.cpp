@@ -3,16 +3,18 @@
 // The JSON report goes to stdout, or atomically to -o FILE; --preview FILE.png also renders the
 // mesh like `vdb_particle_iso --preview` (framed on the mesh: meshes of the same surface get
 // the same camera). Errors are one line on stderr with a non-zero
-// exit status (vpi::Error::exitCode(), 2 for bad options).
+// exit status (exitCode() of cli_common.h, 2 for bad options).
 #include "cli_common.h"
 
 #include "vdb_particle_iso/atomic_file.h"
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/mesh_io.h"
-#include "vdb_particle_iso/preview.h"
 #include "vdb_particle_iso/quality_report.h"
 #include "vdb_particle_iso/volume.h"
+
+#include "analysis/report_json.h"
+#include "preview/preview.h"
 
 #include <CLI/CLI.hpp>
 

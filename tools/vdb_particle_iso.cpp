@@ -18,10 +18,12 @@
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/mesh_io.h"
 #include "vdb_particle_iso/point_io.h"
-#include "vdb_particle_iso/preview.h"
 #include "vdb_particle_iso/quality_report.h"
 #include "vdb_particle_iso/self_check.h"
 #include "vdb_particle_iso/volume.h"
+
+#include "analysis/report_json.h"
+#include "preview/preview.h"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -91,7 +93,7 @@ std::vector<OutputOption> outputOptions(const Options& opt)
 
 [[noreturn]] void usageError(const std::string& message)
 {
-    throw vpi::Error(vpi::Error::Kind::Settings, message);
+    throw vpi::Error(vpi::Error::Kind::InvalidSetting, message);
 }
 
 /// printf into a string of any length.
@@ -257,7 +259,7 @@ std::size_t physicalMemoryBytes()
 }
 
 /// --max-memory: "none" or 0 (no bound), or a size in bytes with an optional K, M, G or T
-/// (powers of 1024). Throws Error(Settings) for anything else.
+/// (powers of 1024). Throws Error(InvalidSetting) for anything else.
 std::size_t parseMemory(const std::string& text)
 {
     if (text.empty()) return std::size_t(kDefaultMemoryShare * double(physicalMemoryBytes()));
@@ -279,7 +281,7 @@ std::size_t parseMemory(const std::string& text)
         value = -1.0;
     }
     if (used == 0 || !(value >= 0.0) || !std::isfinite(value * factor)) {
-        throw vpi::Error(vpi::Error::Kind::Settings,
+        throw vpi::Error(vpi::Error::Kind::InvalidSetting,
                          "--max-memory must be a size such as 8G, 512M or 1500000000, or none, "
                          "not '" + text + "'");
     }

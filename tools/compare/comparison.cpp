@@ -143,7 +143,7 @@ ComparisonGroup compareAtBudget(const Volume& volume, const Budget& budget,
     // The budget counts the surface's vertices: particles left in no triangle do not count.
     group.vertexBudget = analyzeTopology(ours.mesh).vertices;
     if (group.vertexBudget == 0) {
-        throw Error(Error::Kind::Input, "our method produced an empty mesh at " + budget.label() +
+        throw Error(Error::Kind::InvalidInput, "our method produced an empty mesh at " + budget.label() +
                                             ": nothing to compare");
     }
     {

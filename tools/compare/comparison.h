@@ -64,7 +64,7 @@ struct Budget
 };
 
 /// @a base with the budget applied (particles.scale, targetVertices), validated.
-/// @throw vpi::Error (Settings) naming the bad option (validate(ExtractSettings)).
+/// @throw vpi::Error (InvalidSetting) naming the bad option (validate(ExtractSettings)).
 ExtractSettings withBudget(const ExtractSettings& base, const Budget& budget);
 
 /// The dense reference surface's topology (volumeToMesh at adaptivity 0, flipped).

@@ -47,10 +47,10 @@ struct VertexCountStop
 DecimationResult decimateQuadric(const TriangleMesh& input, std::size_t targetVertices)
 {
     if (targetVertices == 0) {
-        throw Error(Error::Kind::Settings, "decimation vertex budget must be positive");
+        throw Error(Error::Kind::InvalidSetting, "decimation vertex budget must be positive");
     }
     if (input.triangles.empty()) {
-        throw Error(Error::Kind::Input, "cannot decimate a mesh without triangles");
+        throw Error(Error::Kind::InvalidInput, "cannot decimate a mesh without triangles");
     }
 
     std::vector<Point> points;
@@ -61,7 +61,7 @@ DecimationResult decimateQuadric(const TriangleMesh& input, std::size_t targetVe
     for (const auto& t : input.triangles) {
         for (int i = 0; i < 3; ++i) {
             if (t[i] >= input.vertices.size()) {
-                throw Error(Error::Kind::Input, "mesh to decimate has a vertex index out of range");
+                throw Error(Error::Kind::InvalidInput, "mesh to decimate has a vertex index out of range");
             }
         }
         polygons.push_back({t[0], t[1], t[2]});
@@ -74,7 +74,7 @@ DecimationResult decimateQuadric(const TriangleMesh& input, std::size_t targetVe
         PMP::repair_polygon_soup(points, polygons);
         PMP::orient_polygon_soup(points, polygons);
         if (!PMP::is_polygon_soup_a_polygon_mesh(polygons)) {
-            throw Error(Error::Kind::Input,
+            throw Error(Error::Kind::InvalidInput,
                         "mesh to decimate is not an orientable polygon mesh even after repair");
         }
     }

@@ -28,7 +28,7 @@ std::size_t distance(std::size_t a, std::size_t b) { return a > b ? a - b : b - 
 TriangleMesh volumeToMeshTriangles(const openvdb::FloatGrid& grid, double isovalue, double adaptivity)
 {
     if (!(adaptivity >= 0.0 && adaptivity <= 1.0)) {
-        throw Error(Error::Kind::Settings,
+        throw Error(Error::Kind::InvalidSetting,
                     "volumeToMesh adaptivity " + std::to_string(adaptivity) + " is outside [0, 1]");
     }
     std::vector<openvdb::Vec3s> points;
@@ -65,10 +65,10 @@ AdaptivitySearchResult volumeToMeshAtCount(const openvdb::FloatGrid& grid, doubl
                                            const AdaptivitySearchSettings& settings)
 {
     if (targetVertices == 0) {
-        throw Error(Error::Kind::Settings, "volumeToMesh vertex budget must be positive");
+        throw Error(Error::Kind::InvalidSetting, "volumeToMesh vertex budget must be positive");
     }
     if (settings.maxTries < 2) {
-        throw Error(Error::Kind::Settings, "adaptivity search needs at least 2 tries, got " +
+        throw Error(Error::Kind::InvalidSetting, "adaptivity search needs at least 2 tries, got " +
                                                std::to_string(settings.maxTries));
     }
     const auto tStart = std::chrono::steady_clock::now();
@@ -101,7 +101,7 @@ AdaptivitySearchResult volumeToMeshAtCount(const openvdb::FloatGrid& grid, doubl
 
     const std::size_t dense = attempt(0.0);
     if (dense == 0) {
-        throw Error(Error::Kind::Input,
+        throw Error(Error::Kind::InvalidInput,
                     "volumeToMesh finds no surface at isovalue " + std::to_string(isovalue));
     }
     if (!closeEnough() && dense > targetVertices) {

@@ -23,8 +23,8 @@
 // Determinism: volumeToMesh's output and CGAL's sequential edge collapse do not depend on the
 // thread count; the adaptivity search is a fixed bisection. Only the times vary.
 //
-// Throws vpi::Error: Kind::Settings for a zero vertex budget, an adaptivity outside [0, 1] or
-// maxTries < 2; Kind::Input when the volume has no surface at the isovalue (empty mesh) or the
+// Throws vpi::Error: Kind::InvalidSetting for a zero vertex budget, an adaptivity outside [0, 1] or
+// maxTries < 2; Kind::InvalidInput when the volume has no surface at the isovalue (empty mesh) or the
 // mesh to decimate is not an orientable polygon mesh even after CGAL's soup orientation.
 #pragma once
 
@@ -100,7 +100,7 @@ struct DecimationResult
 /// collapsible edges first (link condition, topology-preserving: the collapse never changes the
 /// genus, closes a boundary or merges components); then it has more, as few as CGAL could reach.
 /// The output keeps the input's orientation (outward in, outward out), no normals.
-/// @throw vpi::Error (Settings) for targetVertices == 0; (Input) for an empty mesh or a soup
+/// @throw vpi::Error (InvalidSetting) for targetVertices == 0; (InvalidInput) for an empty mesh or a soup
 /// CGAL cannot turn into an oriented polygon mesh.
 DecimationResult decimateQuadric(const TriangleMesh& mesh, std::size_t targetVertices);
 

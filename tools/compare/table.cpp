@@ -1,6 +1,7 @@
 // table.cpp — Markdown and JSON output of the comparison (table.h).
 #include "compare/table.h"
 
+#include "analysis/report_json.h"
 #include "vdb_particle_iso/quality_report.h"
 
 #include <cmath>

@@ -4,8 +4,9 @@
 // Int32 label volume, a Bool occupancy grid, and a level set without its class metadata. Each
 // of the latter gets OUTDIR/NAME.expect ("components genus genus ..."), which check.py expects
 // of the mesh. make_inputs.sh builds it against the build tree's core library.
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/volume.h"
+
+#include "samples/samples.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetSphere.h>

@@ -8,7 +8,6 @@
 # BUILD_DIR is a configured and built tree of this project (Release).
 set -euo pipefail
 if [ $# -ne 2 ]; then echo "usage: $0 BUILD_DIR IN_DIR" >&2; exit 2; fi
-HERE=$(cd "$(dirname "$0")" && pwd)
 BUILD=$(readlink -f "$1")
 IN=$2
 mkdir -p "$IN/samples"
@@ -31,7 +30,5 @@ for F in 4 6 8 12 20; do
   vdb_tool -platonic faces=$F scale=30 voxel=1 -write "$IN/plat$F.vdb" >/dev/null
 done
 
-g++ -std=c++17 -O2 -I "$HERE/../../src" "$HERE/make_extra.cpp" "$BUILD/src/libvdb_particle_iso_core.a" \
-    -lopenvdb -ltbb -lblosc -lz -lImath-3_1 -lpthread -o "$BUILD/make_extra"
-"$BUILD/make_extra" "$IN" 2>/dev/null
+"$BUILD/tools/contract_sweep/make_extra" "$IN" 2>/dev/null
 echo "$(ls "$IN"/*.vdb | wc -l) inputs in $IN"

@@ -3,12 +3,13 @@
 // across (levelSetFromMesh), written as OUTDIR/NAME.vdb, and the topology of each level set's
 // isosurface (OpenVDB volumeToMesh at adaptivity 0, components and genera) as
 // OUTDIR/NAME.expect ("components genus genus ..."), which check.py expects of our mesh.
-#include "compare/peers.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/mesh_io.h"
 #include "vdb_particle_iso/mesh_to_volume.h"
-#include "vdb_particle_iso/samples.h"
 #include "vdb_particle_iso/volume.h"
+
+#include "compare/peers.h"
+#include "samples/samples.h"
 
 #include <openvdb/openvdb.h>
 

@@ -9,11 +9,7 @@
 # sets' isosurfaces have 2, 82 and 27 components, one of genus 132, or are not closed.)
 set -euo pipefail
 if [ $# -ne 2 ]; then echo "usage: $0 BUILD_DIR IN_DIR" >&2; exit 2; fi
-HERE=$(cd "$(dirname "$0")" && pwd)
 BUILD=$(readlink -f "$1")
 mkdir -p "$2"
-g++ -std=c++17 -O2 -I "$HERE/../../src" -I "$HERE/.." "$HERE/make_real.cpp" \
-    "$BUILD/tools/libvpi_compare.a" "$BUILD/src/libvdb_particle_iso_core.a" \
-    -lopenvdb -ltbb -lblosc -lz -lImath-3_1 -lpthread -o "$BUILD/make_real"
-"$BUILD/make_real" "$2" data/meshes/ChineseDragon-10kv.off data/meshes/armadillo.off \
+"$BUILD/tools/contract_sweep/make_real" "$2" data/meshes/ChineseDragon-10kv.off data/meshes/armadillo.off \
     data/meshes/camel.off data/meshes/elephant.off data/meshes/fandisk.off data/meshes/knot2.off

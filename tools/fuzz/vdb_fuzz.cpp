@@ -9,10 +9,11 @@
 // (the settings blamed for the input), exit 5 (internal error), other exit status, output on
 // stdout, or error message of more than one line or over 1000 characters. Exit status: 0 with
 // no finding, 1 with findings (their mutants kept in --keep DIR), 2 on a usage error.
-#include "cli_common.h"
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/volume.h"
+
+#include "cli_common.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetSphere.h>

@@ -1,0 +1,129 @@
+// extract.h — the whole method in one call: field, seeds, particle system, triangulation,
+// surface fit.
+//
+//     #include <vdb_particle_iso/extract.h>
+//     vpi::ExtractSettings s;
+//     s.targetVertices = 20000;                       // or s.particles.scale = 2.0
+//     const vpi::ExtractResult r = vpi::extractIsosurface(*grid, s);   // a FloatGrid
+//     // r.mesh.vertices, r.mesh.triangles, r.mesh.normals; r.particles; r.budget, r.times
+//
+// extractIsosurface() runs the stages of Crossno & Angel's pseudo-code on a loaded volume and
+// returns the particles and the mesh with the time each stage took. The mesh's vertices are the
+// particles moved along their normals by the surface fit (surface_fit.h: the triangles straddle
+// the isosurface instead of cutting under it; surfaceFit.iterations = 0 keeps them on it). It throws vpi::Error:
+// Kind::InvalidSetting for nonsense settings, Kind::InvalidInput when the volume has no isosurface at the
+// chosen isovalue (the message gives the data's value range), Kind::InvalidSetting also when the
+// level of detail is so coarse that the particles make no triangle, Kind::Cancelled when the
+// progress callback asks to stop.
+#pragma once
+
+#include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/mesh.h"
+#include "vdb_particle_iso/particle_settings.h"
+#include "vdb_particle_iso/particle_system.h"
+#include "vdb_particle_iso/particles.h"
+#include "vdb_particle_iso/progress.h"
+#include "vdb_particle_iso/surface_fit.h"
+#include "vdb_particle_iso/triangulate.h"
+#include "vdb_particle_iso/vertex_budget.h"
+#include "vdb_particle_iso/volume.h"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/util/NullInterrupter.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace vpi {
+
+struct ExtractSettings
+{
+    /// The isovalue s; unset means the volume's default (Volume::defaultIsovalue(): the grid's
+    /// own, else 0 for level sets and 0.5 for fog volumes and masks).
+    std::optional<double> isovalue;
+    /// Where the isosurface may end open (field.h, Domain); Auto: open only at the faces of a
+    /// dense fog volume's block of samples.
+    Boundary boundary = Boundary::Auto;
+    /// The particle system's settings; particles.scale is the level of detail (paper,
+    /// section 4): larger gives fewer, larger particles.
+    ParticleSettings particles;
+    TriangulationSettings triangulation;
+    /// Moves the vertices off the particles to fit the mesh to the isosurface (least squares).
+    SurfaceFitSettings surfaceFit;
+    /// Vertex budget: when set, the scale is adjusted (starting from particles.scale) until the
+    /// mesh has this many vertices within targetTolerance (vertex_budget.h).
+    std::optional<std::size_t> targetVertices;
+    double targetTolerance = 0.05;
+    /// Stop after seeding (the particles are the seeds, no mesh): for inspecting the seeds.
+    bool seedsOnly = false;
+    /// How the grid overloads read the grid: its class and inside (volume.h). The Volume
+    /// overload takes the volume as it was made.
+    GridInterpretation interpretation;
+    /// Memory bound in bytes (0: none). The run is refused up front, before the field and again
+    /// before the seeds are made, when its estimated peak (estimatePeakBytes) exceeds it.
+    std::size_t maxMemoryBytes = 0;
+};
+
+struct StageTime
+{
+    std::string stage;
+    double seconds = 0.0;
+};
+
+struct ExtractResult
+{
+    double isovalue = 0.0;
+    std::shared_ptr<const Field> field;   ///< the field the particles live on (for reports)
+    std::size_t seedCount = 0;
+    Particles particles;
+    /// Empty when meshing was not run. Only the particles that are vertices of some triangle:
+    /// vertex k is particle particleOfVertex[k] (the triangulator may leave a few out, see
+    /// TriangulationStats::unreferencedVertices); --points writes all particles. Vertex k lies on
+    /// the line through that particle along its normal (at it when surfaceFit is off).
+    TriangleMesh mesh;
+    std::vector<std::uint32_t> particleOfVertex;
+    bool meshed = false;
+    ParticleStats particleStats;
+    TriangulationStats triangulationStats;
+    SurfaceFitStats surfaceFitStats;
+    /// The rounds of the vertex budget (one round, at particles.scale, without a budget).
+    BudgetStats budget;
+    std::vector<StageTime> times;
+};
+
+/// @throw vpi::Error (InvalidSetting) naming the option with a nonsense value.
+void validate(const ExtractSettings& settings);
+
+/// Estimated peak bytes of a run on a field of @a fieldBytes with @a seeds seeds: the field,
+/// and the particle system's state per seed (kBytesPerSeed; all seeds live at the start).
+constexpr std::size_t kBytesPerSeed = 1024;
+inline std::size_t estimatePeakBytes(std::size_t fieldBytes, std::size_t seeds)
+{
+    return fieldBytes + seeds * kBytesPerSeed;
+}
+
+/// A grid in, a mesh out. The grid is read as makeVolume() reads it (settings.interpretation)
+/// and not modified; its voxels are shared with the result's field, not copied.
+/// @a interrupter (optional) is polled in every stage, from the calling thread: in the seeding,
+/// in every iteration of the particle system, between the steps of the triangulation and in
+/// every iteration of the surface fit. When it returns true the run stops with
+/// Error (Cancelled).
+ExtractResult extractIsosurface(const openvdb::FloatGrid& grid, const ExtractSettings& settings = {},
+                                openvdb::util::NullInterrupter* interrupter = nullptr);
+
+/// The same on grid @a gridName (the first scalar grid when empty) of the .vdb file @a path,
+/// read by loadVolume().
+ExtractResult extractIsosurface(const std::string& path, const std::string& gridName,
+                                const ExtractSettings& settings = {},
+                                openvdb::util::NullInterrupter* interrupter = nullptr);
+
+/// The same on a volume made by loadVolume() or makeVolume(), with a progress callback.
+ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& settings,
+                                const Progress& progress = {});
+
+/// A Progress that polls @a interrupter (none when null): wasInterrupted(percent) cancels.
+Progress progressOf(openvdb::util::NullInterrupter* interrupter);
+
+} // namespace vpi

@@ -1,0 +1,186 @@
+// particle_settings.h — every knob of the particle system (paper, sections 3-5), with its
+// default and the reason for it. Lengths are in VOXELS (one voxel = Field::voxelLength() world
+// units) unless a member says otherwise, so the defaults mean the same on any grid.
+//
+// validate() throws vpi::Error (Kind::InvalidSetting) with a one-line message naming the option
+// ("--scale", "--alpha", "--epsilon", or the member name for the internal knobs).
+#pragma once
+
+namespace vpi {
+
+class Field;
+
+struct ParticleSettings
+{
+    // --- level of detail (paper, section 4) -------------------------------------------------
+    /// Global scale factor on the curvature-based desired radius: sigma-hat -> scale * c. A
+    /// larger scale gives fewer, larger particles; the count falls roughly as 1/scale^2.
+    double scale = 1.0;
+
+    // --- repulsion (paper, section 3; Witkin & Heckbert 1994, eqs. 8-9) ----------------------
+    /// Repulsion amplitude alpha of the Gaussian energy E_ij = alpha exp(-|r|^2 / (2 sigma_i^2)).
+    double alpha = 1.0;
+
+    /// Web range: j is a neighbor of i when |r_ij| < webRange * max(sigma_i, sigma_j). The
+    /// paper uses 2; we default to 3 because at E-hat = 0.8 alpha the hexagonal packing puts the
+    /// six nearest neighbors at about 2 sigma, right at the paper's cutoff, where they flicker
+    /// in and out of the lists and make the energy jump by exp(-2) = 0.14 alpha each time (the
+    /// system then never settles). At 3 sigma the jump is exp(-4.5) = 0.01 alpha.
+    double webRange = 3.0;
+
+    // --- curvature (paper, section 4) -------------------------------------------------------
+    /// Probe distance epsilon (voxels) for the normals around a particle. 2 voxels: at 1 voxel
+    /// the trilinearly interpolated gradient is too noisy to resolve radii of ~20 voxels.
+    double epsilon = 2.0;
+    /// Probe distance as a multiple of the particle's desired radius: particle i probes at
+    /// epsilon_i = max(epsilon, probeReach * sigma-hat_i), about where its web neighbours sit
+    /// (the hexagonal packing puts them near 2 sigma). The curvature is then measured over the
+    /// extent the particle covers: a particle whose radius is set by the gentle curvature at its
+    /// own position still sees a tight feature one neighbour away, shrinks, and draws particles
+    /// to it. With the fixed 2-voxel probe the particles beside the hydrogen ring's hole (a rim 2
+    /// voxels in radius) never saw the rim at scales of 3.5 and more: no particle came within 3
+    /// voxels of it, and the triangulation capped the hole (ring of genus 0). On a surface of
+    /// uniform curvature the estimate does not depend on the probe distance. 0: epsilon only.
+    double probeReach = 2.0;
+    /// Scale-independent bound on the desired radius: sigma-hat <= featureCap * the radius of
+    /// the feature the particle is on (featureRadius, curvature.h: at saddles, the rims of holes
+    /// and necks, the tightest curvature radius; on one-signed caps the gentler one; voxels).
+    /// At 0.5 the neighbour spacing (about 2 sigma-hat) stays within that radius, an arc of 60
+    /// degrees at most, whatever the scale: the level of detail coarsens the flat and gently
+    /// curved parts but keeps enough particles around every hole and neck, and on every small
+    /// closed component (a sphere keeps about 15), for the triangulation to keep the topology.
+    /// The paper's scale * c is below the bound at every radius r for scale <= 1
+    /// (ln(r + e) - 1 < r / 2), so it binds only at coarse scales. Without it (0, the paper)
+    /// the hydrogen ring came out of genus 0 from scale 3.5 on, the torus at scale 8, and the
+    /// two-spheres inputs refused at scale 8 (too few particles for a triangle).
+    /// At saddles the bound applies again after the smoothing of the targets
+    /// (targetSmoothing), which can raise a target above it; on caps it does not
+    /// (particle_system.cpp, System::motion).
+    double featureCap = 0.5;
+    /// featureRadius's test of a surface that bends in every direction (curvature.h): the weaker
+    /// extreme directional curvature at least this fraction of the stronger.
+    double bendRatio = 0.15;
+    /// Smallest desired radius sigma-hat (voxels); the Euler update of sigma-hat is skipped when
+    /// it would go below (paper, section 4). Half a voxel: finer than the data can resolve.
+    double minDesiredRadius = 0.5;
+    /// Repulsion radius sigma and desired radius sigma-hat of every seed (voxels): about half
+    /// the seed spacing, so the dense seeds (one per crossing edge) start near E = E-hat.
+    double initialRadius = 0.5;
+    /// Euler step of the desired radius, d(sigma-hat)/dt = -(sigma-hat - c) (paper, section 4),
+    /// and of the repulsion radius (W&H eq. 10). 0.2: sigma-hat relaxes in ~10 iterations, which
+    /// also paces the deaths of the surplus seeds.
+    double radiusStep = 0.2;
+
+    // --- adaptive repulsion radius and population (Witkin & Heckbert 1994, section 6) --------
+    /// W&H eq. 10: sigma_dot = -rho (E - E_hat) / (dE/dsigma + beta), sigma in voxels.
+    double rho = 15.0;
+    double beta = 10.0;
+    /// Desired energy E-hat as a fraction of alpha (W&H: E-hat = 0.8 alpha).
+    double desiredEnergy = 0.8;
+    /// "Near equilibrium" (W&H): speed |p_dot| < gamma * sigma. Only near-equilibrium particles
+    /// may split or die. 0.5, not W&H's 4: our steps are at most maxMove * sigma long and at most
+    /// 1 time unit, so a speed of 4 sigma was never reached and every particle, however fast it
+    /// moved, counted as near equilibrium. On the real model (samples/model*.vdb) the ungated
+    /// splits then outran the deaths after ~300 iterations (100-voxel bunny: 7.9k -> 11.6k
+    /// particles by 600 iterations, the 200-voxel one 16k -> 101k); with 0.5 the population stays
+    /// flat (7.8k) and churn falls below 1% per iteration.
+    double gamma = 0.5;
+    /// Largest repulsion radius, as a multiple of the particle's desired radius: sigma <=
+    /// maxRadiusRatio * sigma-hat. In W&H a particle whose radius outgrows its desired radius
+    /// splits; ours split only near equilibrium and not at all once the population has settled
+    /// (populationSettle), and without this cap a few particles grew to 8x their desired radius
+    /// on the 200-voxel bunny: each sat alone in a hole ~45 voxels across that it kept open
+    /// (its neighbours' energy with it balanced) and wandered ~4 voxels per iteration, holding
+    /// the RMS displacement above positionTolerance for ~130 iterations after everything else
+    /// had settled (231 iterations in all; with the cap 141) and leaving the worst triangles
+    /// (min angle 24.9 deg; with the cap 32.2). 1.5: just above the death band's upper end,
+    /// 1 / delta = 1.43, so a particle the size its neighbours expect is never held back.
+    double maxRadiusRatio = 1.5;
+    /// Fission energy test (W&H): a particle with sigma > sigma-hat splits only when its energy
+    /// exceeds nu * E-hat. Our value: half the desired energy.
+    double nu = 0.5;
+    /// Death threshold (W&H delta = 0.7): a particle near equilibrium with sigma < delta *
+    /// sigma-hat dies with probability 1 - sigma / (delta sigma-hat), drawn from a hash of its
+    /// id and the iteration (deterministic).
+    double delta = 0.7;
+    /// Passes of smoothing of the curvature-radius target of sigma-hat over the web (each pass:
+    /// harmonic mean of the particle's and its web neighbours' radii). The 8-probe estimate
+    /// changes by ~2% (median) per 0.1 voxel of motion and web neighbours' raw targets differ by
+    /// 10% (median) to 29% (p90): more than the [delta, 1] band between death and fission, so
+    /// neighbours kept splitting and dying (100-voxel bunny: 30k births, 57k deaths in 600
+    /// iterations for 7.8k particles). The harmonic mean keeps small radii (fine detail). 0: off.
+    int targetSmoothing = 4;
+    /// Births and deaths stop once births + deaths stayed at most populationTolerance * count
+    /// for this many consecutive iterations; the positions and radii then relax without the
+    /// churn that otherwise keeps the particles creeping. 0: only populationDeadline stops them
+    /// (with populationDeadline = 1 as well they never stop, as in W&H). Every run() starts with
+    /// births and deaths allowed again.
+    int populationSettle = 50;
+    /// ... and at the latest after this share of maxIterations iterations of a run (with the
+    /// default cap: after 300). On a small population one birth or death per iteration is
+    /// already more than populationTolerance, and some systems never keep quiet for
+    /// populationSettle iterations: the hyperboloid at scale 8 churned between 45 and 63
+    /// particles for all 600 iterations, and a child born just before the cap, 2.7 voxels from
+    /// its neighbours at a sigma-hat of ~5, gave 7.5% of the triangles under 30 degrees. With
+    /// the deadline the remaining iterations relax a fixed population (45 particles, equilibrium
+    /// after 388 iterations, none under 30). The deadline counts in this maxIterations, also in
+    /// a run with a smaller RunLimits::maxIterations: the vertex budget's 150-iteration rounds
+    /// never reach it at the default cap. 1: no deadline. Must be in (0, 1].
+    double populationDeadline = 0.5;
+
+    // --- motion (paper, section 5) ----------------------------------------------------------
+    /// Feedback phi(t) of the velocity equation: phiStart, plus phiIncrement every iteration.
+    double phiStart = 1.0;
+    double phiIncrement = 0.05;
+    /// Cash-Karp local error tolerance per step (voxels).
+    double tolerance = 1e-3;
+    /// First step size of every particle (time units of the velocity equation).
+    double initialStep = 0.1;
+    /// Largest step size. The repulsion P is frozen during a step, so for the tangential motion
+    /// the Cash-Karp step is one explicit Euler step of the coupled gradient flow of all the
+    /// particles, and its 4th/5th order error estimate does not see that stiffness. The flow's
+    /// fastest mode (neighbours moving against each other) has rate ~4.3 in the hexagonal packing
+    /// at E-hat = 0.8 alpha (dimensionless: P scales with sigma), so Euler needs h < 0.46; the
+    /// measured limit is 0.35-0.4 (torus at fixed phi: 0.35 settles in 41 iterations, 0.4 never).
+    /// With 1.0 the particles swung back and forth (displacement of consecutive iterations
+    /// anti-parallel, correlation -0.99) at the maxMove clip, and only settled once
+    /// stability / phi fell below ~0.46, i.e. phi > 5.4. 0.3 leaves a margin.
+    double maxStep = 0.3;
+    /// The step is also kept below stability / phi (the explicit RK limit of the stiff phi * F
+    /// term of the normal correction, paper section 5).
+    double stability = 2.5;
+    /// Largest displacement in one step, as a fraction of the particle's repulsion radius: the
+    /// neighbours are frozen during a step, so a particle must not jump past them.
+    double maxMove = 0.5;
+
+    // --- termination (paper, section 5) -----------------------------------------------------
+    /// Equilibrium (paper, section 5): for quietIterations consecutive iterations, births plus
+    /// deaths at most populationTolerance * count, the RMS displacement below positionTolerance
+    /// voxels, and the 90th percentile over the particles of the relative change of sigma and of
+    /// sigma-hat below radiusTolerance. A radius under one voxel has its change taken relative to
+    /// one voxel instead: W&H eq. 10 moves sigma by the same absolute amount for the same energy
+    /// noise whatever its size, so sub-voxel particles (torus at scale 0.5: sigma ~0.5 voxel)
+    /// kept a relative change of 0.6% per iteration from 0.005-voxel jitter and ran into the
+    /// iteration cap (600 iterations, 5 s; with the floor 23 iterations, 0.2 s).
+    double populationTolerance = 0.01;
+    double positionTolerance = 0.02;
+    double radiusTolerance = 5e-3;
+    int quietIterations = 5;
+    /// Guard: stop after this many iterations even without equilibrium.
+    int maxIterations = 600;
+
+    // --- implementation ---------------------------------------------------------------------
+    /// Bins (voxels of the point grid) are webRange * sigma_max wide (paper, section 3: 2 sigma
+    /// with its range of 2) but at most binCapFactor * webRange * median(sigma), so one huge
+    /// particle cannot make the bins useless; searches then cover more rings of bins.
+    double binCapFactor = 4.0;
+    /// Worker threads (0: TBB's default). The result does not depend on it.
+    int threads = 0;
+
+    /// Checks that do not need the volume. @throw vpi::Error (InvalidSetting)
+    void validate() const;
+    /// Also checks epsilon against the volume's extent. @throw vpi::Error (InvalidSetting)
+    void validate(const Field& field) const;
+};
+
+} // namespace vpi

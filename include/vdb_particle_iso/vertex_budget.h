@@ -1,0 +1,145 @@
+// vertex_budget.h — a mesh with a given number of vertices, by the level of detail of the
+// particle system (paper, section 8).
+//
+// The scale factor sets the density (particle_settings.h): the vertex count falls roughly as
+// scale^-k with k about 2. meshToBudget() runs the particle system, triangulates, and while the
+// mesh's vertex count is more than the tolerance away from the target:
+//   - far from it (more than fineTuneRange), changes the scale and lets the EXISTING particles
+//     redistribute (ParticleSystem::setScale + run: births and deaths, paper section 8), for at
+//     most roundIterations iterations; where that fails (the mesh lost the first round's
+//     topology or leaves particles out, VertexBudget::restartLeftOut) the round starts again
+//     from the seeds at that scale. The next scale comes from nextScale():
+//     until a round with too many and one with too few vertices bracket the target, a power law
+//     through the last two rounds (k = 2 after the first, each change at most a factor of 4 in
+//     count); then log-log interpolation inside the bracket, which shrinks every round;
+//   - close to it, fine-tunes: the population is moved by (target - vertices) with deterministic
+//     births at the sparsest particles or deaths at the most crowded ones (largest / smallest
+//     sigma / sigma-hat, ParticleSystem::adjustPopulation), in steps of at most fineTuneStep of
+//     the count with fineTuneRelax iterations between them, and the positions and radii then
+//     relax at that fixed population (RunLimits::fixedPopulation) to equilibrium. The scale is
+//     kept;
+//   - at the count's floor (floorExponent: a coarser scale no longer lowers it), fine-tunes
+//     likewise however far the target, in every later round. A fine-tuning whose mesh lost the
+//     first round's topology is followed by a round at the same scale with births and deaths
+//     (the population regrows), then a fine-tuning from there; if that round is the one the
+//     lost fine-tuning started from (same count, or restarted from the seeds both times) the
+//     search stops.
+// Why not the scale alone: the count at a given scale is a staircase with wide steps (a particle
+// splits when sigma exceeds sigma-hat but dies only below delta = 0.7 sigma-hat, so a whole
+// range of populations is stable at one scale; torus: 427 vertices for every scale from 1.552
+// to 1.988, 545 from 1.422 to 1.551), and at coarse scales the rounds do not settle at all
+// (hydrogen, hyperboloid: births and deaths of 1-2% of the count per iteration for 600
+// iterations), so the count is noisy; the search then stepped over the budget or went to scales
+// where the mesh fell apart (hyperboloid at 125: 13 open pieces). Fine-tuning sets the count.
+// The first round (the finest, at the caller's scale) gives the reference topology: a coarser
+// round whose mesh has other components, genus or borders (a surface too thin for the particle
+// size: hydrogen's ring at ~425 vertices can close up), or that fails the output contract the
+// first round met (a thin part cut off), is not returned while some round kept both, and
+// BudgetRound::topologyKept says which rounds did.
+// Deterministic: the same input gives the same rounds at any thread count.
+#pragma once
+
+#include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/mesh.h"
+#include "vdb_particle_iso/particle_system.h"
+#include "vdb_particle_iso/particles.h"
+#include "vdb_particle_iso/progress.h"
+#include "vdb_particle_iso/seeding.h"
+#include "vdb_particle_iso/triangulate.h"
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace vpi {
+
+struct VertexBudget
+{
+    std::size_t target = 0;      ///< wanted vertex count (> 0)
+    double tolerance = 0.05;     ///< accepted relative distance |V - target| / target
+    int maxAdjustments = 12;     ///< scale changes after the first round
+    /// Fine-tuning (planFineTune): once a round is within this relative distance of the target,
+    /// the next round sets the population directly instead of only changing the scale.
+    double fineTuneRange = 0.2;
+    /// Largest population change of one fine-tuning step (share of the count), and the
+    /// iterations at the fixed population between two steps.
+    double fineTuneStep = 0.05;
+    int fineTuneRelax = 10;
+    /// Iteration cap of every round after the first (the free run keeps maxIterations).
+    int roundIterations = 150;
+    /// A round at a new scale whose mesh lost the first round's topology or leaves out more
+    /// than this share of the particles starts again from the seeds at that scale (a fresh run,
+    /// up to maxIterations) instead. The redistribution can fail on large jumps of the scale:
+    /// 200-voxel bunny, scale 2 -> 3.29, 150 iterations (or 600): 1510 particles of which 1188
+    /// were in no triangle, 3 components; deaths outran the growth of the survivors' radii,
+    /// and the particles left alone in the holes, their radius at the cap (maxRadiusRatio) with
+    /// too little energy to split (W&H's fission test), kept them open. A fresh run at that
+    /// scale meshes all but 1.
+    double restartLeftOut = 0.01;
+    /// A floor of the count: when a round at a coarser scale than the last (both with too many
+    /// vertices) lowered the count by less than scale^-floorExponent (the free count falls about
+    /// as scale^-2), the next round fine-tunes to the target whatever the distance. The feature
+    /// bound (ParticleSettings::featureCap) keeps particles around every hole, neck and small
+    /// component at any scale, so a coarse budget meets a count that coarser scales no longer
+    /// lower: hydrogen 661, 613, 607 vertices at scales 3.1, 4.8, 7.0; the search went on to
+    /// scale 59 (12 rounds, each restarted from the seeds) and missed a budget of 425.
+    double floorExponent = 0.5;
+};
+
+/// One run of the particle system and the triangulation at one scale.
+struct BudgetRound
+{
+    double scale = 0.0;
+    std::size_t vertices = 0;    ///< the mesh's vertex count (vertices of some triangle)
+    int iterations = 0;          ///< particle-system iterations of this round
+    std::string stopReason;      ///< of this round's particle run
+    long populationChange = 0;   ///< forced births (> 0) or deaths (< 0) before the run
+    /// The mesh has the first round's topology (per component: closed, genus, boundary loops)
+    /// and, when the first round's mesh met the output contract (self_check.h), meets it too.
+    /// A round that lost either is returned only when no round kept them.
+    bool topologyKept = true;
+    /// The redistribution failed (VertexBudget::restartLeftOut) and the round started again from
+    /// the seeds.
+    bool restarted = false;
+    double seconds = 0.0;        ///< particles + triangulation of this round
+};
+
+struct BudgetStats
+{
+    std::size_t target = 0;
+    std::vector<BudgetRound> rounds;   ///< rounds.size() - 1 adjustments were made
+    int chosenRound = 0;               ///< the round whose mesh is returned: the closest
+    bool reached = false;              ///< the chosen round is within the tolerance
+    int adjustments() const { return rounds.empty() ? 0 : int(rounds.size()) - 1; }
+};
+
+/// @throw vpi::Error (InvalidSetting) naming --target-verts for a zero target, a tolerance outside
+///        (0, 1) or a negative maxAdjustments.
+void validate(const VertexBudget& budget);
+
+bool withinBudget(std::size_t vertices, const VertexBudget& budget);
+
+/// The scale for the next round from the rounds so far (at least one): see the header comment.
+double nextScale(const std::vector<BudgetRound>& rounds, const VertexBudget& budget);
+
+struct BudgetResult
+{
+    Particles particles;
+    /// Without unreferenced vertices: vertex k is particle particleOfVertex[k].
+    TriangleMesh mesh;
+    std::vector<std::uint32_t> particleOfVertex;
+    TriangulationStats triangulationStats;   ///< of the last round
+    BudgetStats budget;
+};
+
+/// Run @a system (fresh or already run) and triangulate, adjusting the scale until the mesh's
+/// vertex count is within the budget, the adjustments are used up, or the next scale would
+/// differ by less than 0.1%. Returns the mesh of the round closest to the target (budget.reached
+/// false when even that one misses). @a startScale is the system's current scale; @a seeds are
+/// the ones @a system was made from (for ParticleSystem::restart).
+/// @throw vpi::Error (Cancelled) from @a progress.
+BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double startScale,
+                          const Field& field, const TriangulationSettings& triangulation,
+                          const VertexBudget& budget, const Progress& progress = {});
+
+} // namespace vpi

@@ -1,0 +1,255 @@
+#include "vdb_particle_iso/vertex_budget.h"
+
+#include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/mesh_analysis.h"
+#include "vdb_particle_iso/self_check.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <tuple>
+
+namespace vpi {
+
+void validate(const VertexBudget& b)
+{
+    if (b.target == 0) throw Error(Error::Kind::InvalidSetting, "VertexBudget::target must be a positive count");
+    if (!(b.tolerance > 0.0 && b.tolerance < 1.0))
+        throw Error(Error::Kind::InvalidSetting, "VertexBudget::tolerance must be in (0, 1)");
+    if (b.maxAdjustments < 0)
+        throw Error(Error::Kind::InvalidSetting, "VertexBudget::maxAdjustments must be >= 0");
+}
+
+bool withinBudget(std::size_t vertices, const VertexBudget& b)
+{
+    const double t = double(b.target);
+    return std::abs(double(vertices) - t) <= b.tolerance * t;
+}
+
+namespace {
+
+double logCount(const BudgetRound& r) { return std::log(double(std::max<std::size_t>(r.vertices, 1))); }
+
+/// The count's local exponent from round @a prev to round @a last: -d log(vertices) / d log(scale)
+/// (about 2 for a surface sampled at a spacing proportional to the scale). The scales must differ.
+double countExponent(const BudgetRound& prev, const BudgetRound& last)
+{
+    return -(logCount(last) - logCount(prev)) / std::log(last.scale / prev.scale);
+}
+
+} // namespace
+
+double nextScale(const std::vector<BudgetRound>& rounds, const VertexBudget& b)
+{
+    const double target = double(b.target);
+    // The bracket: the largest scale that gave too many vertices and the smallest that gave too
+    // few. Inside it, interpolate log(count) linearly in log(scale) (count ~ A scale^-k locally),
+    // kept away from the ends so that every round shrinks the bracket.
+    const BudgetRound* tooMany = nullptr;
+    const BudgetRound* tooFew = nullptr;
+    for (const BudgetRound& r : rounds) {
+        if (double(r.vertices) > target && (!tooMany || r.scale > tooMany->scale)) tooMany = &r;
+        if (double(r.vertices) < target && (!tooFew || r.scale < tooFew->scale)) tooFew = &r;
+    }
+    if (tooMany && tooFew) {
+        const double s0 = std::log(tooMany->scale), s1 = std::log(tooFew->scale);
+        if (s0 >= s1) return std::exp(0.5 * (s0 + s1));   // not monotone (path effects): bisect
+        double t = (logCount(*tooMany) - std::log(target)) / (logCount(*tooMany) - logCount(*tooFew));
+        t = std::clamp(t, 0.2, 0.8);
+        return std::exp(s0 + t * (s1 - s0));
+    }
+    // Not bracketed yet: extrapolate with k from the last two rounds (2 after the first, the count
+    // of a surface sampled at a spacing proportional to the scale), at most a factor 4 in count.
+    const BudgetRound& last = rounds.back();
+    double k = 2.0;
+    if (rounds.size() >= 2) {
+        const BudgetRound& prev = rounds[rounds.size() - 2];
+        if (std::abs(std::log(last.scale / prev.scale)) > 1e-6) {
+            const double local = countExponent(prev, last);
+            if (local > 0.0) k = std::clamp(local, 1.0, 4.0);
+        }
+    }
+    const double ratio = std::clamp(double(std::max<std::size_t>(last.vertices, 1)) / target, 0.25, 4.0);
+    return last.scale * std::pow(ratio, 1.0 / k);
+}
+
+namespace {
+
+/// Fine-tuning: the population moved by @a change in steps of at most fineTuneStep of the count
+/// (deterministic births at the sparsest or deaths at the most crowded particles,
+/// ParticleSystem::adjustPopulation), each followed by a few iterations at the fixed population
+/// so that the next step ranks the particles by their relaxed radii. Returns the change made.
+long fineTune(ParticleSystem& system, long change, const VertexBudget& b, const Progress& progress)
+{
+    long made = 0;
+    while (made != change) {
+        const long left = change - made;
+        const long most = std::max(1L, long(b.fineTuneStep * double(system.size())));
+        const long step = left > 0 ? std::min(left, most) : std::max(left, -most);
+        const long got = system.adjustPopulation(step);
+        if (got == 0) break;
+        made += got;
+        if (made != change) {
+            RunLimits relax;
+            relax.maxIterations = b.fineTuneRelax;
+            relax.fixedPopulation = true;
+            system.run(progress, relax);
+        }
+    }
+    return made;
+}
+
+/// Per component (closed, genus, boundary loops), sorted: what a coarser round must keep.
+std::vector<std::tuple<bool, int, std::size_t>> topologySignature(const TriangleMesh& mesh)
+{
+    std::vector<std::tuple<bool, int, std::size_t>> sig;
+    for (const auto& c : analyzeTopology(mesh).components)
+        sig.emplace_back(c.closed, c.genus, c.boundaryLoops);
+    std::sort(sig.begin(), sig.end());
+    return sig;
+}
+
+} // namespace
+
+BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double startScale,
+                          const Field& field, const TriangulationSettings& triangulation,
+                          const VertexBudget& budget, const Progress& progress)
+{
+    validate(budget);
+    BudgetResult out, current;
+    out.budget.target = budget.target;
+    auto miss = [&](std::size_t v) { return std::abs(double(v) - double(budget.target)); };
+    double scale = startScale;
+    long change = 0;   // forced population change of the next round (fine-tuning)
+    std::vector<std::tuple<bool, int, std::size_t>> reference;   // the first round's topology
+    // The first round's verdict on the output contract (self_check.h): when it met it, a round
+    // that does not (a coarse mesh that cut off a thin part: 200-voxel bunny at 300 vertices,
+    // an ear 70 voxels from the mesh) has not kept the first round's surface either.
+    const ContractReference contract = makeContractReference(field);
+    bool firstMetContract = false;
+    bool bestKept = true;
+    bool floor = false;   // the count met its floor (VertexBudget::floorExponent)
+    // The round the current fine-tuning started from, and the one a fine-tuning that lost the
+    // topology started from: a natural round that repeats it would only repeat the loss.
+    struct Start { double scale; std::size_t vertices; bool restarted; };
+    std::optional<Start> tunedFrom, lostFrom;
+    for (int round = 0;; ++round) {
+        const auto t0 = std::chrono::steady_clock::now();
+        long made = 0;
+        if (round > 0 && change == 0) system.setScale(scale);
+        const int before = system.stats().iterations;
+        if (change != 0) made = fineTune(system, change, budget, progress);
+        RunLimits limits;
+        if (round > 0) limits.maxIterations = budget.roundIterations;
+        limits.fixedPopulation = change != 0;   // fine-tuning: the count is set, positions relax
+        system.run(progress, limits);
+        auto mesh = [&] {
+            current.particles = system.particles();
+            current.triangulationStats = TriangulationStats{};
+            current.mesh = triangulate(current.particles, field, triangulation,
+                                       &current.triangulationStats, progress);
+            current.particleOfVertex = dropUnreferencedVertices(current.mesh);
+            const bool met = checkOutputContract(current.mesh, field, contract).ok;
+            if (round == 0) {
+                reference = topologySignature(current.mesh);
+                firstMetContract = met;
+            }
+            return topologySignature(current.mesh) == reference && (met || !firstMetContract);
+        };
+        bool kept = mesh();
+        BudgetRound r;
+        // A redistribution that went wrong starts again from the seeds (see restartLeftOut).
+        const double leftOut = double(current.particles.size() - current.mesh.vertices.size());
+        if (round > 0 && change == 0 &&
+            (!kept || leftOut > budget.restartLeftOut * double(current.particles.size()))) {
+            system.restart(seeds, scale);
+            system.run(progress);
+            kept = mesh();
+            r.restarted = true;
+        }
+        r.scale = scale;
+        r.vertices = current.mesh.vertices.size();
+        r.iterations = system.stats().iterations - before;
+        r.stopReason = system.stats().stopReason;
+        r.populationChange = made;
+        r.topologyKept = kept;
+        r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        out.budget.rounds.push_back(r);
+        // Keep the round closest to the target (the first one on ties); a mesh without
+        // triangles (a scale so coarse that too few particles were left) only when all are, one
+        // that lost the first round's topology only when all did.
+        const bool empty = current.mesh.triangles.empty(), bestEmpty = out.mesh.triangles.empty();
+        const bool better = empty != bestEmpty ? !empty
+                          : r.topologyKept != bestKept ? r.topologyKept
+                          : miss(r.vertices) < miss(out.mesh.vertices.size());
+        if (round == 0 || better) {
+            bestKept = r.topologyKept;
+            out.particles = std::move(current.particles);
+            out.mesh = std::move(current.mesh);
+            out.particleOfVertex = std::move(current.particleOfVertex);
+            out.triangulationStats = current.triangulationStats;
+            out.budget.chosenRound = round;
+        }
+        out.budget.reached = withinBudget(out.mesh.vertices.size(), budget);
+        if (round >= budget.maxAdjustments) break;
+        // Within the tolerance: done, unless a fine-tuning round (one more at most) can bring
+        // a count in the outer half of the tolerance closer, a margin against the vertices
+        // the triangulator leaves out.
+        if (out.budget.reached) {
+            int fineTunes = 0;
+            for (const BudgetRound& b : out.budget.rounds) fineTunes += b.populationChange != 0;
+            const bool outerHalf = miss(out.mesh.vertices.size()) >
+                                   0.5 * budget.tolerance * double(budget.target);
+            if (!outerHalf || fineTunes >= 2 || out.budget.chosenRound != round) break;
+        }
+        change = 0;
+        // A fine-tuning that lost the topology (the forced deaths emptied a rim or a neck) is
+        // not fine-tuned further: the next round lets the population regrow at this scale
+        // (births refill the feature) and fine-tunes again from there, unless that round is
+        // the one the lost fine-tuning started from again (the same count, or a restart from
+        // the seeds at the same scale, which is the same state): then the search stops.
+        if (made != 0 && !r.topologyKept) {
+            lostFrom = tunedFrom;
+            continue;
+        }
+        if (made == 0 && lostFrom && r.scale == lostFrom->scale &&
+            (r.vertices == lostFrom->vertices || (r.restarted && lostFrom->restarted)))
+            break;
+        auto fineTuneFromHere = [&] {
+            change = long(budget.target) - long(r.vertices);
+            tunedFrom = Start{r.scale, r.vertices, r.restarted};
+        };
+        if (!empty && (floor || miss(r.vertices) <= budget.fineTuneRange * double(budget.target))) {
+            // Close: set the count directly instead of searching the staircase of the scale.
+            fineTuneFromHere();
+            continue;
+        }
+        // The scale search reads the rounds whose count the natural population made.
+        std::vector<BudgetRound> natural;
+        for (const BudgetRound& b : out.budget.rounds)
+            if (b.populationChange == 0) natural.push_back(b);
+        // A floor: the count no longer follows the scale (VertexBudget::floorExponent). Coarser
+        // scales would give the same count again; set it directly. Only from a round that kept
+        // the topology: the fine-tuning stays at its scale.
+        const double target = double(budget.target);
+        if (!empty && r.topologyKept && natural.size() >= 2 && double(r.vertices) > target) {
+            const BudgetRound& a = natural[natural.size() - 2];
+            const BudgetRound& b = natural.back();
+            if (b.scale > a.scale && double(a.vertices) > target &&
+                countExponent(a, b) < budget.floorExponent) {
+                floor = true;   // from now on every round fine-tunes from the last
+                fineTuneFromHere();
+                continue;
+            }
+        }
+        const double next = nextScale(natural, budget);
+        // The count is a step function of the scale: once the search has narrowed to a step of
+        // the staircase that misses the budget, more rounds change nothing.
+        if (std::abs(next / scale - 1.0) < 1e-3) break;
+        scale = next;
+    }
+    return out;
+}
+
+} // namespace vpi

@@ -1,0 +1,318 @@
+#include "vdb_particle_iso/extract.h"
+
+#include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/seeding.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+namespace vpi {
+
+namespace {
+
+class StageClock
+{
+public:
+    StageClock(std::vector<StageTime>& out, const char* name, const Progress& progress)
+        : mOut(out), mName(name), mStart(std::chrono::steady_clock::now())
+    {
+        if (progress && !progress(name, 0.0)) throw Error(Error::Kind::Cancelled, "cancelled");
+    }
+    ~StageClock()
+    {
+        const auto end = std::chrono::steady_clock::now();
+        mOut.push_back({mName, std::chrono::duration<double>(end - mStart).count()});
+    }
+
+private:
+    std::vector<StageTime>& mOut;
+    const char* mName;
+    std::chrono::steady_clock::time_point mStart;
+};
+
+Particles particlesFromSeeds(const Seeds& seeds, double voxelLength)
+{
+    Particles p;
+    const std::size_t n = seeds.positions.size();
+    p.positions = seeds.positions;
+    p.normals = seeds.normals;
+    p.radius.assign(n, voxelLength);
+    p.desiredRadius.assign(n, voxelLength);
+    p.curvature.assign(n, 0.0);
+    p.onBoundary.assign(n, 0);
+    p.neighbors.assign(n, {});
+    return p;
+}
+
+/// Under this width, in voxels, a piece of isosurface is smaller than the particles can mesh
+/// at any level of detail (a blob 2.5 voxels across is meshed; one voxel of a level set gives a
+/// surface 0.5 across).
+constexpr double kMinVoxelsAcross = 2.0;
+
+/// The largest width of the clusters of @a seeds, in voxels: the middle side of a cluster's
+/// bounding box (a rod of voxels is as thin as one voxel), two seeds being in one cluster when a
+/// chain of seeds under 1.5 voxels apart joins them.
+double widestSeedCluster(const Seeds& seeds, double voxel)
+{
+    const std::size_t n = seeds.positions.size();
+    const double cell = 1.5 * voxel;
+    std::vector<std::uint32_t> parent(n);
+    std::iota(parent.begin(), parent.end(), 0u);
+    const auto root = [&](std::uint32_t i) {
+        while (parent[i] != i) i = parent[i] = parent[parent[i]];
+        return i;
+    };
+    std::map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>> cells;
+    const auto key = [&](const openvdb::Vec3d& x) {
+        return std::array<std::int64_t, 3>{std::int64_t(std::floor(x[0] / cell)),
+                                           std::int64_t(std::floor(x[1] / cell)),
+                                           std::int64_t(std::floor(x[2] / cell))};
+    };
+    for (std::uint32_t i = 0; i < n; ++i) cells[key(seeds.positions[i])].push_back(i);
+    for (const auto& [k, members] : cells)
+        for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dz = -1; dz <= 1; ++dz) {
+                    const auto it = cells.find({k[0] + dx, k[1] + dy, k[2] + dz});
+                    if (it == cells.end()) continue;
+                    for (std::uint32_t i : members)
+                        for (std::uint32_t j : it->second)
+                            if ((seeds.positions[i] - seeds.positions[j]).lengthSqr() < cell * cell)
+                                parent[root(i)] = root(j);
+                }
+    std::map<std::uint32_t, openvdb::BBoxd> boxes;
+    for (std::uint32_t i = 0; i < n; ++i) {
+        auto [it, fresh] = boxes.try_emplace(root(i), seeds.positions[i], seeds.positions[i]);
+        if (!fresh) it->second.expand(seeds.positions[i]);
+    }
+    double widest = 0.0;
+    for (const auto& [r, box] : boxes) {
+        openvdb::Vec3d e = box.extents();
+        std::sort(e.asPointer(), e.asPointer() + 3);
+        widest = std::max(widest, e[1] / voxel);
+    }
+    return widest;
+}
+
+/// The refusal of a volume without a crossing of the isovalue, with the range of values the
+/// surface could have met: the active values and, when inactive voxels are data, the background.
+Error noIsosurface(const Volume& volume, const Field& field)
+{
+    double lo = volume.minValue, hi = volume.maxValue;
+    const bool withBackground = !field.openBoundary();
+    if (withBackground) {
+        lo = std::min(lo, double(volume.background));
+        hi = std::max(hi, double(volume.background));
+    }
+    const double s = field.isovalue();
+    std::ostringstream os;
+    os << "grid '" << volume.gridName << "'";
+    if (!volume.file.empty()) os << " in '" << volume.file << "'";
+    os << " has no isosurface at ExtractSettings::isovalue " << s << ": its values"
+       << (withBackground ? " (its inactive background included)" : "") << " range from " << lo
+       << " to " << hi;
+    if (s == lo || s == hi) os << ", and the isovalue must lie strictly between them";
+    else if (lo < s && s < hi) os << ", but no two neighbouring samples lie on either side of it";
+    return Error(Error::Kind::InvalidInput, os.str());
+}
+
+} // namespace
+
+void validate(const ExtractSettings& s)
+{
+    if (s.isovalue && !std::isfinite(*s.isovalue)) {
+        throw Error(Error::Kind::InvalidSetting, "ExtractSettings::isovalue must be a finite number");
+    }
+    s.particles.validate();
+    validate(s.surfaceFit);
+    if (s.targetVertices) {
+        VertexBudget b;
+        b.target = *s.targetVertices;
+        b.tolerance = s.targetTolerance;
+        validate(b);
+    }
+}
+
+ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& settings,
+                                const Progress& progress)
+{
+    validate(settings);
+    ExtractResult result;
+    result.isovalue = settings.isovalue.value_or(volume.defaultIsovalue());
+
+    const auto memoryError = [&](const std::string& what, std::size_t bytes) {
+        std::ostringstream os;
+        os << "grid '" << volume.gridName << "'";
+        if (!volume.file.empty()) os << " in '" << volume.file << "'";
+        os.precision(3);
+        os << " needs about " << double(bytes) / double(1u << 30) << " GiB (" << what
+           << "), more than the memory bound of " << double(settings.maxMemoryBytes) / double(1u << 30)
+           << " GiB (ExtractSettings::maxMemoryBytes)";
+        return Error(Error::Kind::InvalidInput, os.str());
+    };
+    if (settings.maxMemoryBytes > 0) {
+        const std::size_t bytes = std::size_t(volume.grid->memUsage()) +
+                                  Field::rowBytesAtLeast(*volume.grid);
+        if (bytes > settings.maxMemoryBytes) throw memoryError("its field alone", bytes);
+    }
+    std::shared_ptr<const Field> field;
+    {
+        StageClock clock(result.times, "gradients", progress);
+        field = std::make_shared<const Field>(volume, result.isovalue, settings.boundary, progress);
+    }
+    result.field = field;
+    Seeds seeds;
+    {
+        StageClock clock(result.times, "seeding", progress);
+        if (settings.maxMemoryBytes > 0) {
+            const std::size_t n = countSeeds(*field, progress);
+            const std::size_t bytes = estimatePeakBytes(field->memoryBytes(), n);
+            if (bytes > settings.maxMemoryBytes) {
+                throw memoryError("the field and " + std::to_string(n) +
+                                  " particles seeded on its crossing edges", bytes);
+            }
+        }
+        seeds = seedParticles(*field, progress);
+    }
+    result.seedCount = seeds.positions.size();
+    if (seeds.positions.empty()) throw noIsosurface(volume, *field);
+
+    // The volume's fault, not the settings': no level of detail meshes it.
+    const auto tooSmall = [&](const std::string& why) {
+        return Error(Error::Kind::InvalidInput, "grid '" + volume.gridName + "' is too small to mesh: " + why);
+    };
+    const openvdb::Coord dim = volume.grid->evalActiveVoxelDim();
+    if (std::max({dim[0], dim[1], dim[2]}) < 3) {
+        // The particles' curvature probes reach 2 voxels at least.
+        std::ostringstream os;
+        os << "its active voxels fit in " << dim[0] << " x " << dim[1] << " x " << dim[2]
+           << " voxels (an isosurface needs 3 across)";
+        throw tooSmall(os.str());
+    }
+
+    if (settings.seedsOnly) {
+        result.particles = particlesFromSeeds(seeds, field->voxelLength());
+        return result;
+    }
+    settings.particles.validate(*field);
+    if (settings.targetVertices) {
+        // Particles and triangulation alternate round by round: one stage.
+        StageClock clock(result.times, "particles+triangulation", progress);
+        ParticleSystem system(*field, seeds, settings.particles);
+        VertexBudget budget;
+        budget.target = *settings.targetVertices;
+        budget.tolerance = settings.targetTolerance;
+        BudgetResult b = meshToBudget(system, seeds, settings.particles.scale, *field,
+                                      settings.triangulation, budget, progress);
+        result.particles = std::move(b.particles);
+        result.mesh = std::move(b.mesh);
+        result.particleOfVertex = std::move(b.particleOfVertex);
+        result.triangulationStats = b.triangulationStats;
+        result.budget = std::move(b.budget);
+        result.particleStats = system.stats();
+    } else {
+        {
+            StageClock clock(result.times, "particles", progress);
+            result.particles = runParticleSystem(*field, seeds, settings.particles,
+                                                 &result.particleStats, progress);
+        }
+        {
+            StageClock clock(result.times, "triangulation", progress);
+            result.mesh = triangulate(result.particles, *field, settings.triangulation,
+                                      &result.triangulationStats, progress);
+            result.particleOfVertex = dropUnreferencedVertices(result.mesh);
+        }
+        BudgetRound round;
+        round.scale = settings.particles.scale;
+        round.vertices = result.mesh.vertices.size();
+        round.iterations = result.particleStats.iterations;
+        round.stopReason = result.particleStats.stopReason;
+        result.budget.rounds.push_back(round);
+    }
+    if (result.mesh.triangles.empty()) {
+        // Nothing to write is a failure, not a result. When every piece of the isosurface is
+        // smaller than the particles can mesh at any level of detail, the volume is to blame;
+        // otherwise the level of detail asked for is coarser than the surface (a few particles
+        // do not make a triangle).
+        const double widest = widestSeedCluster(seeds, field->voxelLength());
+        if (widest < kMinVoxelsAcross) {
+            std::ostringstream os;
+            os.precision(3);
+            os << "every piece of its isosurface is at most " << widest
+               << " voxels wide (an isosurface needs " << kMinVoxelsAcross
+               << " across in two directions)";
+            throw tooSmall(os.str());
+        }
+        std::ostringstream os;
+        if (settings.targetVertices) os << "ExtractSettings::targetVertices " << *settings.targetVertices;
+        else os << "ParticleSettings::scale " << settings.particles.scale;
+        // Under four particles no closed surface is possible; from four on, the particles were
+        // too far apart for every triangle the rules of triangulate.h allow.
+        os << ": the particle system kept " << result.particles.size() << " particles, "
+           << (result.particles.size() < 4 ? "too few to mesh" : "too sparse to make a triangle of")
+           << " the isosurface of grid '" << volume.gridName
+           << "'; ask for more detail (a smaller ParticleSettings::scale or a larger "
+              "ExtractSettings::targetVertices)";
+        throw Error(Error::Kind::InvalidSetting, os.str());
+    }
+    {
+        StageClock clock(result.times, "surface fit", progress);
+        result.surfaceFitStats = fitToSurface(result.mesh, *field, settings.surfaceFit, progress);
+    }
+    result.meshed = true;
+    return result;
+}
+
+Progress progressOf(openvdb::util::NullInterrupter* interrupter)
+{
+    if (!interrupter) return {};
+    return [interrupter](const char*, double fraction) {
+        return !interrupter->wasInterrupted(fraction >= 0.0 ? int(100.0 * fraction) : -1);
+    };
+}
+
+namespace {
+
+/// start() and end() around a run.
+struct Interruptible
+{
+    explicit Interruptible(openvdb::util::NullInterrupter* i) : interrupter(i)
+    {
+        if (interrupter) interrupter->start("vdb_particle_iso");
+    }
+    ~Interruptible()
+    {
+        if (interrupter) interrupter->end();
+    }
+    openvdb::util::NullInterrupter* interrupter;
+};
+
+} // namespace
+
+ExtractResult extractIsosurface(const openvdb::FloatGrid& grid, const ExtractSettings& settings,
+                                openvdb::util::NullInterrupter* interrupter)
+{
+    const Interruptible run(interrupter);
+    // A grid that shares the tree, transform and metadata with @a grid: nothing is copied, and
+    // nothing downstream writes to it.
+    const openvdb::FloatGrid::Ptr shared = openvdb::ConstPtrCast<openvdb::FloatGrid>(grid.copy());
+    return extractIsosurface(makeVolume(shared, grid.getName(), settings.interpretation), settings,
+                             progressOf(interrupter));
+}
+
+ExtractResult extractIsosurface(const std::string& path, const std::string& gridName,
+                                const ExtractSettings& settings,
+                                openvdb::util::NullInterrupter* interrupter)
+{
+    const Interruptible run(interrupter);
+    return extractIsosurface(loadVolume(path, gridName, settings.interpretation), settings,
+                             progressOf(interrupter));
+}
+
+} // namespace vpi

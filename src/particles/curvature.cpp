@@ -1,0 +1,97 @@
+#include "particles/curvature.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace vpi {
+
+using openvdb::Vec3d;
+
+CurvatureEstimate curvatureFromAngle(double theta, double epsilon, double rMax)
+{
+    CurvatureEstimate out;
+    const double halfPi = 0.5 * M_PI;
+    out.theta = std::clamp(theta, 0.0, halfPi);
+    const double t = std::abs(std::tan(out.theta));
+    // epsilon / |tan theta|, capped at rMax (also covers theta = 0 and theta = pi/2)
+    const double flat = (t * rMax > epsilon) ? epsilon / t : rMax;
+    out.r = (out.theta >= halfPi ? 0.0 : flat) + M_E;
+    out.c = std::log(out.r) - 1.0;
+    return out;
+}
+
+void tangentFrame(const Vec3d& n, Vec3d& u, Vec3d& v)
+{
+    // The axis least aligned with n, crossed with n.
+    const Vec3d a = std::abs(n[0]) <= std::abs(n[1]) && std::abs(n[0]) <= std::abs(n[2]) ? Vec3d(1, 0, 0)
+                  : std::abs(n[1]) <= std::abs(n[2]) ? Vec3d(0, 1, 0) : Vec3d(0, 0, 1);
+    u = n.cross(a);
+    u.normalize();
+    v = n.cross(u);
+}
+
+CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const Vec3d& p, const Vec3d& n,
+                                    double epsilon, double voxelLength, double rMax, double reach,
+                                    double minGradient)
+{
+    Vec3d u, v;
+    tangentFrame(n, u, v);
+    const double s = M_SQRT1_2;
+    const Vec3d dirs[4] = {u, v, (u + v) * s, (u - v) * s};
+    const double start = std::max(epsilon, reach);
+    // The probe that turned most per unit distance (tan theta / distance: the inverse of the
+    // radius it gives), with its angle and distance; and the extreme directional curvatures.
+    double worst = 0.0, theta = 0.0, distance = start;
+    double kLow = std::numeric_limits<double>::infinity(), kHigh = -kLow;
+    const double minLength = start > epsilon ? minGradient : 0.0;
+    for (const Vec3d& d : dirs) {
+        for (double sign : {1.0, -1.0}) {
+            // From the reach inwards, halving, down to epsilon: the first usable probe counts.
+            for (double h = start;; h *= 0.5) {
+                Vec3d g;
+                double dot = 0.0, tilt = 0.0;   // cosine of the turn; its sine towards the probe
+                if (sampler.gradient(p + d * (sign * h * voxelLength), g)) {
+                    const double len = g.length();
+                    if (len > minLength) {
+                        dot = n.dot(g) / len;
+                        tilt = sign * d.dot(g) / len;
+                    }
+                }
+                // A probe off the domain or the band, with too short a gradient, or whose normal
+                // is turned by more than 90 degrees (another sheet, the web's test, or this one
+                // past a fold), says nothing about the curvature over that distance: try half of
+                // it.
+                if (dot > 0.0) {
+                    const double t = std::acos(std::min(dot, 1.0));
+                    const double k = std::tan(t) / h;
+                    if (k > worst) { worst = k; theta = t; distance = h; }
+                    kLow = std::min(kLow, tilt / h);
+                    kHigh = std::max(kHigh, tilt / h);
+                    break;
+                }
+                if (h * 0.5 < epsilon) break;
+            }
+        }
+    }
+    // n is the normalized gradient direction (either sign): compare with the same orientation.
+    CurvatureEstimate out = curvatureFromAngle(theta, distance, rMax);
+    if (kLow <= kHigh) {   // at least one usable probe
+        out.kLow = kLow;
+        out.kHigh = kHigh;
+    }
+    return out;
+}
+
+double featureRadius(const CurvatureEstimate& e, double ratio, double rMax)
+{
+    // Both extremes count (a saddle, or a cap curved the same way all round) when the weaker is
+    // at least the ratio of the stronger; otherwise the surface is straight along some
+    // direction (a crease, a cylinder, flat): it closes no hole and makes no component.
+    const double low = std::abs(e.kLow), high = std::abs(e.kHigh);
+    if (!(high > 0.0 || low > 0.0) || std::min(low, high) < ratio * std::max(low, high))
+        return rMax;
+    return std::min(std::max(e.r - M_E, 0.0), rMax);
+}
+
+} // namespace vpi

@@ -1,0 +1,972 @@
+#include "vdb_particle_iso/particle_system.h"
+
+#include "particles/curvature.h"
+#include "particles/integrator.h"
+#include "particles/neighbor_web.h"
+#include "particles/population.h"
+#include "particles/repulsion.h"
+#include "vdb_particle_iso/error.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+namespace vpi {
+
+namespace {
+
+using openvdb::Vec3d;
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0)
+{
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// The simulation state, struct of arrays indexed by the particle's current slot. Slots follow
+/// the bins' spatial order (renumbered by Bins::build after every rebuild); between rebuilds
+/// births and deaths keep the survivors' order and append the children in their parents' order.
+/// The stable id (children get new ids) is what the hashed draws use.
+struct State
+{
+    std::vector<Vec3d> pos, grad, normal, force, curvaturePos;
+    std::vector<double> F, sigma, sigmaHat, energy, dEnergy, speed, step;
+    // The last curvature estimate, unscaled: c = ln(r + e) - 1, the feature radius (voxels,
+    // featureRadius) and the reach it was probed at (voxels; 0: none yet). The target of
+    // sigma-hat they give at the current scale is desiredFromCurvature(c, r).
+    std::vector<double> curvatureC, curvatureR, curvatureReach;
+    std::vector<double> moved, dSigma, dSigmaHat;   // this iteration's changes (voxels / relative)
+    std::vector<std::uint8_t> onBoundary, nearEq, lost, fate, accepted, rejected;
+    std::vector<std::uint8_t> saddle;   // the last estimate saw a saddle (turns of both signs)
+    std::vector<std::uint64_t> id;
+    NeighborWeb web, nextWeb;
+
+    std::size_t size() const { return pos.size(); }
+
+    /// @a f(a's array, b's array) for every per-particle array (not the webs).
+    template<typename A, typename B, typename Fn> static void arrays(A& a, B& b, const Fn& f)
+    {
+        f(a.pos, b.pos); f(a.grad, b.grad); f(a.normal, b.normal); f(a.force, b.force);
+        f(a.curvaturePos, b.curvaturePos); f(a.F, b.F); f(a.sigma, b.sigma);
+        f(a.sigmaHat, b.sigmaHat); f(a.curvatureC, b.curvatureC); f(a.curvatureR, b.curvatureR);
+        f(a.curvatureReach, b.curvatureReach); f(a.energy, b.energy);
+        f(a.dEnergy, b.dEnergy); f(a.speed, b.speed); f(a.step, b.step); f(a.moved, b.moved);
+        f(a.dSigma, b.dSigma); f(a.dSigmaHat, b.dSigmaHat); f(a.onBoundary, b.onBoundary);
+        f(a.nearEq, b.nearEq); f(a.lost, b.lost); f(a.fate, b.fate); f(a.accepted, b.accepted);
+        f(a.rejected, b.rejected); f(a.id, b.id); f(a.saddle, b.saddle);
+    }
+
+    void resize(std::size_t n)
+    {
+        arrays(*this, *this, [n](auto& v, auto&) { v.resize(n); });
+    }
+
+    /// Copy particle @a from of @a src into slot @a to.
+    void copyFrom(const State& src, std::size_t from, std::size_t to)
+    {
+        arrays(*this, src, [from, to](auto& dst, const auto& s) { dst[to] = s[from]; });
+    }
+
+    /// Keep the particles @a keep (old slots, increasing) in slots 0..keep.size()-1, in place:
+    /// a survivor only moves down (keep[j] >= j), so the slots it overwrites were already read.
+    /// From slot @a first on (the first that moves); one task per array.
+    void compact(const std::vector<std::uint32_t>& keep, std::size_t first)
+    {
+        tbb::task_group tasks;
+        arrays(*this, *this, [&](auto& v, auto&) {
+            tasks.run([&v, &keep, first] {
+                for (std::size_t j = first; j < keep.size(); ++j) v[j] = v[keep[j]];
+                v.resize(keep.size());
+            });
+        });
+        tasks.wait();
+    }
+
+    /// Particle @a newToOld[k] to slot k, for every per-particle array (not the webs); @a spare
+    /// is scratch (its arrays are swapped in). One task per array.
+    void permute(const std::vector<std::uint32_t>& newToOld, State& spare)
+    {
+        tbb::task_group tasks;
+        arrays(*this, spare, [&](auto& v, auto& tmp) {
+            tasks.run([&v, &tmp, &newToOld] {
+                tmp.resize(newToOld.size());
+                for (std::size_t k = 0; k < newToOld.size(); ++k) tmp[k] = v[newToOld[k]];
+                v.swap(tmp);
+            });
+        });
+        tasks.wait();
+    }
+};
+
+/// True when the 90th percentile of n values (the k-th smallest, k = floor(0.9 n)) is below a
+/// limit, given how many values are below it: when more than k are. The same test as selecting
+/// that value (nth_element) and comparing it, without a copy of the values.
+bool percentile90Below(std::size_t n, std::uint64_t below, double limit)
+{
+    if (n == 0) return 0.0 < limit;
+    const std::size_t k = std::min(n - 1, std::size_t(0.9 * double(n)));
+    return below > k;
+}
+
+/// New slot j of @a to gets the list of old slot @a source[j] of @a from (j < @a count), its
+/// entries renumbered by @a oldToNew, those that died (~0u) left out. In parallel: each slot
+/// writes its own list.
+void renumberLists(const NeighborWeb& from, const std::vector<std::uint32_t>& source,
+                   std::size_t count, const std::vector<std::uint32_t>& oldToNew, NeighborWeb& to)
+{
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t j = r.begin(); j != r.end(); ++j) {
+            const std::uint32_t i = source[j];
+            const std::uint32_t* src = from.list(i);
+            std::uint32_t* dst = to.list(j);
+            int c = 0;
+            for (int k = 0; k < from.count[i]; ++k)
+                if (oldToNew[src[k]] != ~0u) dst[c++] = oldToNew[src[k]];
+            to.count[j] = std::uint8_t(c);
+        }
+    });
+}
+
+Vec3d outwardNormal(const Vec3d& g, double outsideSign)
+{
+    const double len = g.length();
+    return len > 0.0 ? g * (outsideSign / len) : Vec3d(0.0);
+}
+
+class System
+{
+public:
+    System(const Field& field, const ParticleSettings& s, ParticleStats& stats)
+        : mField(field), mS(s), mStats(stats), mVoxel(field.voxelLength())
+    {
+        const Vec3d ext = field.worldBounds().extents();
+        mRMax = std::max(M_E, std::max({ext[0], ext[1], ext[2]}) / mVoxel);
+        mSigmaCap = mRMax * mVoxel;
+    }
+
+    void init(const Seeds& seeds);
+    void run(const Progress& progress, const RunLimits& limits);
+    void setScale(double scale);
+    /// Target of sigma-hat (voxels) from an unscaled estimate: scale * c (paper, section 4), at
+    /// most featureCap * r (particle_settings.h).
+    double desiredFromCurvature(double c, double r) const;
+    /// True when featureCap * r, not scale * c, is that target (the feature bound holds it down).
+    bool featureBounded(double c, double r) const
+    {
+        return mS.featureCap > 0.0 && mS.scale * c > mS.featureCap * r;
+    }
+    long adjustPopulation(long change);
+    std::size_t size() const { return mState.size(); }
+    Particles output();
+
+private:
+    template<typename Body> void forEachLeaf(const Body& body) const;
+    /// body(i) for every slot, in parallel (for bodies that write slot i only).
+    template<typename Body> void forEachSlot(const Body& body) const
+    {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mState.size()),
+            [&](const tbb::blocked_range<std::size_t>& r) {
+                for (std::size_t i = r.begin(); i != r.end(); ++i) body(i);
+            });
+    }
+    /// The sum of the integers count(i) over all slots (in parallel: integer sums are exact in
+    /// any order).
+    template<typename Count> std::uint64_t countSlots(const Count& count) const
+    {
+        return tbb::parallel_reduce(tbb::blocked_range<std::size_t>(0, mState.size()), std::uint64_t(0),
+            [&](const tbb::blocked_range<std::size_t>& r, std::uint64_t c) {
+                for (std::size_t i = r.begin(); i != r.end(); ++i) c += std::uint64_t(count(i));
+                return c;
+            },
+            [](std::uint64_t a, std::uint64_t b) { return a + b; });
+    }
+    void cutPieces();   // after every Bins::build or renumber: the tasks of forEachLeaf
+    void population(std::uint64_t iteration);
+    std::size_t applyFates(std::uint64_t iteration);   // st.fate applied; births + deaths
+    void updateBins(bool force);
+    void adoptBinOrder();   // after every Bins::build: slots in the bins' order
+    void webAndForces(bool forcesToo);
+    /// @a keepEstimates: leave the curvature estimates as they are (see the body).
+    void motion(bool keepEstimates);
+
+    const Field& mField;
+    ParticleSettings mS;   // a copy: setScale() changes the scale between runs
+    ParticleStats& mStats;
+    double mVoxel;
+    double mRMax;        // flat-region cap of the curvature radius (voxels)
+    double mSigmaCap;    // largest sigma (world)
+    double mPhi = 0.0;
+    std::uint64_t mIteration = 0;   // over all runs: the hashed draws never repeat
+    std::uint64_t mNextId = 0;
+    State mState;
+    Bins mBins;
+    std::size_t mLastChanges = 0;
+    double mDrift = 0.0;            // largest |pos - mBins.positions()|
+    bool mRebuilt = false;          // the bins were rebuilt since the last web update
+    std::vector<std::uint32_t> mLabel;   // web components at the last rebuild (labelComponents)
+    std::vector<double> mTarget;    // smoothed curvature radius (voxels), 0 where none yet
+    std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
+    int mPopulationQuiet = 0;       // consecutive iterations with little churn
+    bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
+    // The tasks of forEachLeaf: pieces of the bins' leaves (cutPieces()).
+    struct Piece
+    {
+        const std::uint32_t* ids;
+        std::size_t n;
+    };
+    std::vector<Piece> mPieces;
+    // Buffers reused from iteration to iteration (their contents never outlive one use).
+    std::vector<double> mSigmaScratch;              // updateBins: the median radius
+    std::vector<std::uint8_t> mCandidate;           // population: death candidates
+    std::vector<double> mDraw;                      // population: their draws
+    std::vector<std::uint32_t> mRemap;              // applyFates, adoptBinOrder: old -> new slot
+    std::vector<std::uint32_t> mKeep;               // applyFates: old slots of the survivors
+    std::vector<std::uint32_t> mParentOf;           // applyFates: old slot of each child's parent
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> mChildren;   // (old parent, new child)
+    std::vector<std::uint32_t> mNewToOld;           // Bins::build's order: new slot -> old slot
+    State mSpare;                                   // adoptBinOrder: the arrays' scratch
+    mutable tbb::enumerable_thread_specific<WebScratch> mScratch;   // per-thread web scratch
+    // Per-thread samplers, kept between tasks (their cache changes no result, field.h): a task
+    // does not pay for new accessors and a cold cache.
+    mutable tbb::enumerable_thread_specific<Field::Sampler> mSamplers{
+        [this] { return Field::Sampler(mField); }};
+};
+
+void System::cutPieces()
+{
+    // One task per leaf of the bin grid, a crowded leaf cut into pieces of at most kChunk
+    // particles: the bins are 2 sigma_max wide, so a few leaves can hold most of the particles
+    // and would leave a core idle. Every particle's result is written to its own slot, so the
+    // cut changes nothing but the balance. The pieces point into the bins' task lists, which
+    // only build() and renumber() change.
+    constexpr std::size_t kChunk = 256;
+    mPieces.clear();
+    for (std::size_t leaf = 0; leaf < mBins.leafCount(); ++leaf) {
+        std::size_t n = 0;
+        const std::uint32_t* ids = mBins.leafIds(leaf, n);
+        for (std::size_t k = 0; k < n; k += kChunk) mPieces.push_back({ids + k, std::min(kChunk, n - k)});
+    }
+}
+
+template<typename Body>
+void System::forEachLeaf(const Body& body) const
+{
+    const std::vector<Piece>& pieces = mPieces;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pieces.size()),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+            Field::Sampler& sampler = mSamplers.local();
+            WebScratch& scratch = mScratch.local();   // kept between tasks: no result depends on it
+            for (std::size_t p = range.begin(); p != range.end(); ++p)
+                for (std::size_t k = 0; k < pieces[p].n; ++k) body(pieces[p].ids[k], sampler, scratch);
+        });
+}
+
+void System::init(const Seeds& seeds)
+{
+    State& st = mState;
+    Field::Sampler sampler(mField);
+    const double sigma0 = mS.initialRadius * mVoxel;
+    st.resize(0);
+    std::size_t n = 0;
+    st.resize(seeds.positions.size());
+    for (std::size_t i = 0; i < seeds.positions.size(); ++i) {
+        double F;
+        Vec3d g;
+        if (!sampler.sample(seeds.positions[i], F, g) || !(g.lengthSqr() > 0.0)) continue;
+        st.pos[n] = seeds.positions[i];
+        st.F[n] = F;
+        st.grad[n] = g;
+        st.normal[n] = outwardNormal(g, mField.outsideSign());
+        st.force[n] = Vec3d(0.0);
+        st.sigma[n] = st.sigmaHat[n] = sigma0;
+        st.curvatureC[n] = st.curvatureR[n] = st.curvatureReach[n] = 0.0;
+        st.curvaturePos[n] = Vec3d(std::numeric_limits<double>::infinity());
+        st.energy[n] = st.dEnergy[n] = st.speed[n] = 0.0;
+        st.step[n] = mS.initialStep;
+        st.moved[n] = st.dSigma[n] = st.dSigmaHat[n] = 0.0;
+        st.onBoundary[n] = st.nearEq[n] = st.lost[n] = st.fate[n] = st.accepted[n] = 0;
+        st.rejected[n] = st.saddle[n] = 0;
+        st.id[n] = n;
+        ++n;
+    }
+    st.resize(n);
+    mNextId = n;
+    mStats.initialCount = seeds.positions.size();
+    st.web.resize(n);
+    st.nextWeb.resize(n);
+    updateBins(true);
+    // Initial web: search the bins (paper, section 3).
+    const double sigmaMax = n ? *std::max_element(st.sigma.begin(), st.sigma.end()) : 0.0;
+    const WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), sigmaMax, mS.webRange, 0.0};
+    forEachLeaf([&](std::uint32_t i, Field::Sampler&, WebScratch& scratch) {
+        st.web.count[i] = std::uint8_t(searchNeighbors(i, in, mBins, scratch, st.web.list(i)));
+    });
+    mRebuilt = false;   // the initial web is a complete search already
+    mPhi = mS.phiStart;
+}
+
+void System::updateBins(bool force)
+{
+    const auto t0 = Clock::now();
+    State& st = mState;
+    const std::size_t n = st.size();
+    if (n == 0) return;
+    const double sigmaMax = *std::max_element(st.sigma.begin(), st.sigma.end());
+    // Paper, section 3: bins follow the largest radius (range * sigma_max); capped (settings) at
+    // binCapFactor * median. The median (a selection, serial) is only needed when the cap
+    // applies: when more than n/2 radii have binCapFactor * sigma < sigma_max (x -> cap * x is
+    // monotone, so this is exactly binCapFactor * median < sigma_max).
+    const std::size_t half = n / 2;
+    const std::uint64_t belowCap =
+        countSlots([&](std::size_t i) { return mS.binCapFactor * st.sigma[i] < sigmaMax; });
+    double capped = sigmaMax;
+    if (belowCap > half) {
+        mSigmaScratch = st.sigma;
+        std::nth_element(mSigmaScratch.begin(), mSigmaScratch.begin() + std::ptrdiff_t(half),
+                         mSigmaScratch.end());
+        capped = mS.binCapFactor * mSigmaScratch[half];
+    }
+    const double wanted = mS.webRange * std::min(sigmaMax, capped);
+    const double current = mBins.binSize();
+    mDrift = 0.0;
+    const std::vector<Vec3d>& built = mBins.positions();
+    if (built.size() != n) force = true;
+    else mDrift = tbb::parallel_reduce(tbb::blocked_range<std::size_t>(0, n), 0.0,
+        [&](const tbb::blocked_range<std::size_t>& r, double d) {   // a max: any order is exact
+            for (std::size_t i = r.begin(); i != r.end(); ++i)
+                d = std::max(d, (st.pos[i] - built[i]).lengthSqr());
+            return d;
+        },
+        [](double a, double b) { return std::max(a, b); });
+    mDrift = std::sqrt(mDrift);
+    // Rebuilding the point grid costs milliseconds, so the bins are "loose": they are rebuilt
+    // when they must grow, when they are far too large, when some particle drifted a quarter bin
+    // from where it was binned (searches widen by the drift meanwhile) or when a fifth of the
+    // population was renumbered by births and deaths.
+    if (force || wanted > current || wanted < 0.5 * current || mDrift > 0.25 * current ||
+        mBins.churn() * 5 > n) {
+        // 25% headroom so that slowly growing radii do not force a rebuild every iteration.
+        mBins.build(st.pos, 1.25 * wanted, &mNewToOld);
+        adoptBinOrder();
+        cutPieces();
+        mDrift = 0.0;
+        mRebuilt = true;
+        ++mStats.binRebuilds;
+    }
+    mStats.secondsBins += since(t0);
+}
+
+void System::adoptBinOrder()
+{
+    // Slots renumbered in the bins' order: a task's particles are consecutive slots and their
+    // neighbours are near them, so the web update, the forces and the motion read nearby memory
+    // instead of slots scattered by birth order. Every per-particle value moves with its
+    // particle (the stable id too), the lists keep their order with the new numbers.
+    State& st = mState;
+    const std::vector<std::uint32_t>& newToOld = mNewToOld;   // from Bins::build
+    const std::size_t n = newToOld.size();
+    bool identity = true;
+    for (std::size_t k = 0; k < n && identity; ++k) identity = newToOld[k] == k;
+    if (identity) return;
+    std::vector<std::uint32_t>& oldToNew = mRemap;
+    oldToNew.resize(n);
+    for (std::size_t k = 0; k < n; ++k) oldToNew[newToOld[k]] = std::uint32_t(k);
+    st.permute(newToOld, mSpare);
+    NeighborWeb& web = st.nextWeb;   // spare: its lists are written before they are read
+    web.resizeUninitialized(n);
+    renumberLists(st.web, newToOld, n, oldToNew, web);
+    std::swap(st.web, st.nextWeb);
+}
+
+void System::webAndForces(bool forcesToo)
+{
+    const auto t0 = Clock::now();
+    State& st = mState;
+    const double sigmaMax = *std::max_element(st.sigma.begin(), st.sigma.end());
+    WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), sigmaMax, mS.webRange, mDrift};
+    // After a rebuild of the bins every particle searches them, within its web component
+    // (neighbor_web.h): the incremental update alone misses particles of the same component that
+    // came into range without being a neighbour's neighbour (a child's neighbours beyond its
+    // parent's, particles that slid past each other).
+    if (mRebuilt) {
+        labelComponents(st.web, mLabel);
+        in.label = mLabel.data();
+        mRebuilt = false;
+    }
+    forEachLeaf([&](std::uint32_t i, Field::Sampler&, WebScratch& scratch) {
+        std::uint32_t* list = st.nextWeb.list(i);
+        const int count = updateNeighbors(i, in, st.web, mBins, scratch, list);
+        st.nextWeb.count[i] = std::uint8_t(count);
+        if (!forcesToo) return;
+        const Repulsion r = computeRepulsion(i, st.pos.data(), st.sigma.data(), list, count, mS.alpha);
+        st.force[i] = r.force;
+        st.energy[i] = r.energy;
+        st.dEnergy[i] = r.dEnergy;
+    });
+    std::swap(st.web, st.nextWeb);
+    mStats.secondsWebForces += since(t0);
+}
+
+void System::motion(bool keepEstimates)
+{
+    const auto t0 = Clock::now();
+    State& st = mState;
+    const double vox = mVoxel;
+    const double stepLimit = std::min(mS.maxStep, mS.stability / std::max(mPhi, 1e-12));
+    const double outside = mField.outsideSign();
+    // Target of sigma-hat: the curvature radius, smoothed over the web (harmonic mean of the
+    // particle's and its neighbours' radii, settings.targetSmoothing passes). Each pass reads
+    // the previous pass only: deterministic at any thread count. A radius under the minimum
+    // enters as the minimum (sigma-hat never goes below it either). Where the probes' normals turn by nearly 90 degrees
+    // (a gap under a voxel wide, the hyperboloid's neck, the hydrogen lobes' tips) the estimate
+    // falls to 0.02-0.2 voxel; unclamped, its inverse outweighed a dozen neighbours' and dragged
+    // the means of everything within the smoothing's reach down by ragged amounts (neighbouring
+    // targets up to 2x apart), and the particles there kept splitting and dying to the iteration
+    // cap at every scale above 1 (twoSpheres(8, 0.3) at scale 3: 260 particles, 5% of the triangles
+    // under 30 degrees; clamped 59, none).
+    const bool targeted = mS.targetSmoothing > 0;
+    if (targeted) {
+        std::vector<double>& inv = mSmoothA;   // reused buffers: this runs every iteration
+        std::vector<double>& next = mSmoothB;
+        inv.resize(st.size());
+        next.resize(st.size());
+        mTarget.resize(st.size());
+        const double minimum = mS.minDesiredRadius;
+        forEachSlot([&](std::size_t i) {
+            const double c = desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
+            inv[i] = c > 0.0 ? 1.0 / std::max(c, minimum) : 0.0;
+        });
+        for (int pass = 0; pass < mS.targetSmoothing; ++pass) {
+            forEachSlot([&](std::size_t i) {
+                if (!(inv[i] > 0.0)) { next[i] = inv[i]; return; }
+                double sum = inv[i];
+                int c = 1;
+                const std::uint32_t* list = st.web.list(i);
+                for (int k = 0; k < st.web.count[i]; ++k) {
+                    const double v = inv[list[k]];
+                    if (v > 0.0) { sum += v; ++c; }
+                }
+                next[i] = sum / c;
+            });
+            inv.swap(next);
+        }
+        forEachSlot([&](std::size_t i) { mTarget[i] = inv[i] > 0.0 ? 1.0 / inv[i] : 0.0; });
+    }
+    // Every particle reads and writes only its own state here: forces were all computed before.
+    forEachLeaf([&](std::uint32_t i, Field::Sampler& sampler, WebScratch&) {
+        // Adjust the repulsion radius (W&H eq. 10, in voxel units), at most maxRadiusRatio times
+        // the desired radius (the fission W&H would do stands in for it; particle_settings.h).
+        const double s0 = st.sigma[i];
+        const double cap = std::min(mSigmaCap, mS.maxRadiusRatio * st.sigmaHat[i]);
+        const double s1 = vox * adaptRadius(s0 / vox, st.energy[i], st.dEnergy[i] * vox, mS, cap / vox);
+        st.sigma[i] = s1;
+        st.dSigma[i] = std::abs(s1 - s0) / std::max(s0, vox);   // relative; absolute under a voxel
+
+        // Velocity and position: one Cash-Karp step (paper, section 5).
+        StepRequest req;
+        req.position = st.pos[i];
+        req.force = st.force[i];
+        req.phi = mPhi;
+        req.step = st.step[i];
+        req.stepLimit = stepLimit;
+        req.tolerance = mS.tolerance * vox;
+        req.maxDisplacement = mS.maxMove * s1;
+        // st.F / st.grad always hold the sample at st.pos: the step need not sample it again.
+        req.startKnown = true;
+        req.startF = st.F[i];
+        req.startGradient = st.grad[i];
+        const StepResult res = cashKarpStep(sampler, req);
+        if (!res.valid) { st.lost[i] = 1; return; }
+        st.moved[i] = (res.position - st.pos[i]).length() / vox;
+        st.pos[i] = res.position;
+        st.F[i] = res.F;
+        st.grad[i] = res.gradient;
+        st.step[i] = res.nextStep;
+        st.speed[i] = res.speed;
+        st.onBoundary[i] = res.onBoundary ? 1 : 0;
+        st.nearEq[i] = res.accepted && nearEquilibrium(res.speed, s1, mS) ? 1 : 0;
+        st.accepted[i] = res.accepted ? 1 : 0;
+        st.rejected[i] = std::uint8_t(res.rejected);
+        const double glen = res.gradient.length();
+        if (glen > 0.0) st.normal[i] = res.gradient * (outside / glen);
+
+        // Desired radius from the curvature (paper, section 4), probed at the particle's reach
+        // (settings.probeReach) and bounded by the feature radius (featureCap). The estimate (8
+        // gradient probes) is refreshed when the particle moved a tenth of a voxel since the
+        // last one or its reach changed by a tenth: near equilibrium neither changes and the
+        // estimate would not either. On a level set (|grad F| = 1 but at kinks) a probe beyond
+        // epsilon whose gradient is under half the particle's is not used: it straddles a kink
+        // of the field (the medial plane of a union, where the stencil averages two opposite
+        // gradients), not a bend of this sheet. A fog's gradient varies with the density's
+        // profile: no such test.
+        // Once this run's births and deaths have stopped (populationSettle, populationDeadline;
+        // not in a run started with a fixed population) the estimates are kept, a child born
+        // just before with its parent's: the reach follows sigma-hat and the estimate follows
+        // the reach, and without births to hold the radii down that loop ran away where the
+        // particles are far apart for their curvature. In a neck 1.5 voxels in radius at scale
+        // 5, sigma-hat grew from 0.9 to 1.8 voxels in 150 iterations and the particles drained
+        // out of the neck (18 to 4 within 3 voxels of its middle) until the mesh came apart.
+        const double reach = std::max(mS.epsilon, mS.probeReach * st.sigmaHat[i] / vox);
+        const bool refresh = !keepEstimates || !(st.curvatureReach[i] > 0.0);
+        if (glen > 0.0 && refresh
+            && ((res.position - st.curvaturePos[i]).lengthSqr() > 0.01 * vox * vox
+                || std::abs(reach - st.curvatureReach[i]) > 0.1 * st.curvatureReach[i])) {
+            st.curvaturePos[i] = res.position;
+            st.curvatureReach[i] = reach;
+            const CurvatureEstimate ce = estimateCurvature(sampler, res.position,
+                res.gradient * (1.0 / glen), mS.epsilon, vox, mRMax, reach,
+                mField.levelSet() ? 0.5 * glen : 0.0);
+            st.curvatureC[i] = ce.c;
+            st.curvatureR[i] = featureRadius(ce, mS.bendRatio, mRMax);
+            st.saddle[i] = ce.kLow < 0.0 && ce.kHigh > 0.0;
+        }
+        const double h0 = st.sigmaHat[i];
+        // At a saddle the smoothed target is bounded by the particle's own feature radius again
+        // (featureCap): the mean of the neighbours' targets can exceed it, and the rim of a
+        // hole or a neck then gets too few particles to stay open: the hydrogen ring's hole (a
+        // rim 2 voxels in radius, bound 1 voxel, smoothed 1.2-1.4) closed at scale 7. On a cap
+        // (one-signed turns) the smoothing is left to widen the bound: a bump next to gentler
+        // parts coarsens with them, which changes no topology (a small closed component has the
+        // same bound all round, so its mean is the bound), and bounding caps too raised the
+        // bunny's vertex count at coarse scales by about 1.8x (model_small at scale 8: 974 ->
+        // 1839, against 1549 at saddles only).
+        double target = targeted && mTarget[i] > 0.0
+                            ? mTarget[i]
+                            : desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
+        if (mS.featureCap > 0.0 && st.saddle[i])
+            target = std::min(target, mS.featureCap * st.curvatureR[i]);
+        const double h1 = relaxDesiredRadius(h0, target * vox, mS.minDesiredRadius * vox,
+                                             mS.radiusStep);
+        st.sigmaHat[i] = h1;
+        st.dSigmaHat[i] = std::abs(h1 - h0) / std::max(h0, vox);
+    });
+    // Both counts in one pass: the accepted steps (at most one per particle, so under 2^32) in
+    // the low 32 bits, the rejected trials in the high ones.
+    const std::uint64_t steps = countSlots([&](std::size_t i) {
+        return std::uint64_t(st.accepted[i]) | (std::uint64_t(st.rejected[i]) << 32);
+    });
+    mStats.particleSteps += steps & 0xffffffffu;
+    mStats.rejectedSteps += steps >> 32;
+    mStats.secondsMotion += since(t0);
+}
+
+void System::population(std::uint64_t iteration)
+{
+    const auto t0 = Clock::now();
+    State& st = mState;
+    const std::size_t n = st.size();
+    // Decide per particle from its own state (parallel, deterministic), then thin the deaths so
+    // that no two neighbors die together (population.h).
+    std::vector<std::uint8_t>& candidate = mCandidate;
+    std::vector<double>& draw = mDraw;
+    candidate.assign(n, 0);
+    draw.assign(n, 1.0);
+    forEachLeaf([&](std::uint32_t i, Field::Sampler&, WebScratch&) {
+        Fate f = st.lost[i] ? Fate::Die
+               : decideFate(st.id[i], iteration, st.nearEq[i] != 0, st.sigma[i], st.sigmaHat[i],
+                            st.energy[i], mS);
+        // A particle without neighbors is the only one covering its region: it never dies.
+        if (f == Fate::Die && !st.lost[i] && st.web.count[i] == 0) f = Fate::Live;
+        st.fate[i] = std::uint8_t(f);
+        if (f == Fate::Die && !st.lost[i]) {
+            candidate[i] = 1;
+            draw[i] = deathDraw(st.id[i], iteration);
+        }
+    });
+    forEachLeaf([&](std::uint32_t i, Field::Sampler&, WebScratch&) {
+        if (candidate[i] && !winsDeathRound(i, st.web.list(i), st.web.count[i], candidate.data(),
+                                            draw.data()))
+            st.fate[i] = std::uint8_t(Fate::Live);
+    });
+    applyFates(iteration);
+    mStats.secondsPopulation += since(t0);
+}
+
+std::size_t System::applyFates(std::uint64_t iteration)
+{
+    State& st = mState;
+    const std::size_t n = st.size();
+    std::size_t deaths = 0, births = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        deaths += st.fate[i] == std::uint8_t(Fate::Die);
+        births += st.fate[i] == std::uint8_t(Fate::Split);
+    }
+    if (deaths == 0 && births == 0) return 0;
+
+    // Survivors keep their order, children are appended in their parents' order with new ids.
+    // The survivors move down in place, the arrays in parallel (State::compact).
+    Field::Sampler& sampler = mSamplers.local();   // its cache changes no result (field.h)
+    std::vector<std::uint32_t>& remap = mRemap;
+    std::vector<std::uint32_t>& keep = mKeep;
+    remap.resize(n);
+    keep.clear();
+    std::size_t firstMoved = n;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (st.fate[i] == std::uint8_t(Fate::Die)) {
+            remap[i] = ~0u;
+            firstMoved = std::min(firstMoved, keep.size());
+            continue;
+        }
+        remap[i] = std::uint32_t(keep.size());
+        keep.push_back(std::uint32_t(i));
+    }
+    st.compact(keep, firstMoved);
+    std::size_t m = keep.size();
+    const std::size_t survivors = m;
+    // Old slot -> fate is still needed for the splits: st.fate was compacted with the rest, and
+    // fate[remap[i]] is particle i's own fate.
+    if (births > 0) st.resize(survivors + births);
+    std::vector<std::uint32_t>& parentOf = mParentOf;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>>& children = mChildren;
+    parentOf.clear();
+    children.clear();
+    for (std::size_t i = 0; i < n && births > 0; ++i) {
+        const std::uint32_t parent = remap[i];
+        if (parent == ~0u || st.fate[parent] != std::uint8_t(Fate::Split)) continue;
+        // Fission (W&H): two particles of radius sigma / sqrt(2); the child is placed a little
+        // away from the parent along a tangent direction drawn from the hash.
+        const double sigmaChild = st.sigma[parent] * M_SQRT1_2;
+        const Vec3d dir = fissionDirection(st.id[parent], iteration, st.normal[parent]);
+        Vec3d where;
+        double F = 0.0;
+        Vec3d g(0.0);
+        bool placed = false;
+        for (double sign : {1.0, -1.0}) {
+            where = st.pos[parent] + dir * (sign * 0.5 * sigmaChild);
+            if (sampler.sample(where, F, g) && g.lengthSqr() > 0.0) { placed = true; break; }
+        }
+        if (!placed) { st.sigma[parent] = sigmaChild; continue; }   // no room: the parent only shrinks
+        st.copyFrom(st, parent, m);   // the parent as it was (its sigma is set below)
+        st.sigma[parent] = sigmaChild;
+        st.pos[m] = where;
+        st.F[m] = F;
+        st.grad[m] = g;
+        st.normal[m] = outwardNormal(g, mField.outsideSign());
+        st.sigma[m] = sigmaChild;
+        st.nearEq[m] = 0;
+        st.id[m] = mNextId++;
+        parentOf.push_back(std::uint32_t(i));
+        children.emplace_back(std::uint32_t(i), std::uint32_t(m));
+        ++m;
+    }
+    st.resize(m);
+    births = parentOf.size();
+
+    // Web: drop the dead, renumber; a child starts with its parent's list plus the parent,
+    // and the parent gets the child. The lists are written before they are read: the buffers
+    // of the spare web are reused without clearing them.
+    NeighborWeb web = std::move(st.nextWeb);
+    web.resizeUninitialized(m);
+    renumberLists(st.web, keep, survivors, remap, web);
+    const std::size_t firstChild = m - births;
+    for (std::size_t c = 0; c < births; ++c) {
+        const std::uint32_t child = std::uint32_t(firstChild + c);
+        const std::uint32_t parent = remap[parentOf[c]];
+        std::uint32_t* dst = web.list(child);
+        int count = web.count[parent];
+        std::copy(web.list(parent), web.list(parent) + count, dst);
+        if (count == kMaxNeighbors) --count;
+        dst[count++] = parent;
+        web.count[child] = std::uint8_t(count);
+        std::uint32_t* plist = web.list(parent);
+        int pc = web.count[parent];
+        if (pc == kMaxNeighbors) --pc;
+        plist[pc++] = child;
+        web.count[parent] = std::uint8_t(pc);
+    }
+    st.nextWeb = std::move(st.web);
+    st.nextWeb.resizeUninitialized(m);
+    st.web = std::move(web);
+    mBins.renumber(remap, children);
+    cutPieces();
+    mStats.births += births;
+    mStats.deaths += deaths;
+    mLastChanges = births + deaths;
+    return births + deaths;
+}
+
+long System::adjustPopulation(long change)
+{
+    // Deterministic births (change > 0) at the particles whose repulsion radius is largest
+    // relative to their desired radius (the sparsest, the next to split) or deaths (change < 0)
+    // at the smallest ratio (the most crowded, the next to die): the natural population's own
+    // choice (population.h), without its thresholds. Deaths take the particles whose target the
+    // feature bound holds down (featureCap: holes, necks, small bumps) only when no other is
+    // left: a budget far below the count the bound keeps (the 200-voxel bunny at 500 vertices,
+    // a thirtieth of its count at scale 1) otherwise thinned a small feature to a few particles at
+    // their largest radius, 5-10 voxels apart with normals 90 degrees apart, where no flip or
+    // removal of the quality repair passed (min angle 19.7 degrees); flat and gently curved
+    // parts, thinned first, triangulate well at any spacing. Per pass no two web neighbours change;
+    // passes repeat on the updated web until the change is made or no candidate is left. Order:
+    // the ratio, ties by id: the same at any thread count.
+    const auto t0 = Clock::now();
+    State& st = mState;
+    const bool grow = change > 0;
+    long left = std::labs(change);
+    long done = 0;
+    for (int pass = 0; pass < 16 && left > 0 && st.size() > 0; ++pass) {
+        const std::size_t n = st.size();
+        std::vector<std::uint32_t> order;
+        order.reserve(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            if (st.lost[i] || st.web.count[i] == 0) continue;   // a lone particle stays as it is
+            order.push_back(std::uint32_t(i));
+        }
+        auto ratio = [&](std::uint32_t i) { return st.sigma[i] / st.sigmaHat[i]; };
+        auto bounded = [&](std::uint32_t i) {
+            return featureBounded(st.curvatureC[i], st.curvatureR[i]);
+        };
+        std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+            if (!grow && bounded(a) != bounded(b)) return bounded(b);
+            const double ra = ratio(a), rb = ratio(b);
+            if (ra != rb) return grow ? ra > rb : ra < rb;
+            return st.id[a] < st.id[b];
+        });
+        std::vector<std::uint8_t> blocked(n, 0);
+        std::fill(st.fate.begin(), st.fate.end(), std::uint8_t(Fate::Live));
+        long picked = 0;
+        for (const std::uint32_t i : order) {
+            if (picked >= left) break;
+            if (blocked[i]) continue;
+            st.fate[i] = std::uint8_t(grow ? Fate::Split : Fate::Die);
+            blocked[i] = 1;
+            const std::uint32_t* list = st.web.list(i);
+            for (int k = 0; k < st.web.count[i]; ++k) blocked[list[k]] = 1;
+            ++picked;
+        }
+        if (picked == 0) break;
+        // Hash draws (fission directions) of a forced pass: an iteration number that the
+        // loop of run() never uses.
+        const std::uint64_t drawIteration =
+            (std::uint64_t(1) << 40) + 16 * mIteration + std::uint64_t(pass);
+        const std::size_t before = st.size();
+        applyFates(drawIteration);
+        const long made = grow ? long(st.size()) - long(before) : long(before) - long(st.size());
+        if (made <= 0) break;
+        left -= made;
+        done += made;
+    }
+    mStats.secondsPopulation += since(t0);
+    return grow ? done : -done;
+}
+
+void System::run(const Progress& progress, const RunLimits& limits)
+{
+    State& st = mState;
+    int quiet = 0;
+    mPopulationQuiet = 0;
+    // Every run starts with births and deaths allowed, unless the population is fixed.
+    mPopulationSettled = limits.fixedPopulation;
+    mStats.stopReason = "iteration cap";
+    const int maxIterations = limits.maxIterations > 0 ? limits.maxIterations : mS.maxIterations;
+    // Births and deaths stop at this iteration at the latest (settings.populationDeadline).
+    const int deadline = mS.populationDeadline < 1.0
+                             ? int(std::ceil(mS.populationDeadline * double(mS.maxIterations)))
+                             : std::numeric_limits<int>::max();
+    for (int it = 0; it < maxIterations; ++it) {
+        if (progress && !progress("particles", double(it) / double(std::max(1, maxIterations))))
+            throw Error(Error::Kind::Cancelled, "particles: cancelled");
+        mLastChanges = 0;
+        if (it >= deadline) mPopulationSettled = true;
+        // Split or kill particles; not in the very first iteration, which has no forces yet.
+        // Once the population has settled (settings.populationSettle, populationDeadline) it
+        // stays as it is.
+        if (mIteration > 0 && !mPopulationSettled) population(mIteration);
+        ++mIteration;
+        if (st.size() == 0) { mStats.stopReason = "all particles died"; break; }
+        updateBins(false);                                     // adjust bin size
+        webAndForces(true);                                    // web connections, repulsion
+        // Curvature estimates are kept once this run has settled its population itself.
+        motion(mPopulationSettled && !limits.fixedPopulation);  // radii, velocities, positions
+        ++mStats.iterations;
+
+        // Paper, section 5: equilibrium when the changes in radii, positions and population are
+        // all small: the RMS displacement, and the 90th percentile of the relative changes of the
+        // radii. A handful of particles in a region where sigma-hat varies sharply (a kink of the
+        // field) keep splitting and dying, and must not hold the thousands of others hostage.
+        const double count = double(st.size());
+        double sumMove = 0.0;
+        for (std::size_t i = 0; i < st.size(); ++i) sumMove += st.moved[i] * st.moved[i];
+        const double maxMove = std::sqrt(sumMove / count);
+        // With a fixed population sigma-hat steers nothing (it only decides births and deaths):
+        // its changes do not count.
+        const bool still = double(mLastChanges) <= mS.populationTolerance * count &&
+                           maxMove < mS.positionTolerance &&
+                           percentile90Below(st.size(), countSlots([&](std::size_t i) {
+                               return st.dSigma[i] < mS.radiusTolerance; }), mS.radiusTolerance) &&
+                           (limits.fixedPopulation ||
+                            percentile90Below(st.size(), countSlots([&](std::size_t i) {
+                                return st.dSigmaHat[i] < mS.radiusTolerance; }), mS.radiusTolerance));
+        quiet = still ? quiet + 1 : 0;
+        if (mS.populationSettle > 0 && !mPopulationSettled) {
+            const bool calm = double(mLastChanges) <= mS.populationTolerance * count;
+            mPopulationQuiet = calm ? mPopulationQuiet + 1 : 0;
+            mPopulationSettled = mPopulationQuiet >= mS.populationSettle;
+        }
+        mPhi += mS.phiIncrement;                               // phi(t) incremented every step
+        if (quiet >= mS.quietIterations) { mStats.stopReason = "equilibrium"; break; }
+    }
+    mStats.finalPhi = mPhi;
+    mStats.finalCount = st.size();
+    if (progress && !progress("particles", 1.0))
+        throw Error(Error::Kind::Cancelled, "particles: cancelled");
+}
+
+double System::desiredFromCurvature(double c, double r) const
+{
+    return featureBounded(c, r) ? mS.featureCap * r : mS.scale * c;
+}
+
+void System::setScale(double scale)
+{
+    // The estimates are stored unscaled: the targets (desiredFromCurvature) follow the new
+    // scale, the desired radii relax toward them in the next run, and the population follows by
+    // births and deaths (paper, section 8: "the system starts from the current particle
+    // configuration").
+    mS.scale = scale;
+    // A new run of the paper's loop: phi(t) starts again, so the steps are not held at the
+    // small stability limit that the grown feedback term imposed at the end of the last run.
+    mPhi = mS.phiStart;
+}
+
+Particles System::output()
+{
+    State& st = mState;
+    const std::size_t n = st.size();
+    Particles out;
+    if (n == 0) return out;
+    // The final web, from the final positions; the bins rebuilt there, so the particles come out
+    // in the bins' spatial order (leaf by leaf, bin by bin).
+    updateBins(true);
+    webAndForces(false);
+    out.positions = st.pos;
+    out.normals = st.normal;
+    out.radius = st.sigma;
+    out.desiredRadius = st.sigmaHat;
+    out.curvature.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+        out.curvature[i] = desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
+    out.onBoundary = st.onBoundary;
+    out.neighbors.resize(n);
+    const WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), 0.0, mS.webRange, 0.0};
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::uint32_t* list = st.web.list(i);
+        auto& dst = out.neighbors[i];
+        for (int k = 0; k < st.web.count[i]; ++k) {
+            const std::uint32_t j = list[k];
+            if (inWebRange(in, std::uint32_t(i), j, (st.pos[i] - st.pos[j]).lengthSqr()))
+                dst.push_back(j);
+        }
+    }
+    return out;
+}
+
+} // namespace
+
+struct ParticleSystem::Impl
+{
+    Impl(const Field& field, const ParticleSettings& settings)
+        : field(field), settings(settings),
+          arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic)
+    {}
+
+    /// A new System at the current settings, seeded (the constructor and restart()).
+    void start(const Seeds& seeds)
+    {
+        system.emplace(field, settings, stats);
+        timed([&] { system->init(seeds); });
+        stats.finalCount = system->size();
+    }
+
+    template<typename F> void timed(const F& body)
+    {
+        const auto t0 = Clock::now();
+        arena.execute(body);
+        stats.secondsTotal += since(t0);
+    }
+
+    const Field& field;
+    ParticleSettings settings;   // the scale of the last restart()
+    ParticleStats stats;
+    tbb::task_arena arena;
+    std::optional<System> system;   // replaced by restart()
+};
+
+ParticleSystem::ParticleSystem(const Field& field, const Seeds& seeds,
+                               const ParticleSettings& settings)
+{
+    settings.validate(field);
+    mImpl = std::make_unique<Impl>(field, settings);
+    mImpl->start(seeds);
+    if (seeds.positions.empty()) mImpl->stats.stopReason = "no seeds";
+}
+
+ParticleSystem::~ParticleSystem() = default;
+
+void ParticleSystem::run(const Progress& progress, const RunLimits& limits)
+{
+    if (mImpl->system->size() == 0) return;
+    mImpl->timed([&] { mImpl->system->run(progress, limits); });
+}
+
+namespace {
+void checkScale(double scale)
+{
+    if (!(scale > 0.0) || !std::isfinite(scale))
+        throw Error(Error::Kind::InvalidSetting, "ParticleSettings::scale must be a positive number");
+}
+} // namespace
+
+void ParticleSystem::setScale(double scale)
+{
+    checkScale(scale);
+    mImpl->system->setScale(scale);
+}
+
+void ParticleSystem::restart(const Seeds& seeds, double scale)
+{
+    checkScale(scale);
+    mImpl->settings.scale = scale;
+    mImpl->start(seeds);
+}
+
+long ParticleSystem::adjustPopulation(long change)
+{
+    long made = 0;
+    if (change == 0 || mImpl->system->size() == 0) return 0;
+    mImpl->timed([&] { made = mImpl->system->adjustPopulation(change); });
+    mImpl->stats.finalCount = mImpl->system->size();
+    return made;
+}
+
+std::size_t ParticleSystem::size() const { return mImpl->system->size(); }
+
+const ParticleStats& ParticleSystem::stats() const { return mImpl->stats; }
+
+Particles ParticleSystem::particles()
+{
+    Particles out;
+    mImpl->timed([&] { out = mImpl->system->output(); });
+    return out;
+}
+
+Particles runParticleSystem(const Field& field, const Seeds& seeds, const ParticleSettings& settings,
+                            ParticleStats* stats, const Progress& progress)
+{
+    ParticleSystem system(field, seeds, settings);
+    system.run(progress);
+    Particles out = system.particles();
+    if (stats) *stats = system.stats();
+    return out;
+}
+
+} // namespace vpi
