@@ -3,9 +3,11 @@
 #include "particles/curvature.h"
 #include "particles/integrator.h"
 #include "particles/neighbor_web.h"
+#include "particles/particle_arrays.h"
 #include "particles/population.h"
 #include "particles/repulsion.h"
 #include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/geometry.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -21,6 +23,8 @@
 #include <optional>
 
 namespace vpi {
+
+using namespace detail;   // the particle system's internals (bins, web, forces, radii, steps)
 
 namespace {
 
@@ -38,73 +42,41 @@ double since(Clock::time_point t0)
 /// The stable id (children get new ids) is what the hashed draws use.
 struct State
 {
-    std::vector<Vec3d> pos, grad, normal, force, curvaturePos;
-    std::vector<double> F, sigma, sigmaHat, energy, dEnergy, speed, step;
+    detail::ParticleArrays arrays;   // every array below; declared first, built first
+    std::vector<Vec3d>& pos = arrays.add<Vec3d>();
+    std::vector<Vec3d>& grad = arrays.add<Vec3d>();
+    std::vector<Vec3d>& normal = arrays.add<Vec3d>();
+    std::vector<Vec3d>& force = arrays.add<Vec3d>();
+    std::vector<Vec3d>& curvaturePos = arrays.add<Vec3d>();
+    std::vector<double>& F = arrays.add<double>();
+    std::vector<double>& sigma = arrays.add<double>();
+    std::vector<double>& sigmaHat = arrays.add<double>();
+    std::vector<double>& energy = arrays.add<double>();
+    std::vector<double>& dEnergy = arrays.add<double>();
+    std::vector<double>& speed = arrays.add<double>();
+    std::vector<double>& step = arrays.add<double>();
     // The last curvature estimate, unscaled: c = ln(r + e) - 1, the feature radius (voxels,
     // featureRadius) and the reach it was probed at (voxels; 0: none yet). The target of
     // sigma-hat they give at the current scale is desiredFromCurvature(c, r).
-    std::vector<double> curvatureC, curvatureR, curvatureReach;
-    std::vector<double> moved, dSigma, dSigmaHat;   // this iteration's changes (voxels / relative)
-    std::vector<std::uint8_t> onBoundary, nearEq, lost, fate, accepted, rejected;
-    std::vector<std::uint8_t> saddle;   // the last estimate saw a saddle (turns of both signs)
-    std::vector<std::uint64_t> id;
+    std::vector<double>& curvatureC = arrays.add<double>();
+    std::vector<double>& curvatureR = arrays.add<double>();
+    std::vector<double>& curvatureReach = arrays.add<double>();
+    // This iteration's changes (voxels / relative).
+    std::vector<double>& moved = arrays.add<double>();
+    std::vector<double>& dSigma = arrays.add<double>();
+    std::vector<double>& dSigmaHat = arrays.add<double>();
+    std::vector<std::uint8_t>& onBoundary = arrays.add<std::uint8_t>();
+    std::vector<std::uint8_t>& nearEq = arrays.add<std::uint8_t>();
+    std::vector<std::uint8_t>& lost = arrays.add<std::uint8_t>();
+    std::vector<std::uint8_t>& fate = arrays.add<std::uint8_t>();
+    std::vector<std::uint8_t>& accepted = arrays.add<std::uint8_t>();
+    std::vector<std::uint8_t>& rejected = arrays.add<std::uint8_t>();
+    std::vector<std::uint8_t>& saddle = arrays.add<std::uint8_t>();   // the last estimate saw a saddle
+    std::vector<std::uint64_t>& id = arrays.add<std::uint64_t>();
     NeighborWeb web, nextWeb;
 
     std::size_t size() const { return pos.size(); }
-
-    /// @a f(a's array, b's array) for every per-particle array (not the webs).
-    template<typename A, typename B, typename Fn> static void arrays(A& a, B& b, const Fn& f)
-    {
-        f(a.pos, b.pos); f(a.grad, b.grad); f(a.normal, b.normal); f(a.force, b.force);
-        f(a.curvaturePos, b.curvaturePos); f(a.F, b.F); f(a.sigma, b.sigma);
-        f(a.sigmaHat, b.sigmaHat); f(a.curvatureC, b.curvatureC); f(a.curvatureR, b.curvatureR);
-        f(a.curvatureReach, b.curvatureReach); f(a.energy, b.energy);
-        f(a.dEnergy, b.dEnergy); f(a.speed, b.speed); f(a.step, b.step); f(a.moved, b.moved);
-        f(a.dSigma, b.dSigma); f(a.dSigmaHat, b.dSigmaHat); f(a.onBoundary, b.onBoundary);
-        f(a.nearEq, b.nearEq); f(a.lost, b.lost); f(a.fate, b.fate); f(a.accepted, b.accepted);
-        f(a.rejected, b.rejected); f(a.id, b.id); f(a.saddle, b.saddle);
-    }
-
-    void resize(std::size_t n)
-    {
-        arrays(*this, *this, [n](auto& v, auto&) { v.resize(n); });
-    }
-
-    /// Copy particle @a from of @a src into slot @a to.
-    void copyFrom(const State& src, std::size_t from, std::size_t to)
-    {
-        arrays(*this, src, [from, to](auto& dst, const auto& s) { dst[to] = s[from]; });
-    }
-
-    /// Keep the particles @a keep (old slots, increasing) in slots 0..keep.size()-1, in place:
-    /// a survivor only moves down (keep[j] >= j), so the slots it overwrites were already read.
-    /// From slot @a first on (the first that moves); one task per array.
-    void compact(const std::vector<std::uint32_t>& keep, std::size_t first)
-    {
-        tbb::task_group tasks;
-        arrays(*this, *this, [&](auto& v, auto&) {
-            tasks.run([&v, &keep, first] {
-                for (std::size_t j = first; j < keep.size(); ++j) v[j] = v[keep[j]];
-                v.resize(keep.size());
-            });
-        });
-        tasks.wait();
-    }
-
-    /// Particle @a newToOld[k] to slot k, for every per-particle array (not the webs); @a spare
-    /// is scratch (its arrays are swapped in). One task per array.
-    void permute(const std::vector<std::uint32_t>& newToOld, State& spare)
-    {
-        tbb::task_group tasks;
-        arrays(*this, spare, [&](auto& v, auto& tmp) {
-            tasks.run([&v, &tmp, &newToOld] {
-                tmp.resize(newToOld.size());
-                for (std::size_t k = 0; k < newToOld.size(); ++k) tmp[k] = v[newToOld[k]];
-                v.swap(tmp);
-            });
-        });
-        tasks.wait();
-    }
+    void resize(std::size_t n) { arrays.resize(n); }
 };
 
 /// True when the 90th percentile of n values (the k-th smallest, k = floor(0.9 n)) is below a
@@ -149,7 +121,7 @@ public:
         : mField(field), mS(s), mStats(stats), mVoxel(field.voxelLength())
     {
         const Vec3d ext = field.worldBounds().extents();
-        mRMax = std::max(M_E, std::max({ext[0], ext[1], ext[2]}) / mVoxel);
+        mRMax = std::max(kE, std::max({ext[0], ext[1], ext[2]}) / mVoxel);
         mSigmaCap = mRMax * mVoxel;
     }
 
@@ -233,7 +205,6 @@ private:
     std::vector<std::uint32_t> mParentOf;           // applyFates: old slot of each child's parent
     std::vector<std::pair<std::uint32_t, std::uint32_t>> mChildren;   // (old parent, new child)
     std::vector<std::uint32_t> mNewToOld;           // Bins::build's order: new slot -> old slot
-    State mSpare;                                   // adoptBinOrder: the arrays' scratch
     mutable tbb::enumerable_thread_specific<WebScratch> mScratch;   // per-thread web scratch
     // Per-thread samplers, kept between tasks (their cache changes no result, field.h): a task
     // does not pay for new accessors and a cold cache.
@@ -380,7 +351,7 @@ void System::adoptBinOrder()
     std::vector<std::uint32_t>& oldToNew = mRemap;
     oldToNew.resize(n);
     for (std::size_t k = 0; k < n; ++k) oldToNew[newToOld[k]] = std::uint32_t(k);
-    st.permute(newToOld, mSpare);
+    st.arrays.permute(newToOld);
     NeighborWeb& web = st.nextWeb;   // spare: its lists are written before they are read
     web.resizeUninitialized(n);
     renumberLists(st.web, newToOld, n, oldToNew, web);
@@ -619,7 +590,7 @@ std::size_t System::applyFates(std::uint64_t iteration)
         remap[i] = std::uint32_t(keep.size());
         keep.push_back(std::uint32_t(i));
     }
-    st.compact(keep, firstMoved);
+    st.arrays.compact(keep, firstMoved);
     std::size_t m = keep.size();
     const std::size_t survivors = m;
     // Old slot -> fate is still needed for the splits: st.fate was compacted with the rest, and
@@ -634,7 +605,7 @@ std::size_t System::applyFates(std::uint64_t iteration)
         if (parent == ~0u || st.fate[parent] != std::uint8_t(Fate::Split)) continue;
         // Fission (W&H): two particles of radius sigma / sqrt(2); the child is placed a little
         // away from the parent along a tangent direction drawn from the hash.
-        const double sigmaChild = st.sigma[parent] * M_SQRT1_2;
+        const double sigmaChild = st.sigma[parent] * kSqrtHalf;
         const Vec3d dir = fissionDirection(st.id[parent], iteration, st.normal[parent]);
         Vec3d where;
         double F = 0.0;
@@ -645,7 +616,7 @@ std::size_t System::applyFates(std::uint64_t iteration)
             if (sampler.sample(where, F, g) && g.lengthSqr() > 0.0) { placed = true; break; }
         }
         if (!placed) { st.sigma[parent] = sigmaChild; continue; }   // no room: the parent only shrinks
-        st.copyFrom(st, parent, m);   // the parent as it was (its sigma is set below)
+        st.arrays.copy(parent, m);   // the parent as it was (its sigma is set below)
         st.sigma[parent] = sigmaChild;
         st.pos[m] = where;
         st.F[m] = F;
