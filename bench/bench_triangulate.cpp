@@ -23,6 +23,7 @@
 #include "../tests/particle_fixtures.h"
 
 #include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/particle_system.h"
 #include "vdb_particle_iso/seeding.h"
 #include "vdb_particle_iso/triangulate.h"
@@ -49,7 +50,7 @@ const vpi::Particles& torusParticles(int thousands)
     // Torus R = 1, r = 0.4: area 4 pi^2 R r; a hexagonal packing of spacing h has
     // 2 / (sqrt(3) h^2) particles per unit area; the relaxed dart packing ends up ~20% sparser,
     // hence the 1.25.
-    const double area = 4.0 * M_PI * M_PI * 0.4;
+    const double area = 4.0 * vpi::kPi * vpi::kPi * 0.4;
     vpi::fixtures::SampleOptions o;
     o.spacing = std::sqrt(2.0 * area / (std::sqrt(3.0) * thousands * 1250.0));
     o.relaxIterations = 30;

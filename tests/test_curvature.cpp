@@ -1,5 +1,7 @@
 // Curvature estimate (paper, section 4) on spheres of known radius and on a plane.
+
 #include "particles/curvature.h"
+#include "vdb_particle_iso/geometry.h"
 
 #include "samples/samples.h"
 
@@ -15,27 +17,27 @@ using openvdb::Vec3d;
 TEST(Curvature, FormulaFromAngle)
 {
     // r = eps / |tan theta| + e, c = ln r - 1
-    const vpi::CurvatureEstimate a = vpi::curvatureFromAngle(0.1, 2.0, 1000.0);
-    EXPECT_NEAR(a.r, 2.0 / std::tan(0.1) + M_E, 1e-12);
-    EXPECT_NEAR(a.c, std::log(2.0 / std::tan(0.1) + M_E) - 1.0, 1e-12);
+    const vpi::detail::CurvatureEstimate a = vpi::detail::curvatureFromAngle(0.1, 2.0, 1000.0);
+    EXPECT_NEAR(a.r, 2.0 / std::tan(0.1) + vpi::kE, 1e-12);
+    EXPECT_NEAR(a.c, std::log(2.0 / std::tan(0.1) + vpi::kE) - 1.0, 1e-12);
     // flat: capped at rMax
-    EXPECT_NEAR(vpi::curvatureFromAngle(0.0, 2.0, 50.0).r, 50.0 + M_E, 1e-12);
+    EXPECT_NEAR(vpi::detail::curvatureFromAngle(0.0, 2.0, 50.0).r, 50.0 + vpi::kE, 1e-12);
     // a fold sharper than 90 degrees: the smallest sphere, c = 0
-    EXPECT_NEAR(vpi::curvatureFromAngle(2.0, 2.0, 50.0).c, 0.0, 1e-12);
+    EXPECT_NEAR(vpi::detail::curvatureFromAngle(2.0, 2.0, 50.0).c, 0.0, 1e-12);
     // monotone: more bending, smaller radius
-    EXPECT_GT(vpi::curvatureFromAngle(0.05, 2.0, 1e3).c, vpi::curvatureFromAngle(0.2, 2.0, 1e3).c);
+    EXPECT_GT(vpi::detail::curvatureFromAngle(0.05, 2.0, 1e3).c, vpi::detail::curvatureFromAngle(0.2, 2.0, 1e3).c);
 }
 
 /// estimateCurvature at @a p with the particle system's arguments (epsilon 2 voxels, voxel 1,
 /// rMax 1000, probes from @a reach voxels, the level-set gradient floor of half |grad F|); false
 /// when the field cannot be sampled at @a p.
 bool estimateAt(vpi::Field::Sampler& sampler, const Vec3d& p, double reach,
-                vpi::CurvatureEstimate& out)
+                vpi::detail::CurvatureEstimate& out)
 {
     double F;
     Vec3d g;
     if (!sampler.sample(p, F, g)) return false;
-    out = vpi::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, reach,
+    out = vpi::detail::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, reach,
                                  0.5 * g.length());
     return true;
 }
@@ -50,10 +52,10 @@ TEST(Curvature, SphereRadiusRecovered)
         const Vec3d dirs[] = {Vec3d(1, 0, 0), Vec3d(0.3, 0.5, -0.8), Vec3d(-0.6, 0.6, 0.5)};
         for (Vec3d d : dirs) {
             d.normalize();
-            vpi::CurvatureEstimate c;
+            vpi::detail::CurvatureEstimate c;
             ASSERT_TRUE(estimateAt(sampler, d * R, 0.0, c));   // at epsilon only
             // r - e is the sphere radius within 15% (trilinear gradients)
-            EXPECT_NEAR(c.r - M_E, R, 0.15 * R) << "R = " << R;
+            EXPECT_NEAR(c.r - vpi::kE, R, 0.15 * R) << "R = " << R;
             EXPECT_GT(c.c, 0.0);
         }
     }
@@ -82,13 +84,13 @@ TEST(Curvature, ReachBeyondTheBandHalvesTheProbes)
     const vpi::Field field(vol, 0.0);
     auto sampler = field.sampler();
     const Vec3d p = surfacePoint(sampler, Vec3d(0.3, 0.5, -0.8), 40.0);
-    vpi::CurvatureEstimate c;
+    vpi::detail::CurvatureEstimate c;
     ASSERT_TRUE(estimateAt(sampler, p, 24.0, c));
-    EXPECT_NEAR(c.r - M_E, 16.0, 0.15 * 16.0);
+    EXPECT_NEAR(c.r - vpi::kE, 16.0, 0.15 * 16.0);
     // Normals diverge all round (convex along grad F): both extremes positive, about 1/R.
     EXPECT_GT(c.kLow, 0.5 / 16.0);
     EXPECT_LT(c.kHigh, 1.5 / 16.0);
-    EXPECT_NEAR(vpi::featureRadius(c, 0.25, 1000.0), 16.0, 0.15 * 16.0);
+    EXPECT_NEAR(vpi::detail::featureRadius(c, 0.25, 1000.0), 16.0, 0.15 * 16.0);
 }
 
 TEST(Curvature, FeatureRadiusOfASaddleACapAndACrease)
@@ -100,11 +102,11 @@ TEST(Curvature, FeatureRadiusOfASaddleACapAndACrease)
         const vpi::Volume vol = vpi::makeVolume(vpi::samples::torus(12.0, 5.0), "torus");
         const vpi::Field field(vol, 0.0);
         auto sampler = field.sampler();
-        vpi::CurvatureEstimate c;
+        vpi::detail::CurvatureEstimate c;
         ASSERT_TRUE(estimateAt(sampler, Vec3d(7.0, 0.0, 0.0), 4.0, c));
         EXPECT_LT(c.kLow, 0.0);
         EXPECT_GT(c.kHigh, 0.0);
-        const double f = vpi::featureRadius(c, 0.25, 1000.0);
+        const double f = vpi::detail::featureRadius(c, 0.25, 1000.0);
         EXPECT_GT(f, 3.0);
         EXPECT_LT(f, 7.0);
     }
@@ -117,21 +119,21 @@ TEST(Curvature, FeatureRadiusOfASaddleACapAndACrease)
         const vpi::Field field(vol, 0.0);
         auto sampler = field.sampler();
         for (const Vec3d& p : {Vec3d(15.0, 13.5, 0.0), Vec3d(15.0, 2.0, 3.0)}) {
-            vpi::CurvatureEstimate c;
+            vpi::detail::CurvatureEstimate c;
             ASSERT_TRUE(estimateAt(sampler, p, 8.0, c)) << p;
-            EXPECT_EQ(vpi::featureRadius(c, 0.25, 1000.0), 1000.0) << p;
+            EXPECT_EQ(vpi::detail::featureRadius(c, 0.25, 1000.0), 1000.0) << p;
         }
     }
     // Formula cases: no usable probe; a crease; a cap; a saddle.
-    vpi::CurvatureEstimate e = vpi::curvatureFromAngle(0.5, 2.0, 1000.0);
-    EXPECT_EQ(vpi::featureRadius(e, 0.25, 1000.0), 1000.0);
+    vpi::detail::CurvatureEstimate e = vpi::detail::curvatureFromAngle(0.5, 2.0, 1000.0);
+    EXPECT_EQ(vpi::detail::featureRadius(e, 0.25, 1000.0), 1000.0);
     e.kLow = 0.01;
     e.kHigh = 0.2;
-    EXPECT_EQ(vpi::featureRadius(e, 0.25, 1000.0), 1000.0);
+    EXPECT_EQ(vpi::detail::featureRadius(e, 0.25, 1000.0), 1000.0);
     e.kLow = 0.1;
-    EXPECT_NEAR(vpi::featureRadius(e, 0.25, 1000.0), e.r - M_E, 1e-12);
+    EXPECT_NEAR(vpi::detail::featureRadius(e, 0.25, 1000.0), e.r - vpi::kE, 1e-12);
     e.kLow = -0.1;
-    EXPECT_NEAR(vpi::featureRadius(e, 0.25, 1000.0), e.r - M_E, 1e-12);
+    EXPECT_NEAR(vpi::detail::featureRadius(e, 0.25, 1000.0), e.r - vpi::kE, 1e-12);
 }
 
 TEST(Curvature, TangentFrameIsOrthonormal)
@@ -139,7 +141,7 @@ TEST(Curvature, TangentFrameIsOrthonormal)
     for (Vec3d n : {Vec3d(0, 0, 1), Vec3d(1, 1, 1), Vec3d(-0.2, 0.9, 0.1)}) {
         n.normalize();
         Vec3d u, v;
-        vpi::tangentFrame(n, u, v);
+        vpi::detail::tangentFrame(n, u, v);
         EXPECT_NEAR(u.length(), 1.0, 1e-12);
         EXPECT_NEAR(v.length(), 1.0, 1e-12);
         EXPECT_NEAR(u.dot(n), 0.0, 1e-12);

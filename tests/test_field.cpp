@@ -3,6 +3,7 @@
 // data's edge, sparse ones whose inactive outside is known) and level sets.
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/geometry.h"
 
 #include <openvdb/math/Maps.h>
 #include <openvdb/tools/LevelSetSphere.h>
@@ -255,7 +256,7 @@ TEST(Field, SparseFogDomainIsEverywhereWithTheGradientAcrossItsEdge)
             if (r < radius - 1.0) EXPECT_LT(std::abs(F), 0.05) << x;   // on the surface
             else EXPECT_LT(F, -0.25) << x;                               // outside it
             // F rises inwards, in the ramp and across the active edge.
-            worstDeg = std::max(worstDeg, std::acos(std::min(1.0, -g.dot(dir) / g.length())) * 180.0 / M_PI);
+            worstDeg = std::max(worstDeg, std::acos(std::min(1.0, -g.dot(dir) / g.length())) * 180.0 / vpi::kPi);
             weakest = std::min(weakest, g.length());
             ++checked;
         }
@@ -294,7 +295,7 @@ TEST(Field, SphereGradientIsTheUnitRadialDirection)
     }
     // Stated tolerances: a narrow-band SDF of a sphere of 40 voxels' radius, second-order
     // differences, trilinear interpolation.
-    EXPECT_LT(worstAngle * 180.0 / M_PI, 0.5);
+    EXPECT_LT(worstAngle * 180.0 / vpi::kPi, 0.5);
     EXPECT_LT(worstLen, 0.01);
     EXPECT_LT(worstF, 0.02);   // voxels
     // A level set's domain is everywhere: the background carries the sign.

@@ -16,14 +16,14 @@ TEST(Integrator, VelocityIsTangentialPlusFeedback)
 {
     const Vec3d g(0, 0, 2), P(1, 2, 3);
     // F = 0: the normal component of P is removed.
-    const Vec3d v0 = vpi::surfaceVelocity(P, 0.0, g, 5.0);
+    const Vec3d v0 = vpi::detail::surfaceVelocity(P, 0.0, g, 5.0);
     EXPECT_NEAR(v0[2], 0.0, 1e-15);
     EXPECT_NEAR(v0[0], 1.0, 1e-15);
     EXPECT_NEAR(v0[1], 2.0, 1e-15);
     // F != 0: pulled back along -phi F g / |g|^2.
-    const Vec3d v1 = vpi::surfaceVelocity(Vec3d(0.0), 0.5, g, 3.0);
+    const Vec3d v1 = vpi::detail::surfaceVelocity(Vec3d(0.0), 0.5, g, 3.0);
     EXPECT_NEAR(v1[2], -3.0 * 0.5 * 2.0 / 4.0, 1e-15);
-    EXPECT_EQ(vpi::surfaceVelocity(P, 1.0, Vec3d(0.0), 1.0), Vec3d(0.0));
+    EXPECT_EQ(vpi::detail::surfaceVelocity(P, 1.0, Vec3d(0.0), 1.0), Vec3d(0.0));
 }
 
 TEST(Integrator, ConvergesToTheSurfaceAndRespectsTolerance)
@@ -32,7 +32,7 @@ TEST(Integrator, ConvergesToTheSurfaceAndRespectsTolerance)
     const vpi::Volume vol = vpi::makeVolume(vpi::samples::sphere(10.0), "sphere");
     const vpi::Field field(vol, 0.0);
     auto sampler = field.sampler();
-    vpi::StepRequest req;
+    vpi::detail::StepRequest req;
     req.position = Vec3d(10.6, 0.0, 0.0);   // 0.6 voxel outside
     req.phi = 2.0;
     req.step = 0.1;
@@ -41,7 +41,7 @@ TEST(Integrator, ConvergesToTheSurfaceAndRespectsTolerance)
     double F0;
     ASSERT_TRUE(sampler.value(req.position, F0));
     for (int k = 0; k < 40; ++k) {
-        const vpi::StepResult r = vpi::cashKarpStep(sampler, req);
+        const vpi::detail::StepResult r = vpi::detail::cashKarpStep(sampler, req);
         ASSERT_TRUE(r.valid);
         if (r.accepted) {
             EXPECT_LE((r.position - req.position).length(), req.maxDisplacement);
@@ -62,12 +62,12 @@ TEST(Integrator, DisplacementCapIsHonoured)
     const vpi::Volume vol = vpi::makeVolume(vpi::samples::sphere(10.0), "sphere");
     const vpi::Field field(vol, 0.0);
     auto sampler = field.sampler();
-    vpi::StepRequest req;
+    vpi::detail::StepRequest req;
     req.position = Vec3d(10.0, 0.0, 0.0);
     req.force = Vec3d(0.0, 50.0, 0.0);   // a huge tangential push
     req.step = 1.0;
     req.maxDisplacement = 0.3;
-    const vpi::StepResult r = vpi::cashKarpStep(sampler, req);
+    const vpi::detail::StepResult r = vpi::detail::cashKarpStep(sampler, req);
     ASSERT_TRUE(r.accepted);
     EXPECT_LE((r.position - req.position).length(), 0.3 + 1e-12);
     EXPECT_GT(r.position[1], 0.1);
@@ -80,7 +80,7 @@ TEST(Integrator, BoundaryComponentsAreZeroed)
     const vpi::Volume vol = vpi::makeVolume(vpi::samples::hyperboloid(), "hyperboloid");
     const vpi::Field field(vol, vpi::samples::kHyperboloidIso);
     auto sampler = field.sampler();
-    vpi::StepRequest req;
+    vpi::detail::StepRequest req;
     req.position = Vec3d(0.99, 0.0, std::sqrt(0.99 * 0.99 + vpi::samples::kHyperboloidIso));
     req.force = Vec3d(1.0, 0.2, 0.0);
     req.phi = 1.0;
@@ -89,7 +89,7 @@ TEST(Integrator, BoundaryComponentsAreZeroed)
     req.maxDisplacement = 0.5;
     bool boundary = false;
     for (int k = 0; k < 10; ++k) {
-        const vpi::StepResult r = vpi::cashKarpStep(sampler, req);
+        const vpi::detail::StepResult r = vpi::detail::cashKarpStep(sampler, req);
         ASSERT_TRUE(r.valid);
         ASSERT_TRUE(sampler.inDomain(r.position));
         boundary = boundary || r.onBoundary;
@@ -106,7 +106,7 @@ TEST(Integrator, BoundaryComponentsAreZeroed)
     EXPECT_LT(std::abs(F) / g.length(), 1e-3);
 }
 
-void expectSameStep(const vpi::StepResult& a, const vpi::StepResult& b)
+void expectSameStep(const vpi::detail::StepResult& a, const vpi::detail::StepResult& b)
 {
     EXPECT_EQ(a.position, b.position);
     EXPECT_EQ(a.F, b.F);
@@ -134,7 +134,7 @@ TEST(Integrator, KnownStartSampleGivesTheSameStep)
     for (int f = 0; f < 2; ++f) {
         auto plain = fields[f].sampler();
         auto known = fields[f].sampler();
-        vpi::StepRequest req;
+        vpi::detail::StepRequest req;
         req.position = starts[f];
         req.force = forces[f];
         req.phi = 1.0;
@@ -143,11 +143,11 @@ TEST(Integrator, KnownStartSampleGivesTheSameStep)
         req.maxDisplacement = 0.5;
         int rejected = 0;
         for (int k = 0; k < 12; ++k) {
-            const vpi::StepResult a = vpi::cashKarpStep(plain, req);
-            vpi::StepRequest reqKnown = req;
+            const vpi::detail::StepResult a = vpi::detail::cashKarpStep(plain, req);
+            vpi::detail::StepRequest reqKnown = req;
             reqKnown.startKnown = true;
             ASSERT_TRUE(known.sample(req.position, reqKnown.startF, reqKnown.startGradient));
-            const vpi::StepResult b = vpi::cashKarpStep(known, reqKnown);
+            const vpi::detail::StepResult b = vpi::detail::cashKarpStep(known, reqKnown);
             expectSameStep(a, b);
             ASSERT_TRUE(a.valid);
             rejected += a.rejected;

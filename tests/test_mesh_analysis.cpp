@@ -3,6 +3,7 @@
 // shared-vertex exclusions) and on a real volumeToMesh sphere, and triangle quality on
 // triangles whose angles are known.
 #include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 
 #include <openvdb/tools/LevelSetSphere.h>
@@ -22,7 +23,7 @@ namespace {
 using openvdb::Vec3d;
 using vpi::TriangleMesh;
 using Pairs = std::vector<std::pair<std::uint32_t, std::uint32_t>>;
-constexpr double kPi = 3.14159265358979323846;
+using vpi::kPi;
 
 TriangleMesh makeMesh(std::vector<Vec3d> v, std::vector<std::array<std::uint32_t, 3>> t)
 {

@@ -29,16 +29,16 @@ struct Sheets
                     sigma.push_back(0.6);
                 }
     }
-    vpi::WebInput input() const { return {pos.data(), nrm.data(), sigma.data(), 0.6}; }
+    vpi::detail::WebInput input() const { return {pos.data(), nrm.data(), sigma.data(), 0.6}; }
 };
 
 /// The sheets in bins of 1.2 with an empty web and its scratch.
 struct SheetsInBins
 {
     Sheets s;
-    vpi::Bins bins;
-    vpi::WebScratch scratch;
-    vpi::NeighborWeb web;
+    vpi::detail::Bins bins;
+    vpi::detail::WebScratch scratch;
+    vpi::detail::NeighborWeb web;
     SheetsInBins()
     {
         bins.build(s.pos, 1.2);
@@ -49,7 +49,7 @@ struct SheetsInBins
 TEST(NeighborWeb, BinsHoldEveryParticleOnce)
 {
     Sheets s;
-    vpi::Bins bins;
+    vpi::detail::Bins bins;
     bins.build(s.pos, 1.2);
     std::vector<int> seen(s.pos.size(), 0);
     for (std::size_t l = 0; l < bins.leafCount(); ++l) {
@@ -68,7 +68,7 @@ TEST(NeighborWeb, GatherWithinReachKeepsEveryParticleInReach)
     std::uniform_real_distribution<double> u(-4.0, 4.0);
     std::vector<Vec3d> pos(600);
     for (Vec3d& p : pos) p = Vec3d(u(rng), u(rng), u(rng));
-    vpi::Bins bins;
+    vpi::detail::Bins bins;
     bins.build(pos, 1.3);
     const double reach = 1.7;
     std::size_t all = 0, kept = 0;
@@ -94,7 +94,7 @@ TEST(NeighborWeb, BinsCanNumberTheParticlesInTheirOwnOrder)
 {
     Sheets s;
     s.pos[5] = openvdb::math::Vec3d(std::numeric_limits<double>::quiet_NaN());   // left out of the bins
-    vpi::Bins bins;
+    vpi::detail::Bins bins;
     std::vector<std::uint32_t> newToOld;
     bins.build(s.pos, 1.2, &newToOld);
     ASSERT_EQ(newToOld.size(), s.pos.size());
@@ -116,13 +116,13 @@ TEST(NeighborWeb, BinsCanNumberTheParticlesInTheirOwnOrder)
 TEST(NeighborWeb, SearchKeepsSheetsApartAndSortsByDistance)
 {
     Sheets s;
-    vpi::Bins bins;
+    vpi::detail::Bins bins;
     bins.build(s.pos, 1.2);
-    vpi::WebScratch scratch;
-    const vpi::WebInput in = s.input();
+    vpi::detail::WebScratch scratch;
+    const vpi::detail::WebInput in = s.input();
     for (std::uint32_t i = 0; i < s.pos.size(); ++i) {
-        std::uint32_t list[vpi::kMaxNeighbors];
-        const int n = vpi::searchNeighbors(i, in, bins, scratch, list);
+        std::uint32_t list[vpi::detail::kMaxNeighbors];
+        const int n = vpi::detail::searchNeighbors(i, in, bins, scratch, list);
         // range 1.2: the 4-neighborhood on the same sheet (fewer at the border)
         EXPECT_GE(n, 2);
         EXPECT_LE(n, 4);
@@ -142,15 +142,15 @@ TEST(NeighborWeb, UpdateFindsParticlesThatCameIntoRange)
 {
     SheetsInBins w;
     auto& [s, bins, scratch, web] = w;
-    vpi::WebInput in = s.input();
+    vpi::detail::WebInput in = s.input();
     for (std::uint32_t i = 0; i < s.pos.size(); ++i)
-        web.count[i] = std::uint8_t(vpi::searchNeighbors(i, in, bins, scratch, web.list(i)));
+        web.count[i] = std::uint8_t(vpi::detail::searchNeighbors(i, in, bins, scratch, web.list(i)));
     // Grow particle 9 (interior of sheet 0): its range now covers the diagonal and 2-ring.
     s.sigma[9] = 1.1;
     in = s.input();
     in.sigmaMax = 1.1;
-    std::uint32_t list[vpi::kMaxNeighbors];
-    const int n = vpi::updateNeighbors(9, in, web, bins, scratch, list);
+    std::uint32_t list[vpi::detail::kMaxNeighbors];
+    const int n = vpi::detail::updateNeighbors(9, in, web, bins, scratch, list);
     EXPECT_GT(n, 4);
     const std::uint32_t diagonal = 18;   // (2, 2, 0) vs 9 = (1, 1, 0)
     EXPECT_NE(std::find(list, list + n, diagonal), list + n);
@@ -158,12 +158,12 @@ TEST(NeighborWeb, UpdateFindsParticlesThatCameIntoRange)
     // Members beyond the nearest six are dropped once out of range; the first six stay.
     s.sigma[9] = 0.6;
     in = s.input();
-    vpi::NeighborWeb web2 = web;
+    vpi::detail::NeighborWeb web2 = web;
     std::copy(list, list + n, web2.list(9));
     web2.count[9] = std::uint8_t(n);
-    std::uint32_t list2[vpi::kMaxNeighbors];
-    const int n2 = vpi::updateNeighbors(9, in, web2, bins, scratch, list2);
-    EXPECT_EQ(n2, std::max(4, std::min(n, vpi::kKeepNeighbors)));
+    std::uint32_t list2[vpi::detail::kMaxNeighbors];
+    const int n2 = vpi::detail::updateNeighbors(9, in, web2, bins, scratch, list2);
+    EXPECT_EQ(n2, std::max(4, std::min(n, vpi::detail::kKeepNeighbors)));
 }
 
 /// The web update by its definition (neighbor_web.h): every old neighbor on the same sheet and
@@ -171,8 +171,8 @@ TEST(NeighborWeb, UpdateFindsParticlesThatCameIntoRange)
 /// duplicates merged; kept when in range, or when old and among the first kKeepNeighbors.
 /// Under kSearchBelow old neighbors, also every particle in range on the same sheet (the bins);
 /// else with in.label, every such particle with i's label. @a count: the particle count.
-std::vector<std::uint32_t> referenceUpdate(std::uint32_t i, const vpi::WebInput& in,
-                                           const vpi::NeighborWeb& old, std::size_t count = 0)
+std::vector<std::uint32_t> referenceUpdate(std::uint32_t i, const vpi::detail::WebInput& in,
+                                           const vpi::detail::NeighborWeb& old, std::size_t count = 0)
 {
     struct C { double d2; std::uint32_t id; bool old; };
     std::vector<C> c;
@@ -183,25 +183,25 @@ std::vector<std::uint32_t> referenceUpdate(std::uint32_t i, const vpi::WebInput&
         if (j != i && same(j)) c.push_back({d2(j), j, true});
         for (int b = 0; b < old.count[j]; ++b) {
             const std::uint32_t k = old.list(j)[b];
-            if (k != i && vpi::inWebRange(in, i, k, d2(k)) && same(k)) c.push_back({d2(k), k, false});
+            if (k != i && vpi::detail::inWebRange(in, i, k, d2(k)) && same(k)) c.push_back({d2(k), k, false});
         }
     }
-    const bool all = old.count[i] < vpi::kSearchBelow;
+    const bool all = old.count[i] < vpi::detail::kSearchBelow;
     if (all || in.label)
         for (std::uint32_t k = 0; k < count; ++k)
-            if (k != i && (all || in.label[k] == in.label[i]) && vpi::inWebRange(in, i, k, d2(k)) &&
+            if (k != i && (all || in.label[k] == in.label[i]) && vpi::detail::inWebRange(in, i, k, d2(k)) &&
                 same(k))
                 c.push_back({d2(k), k, false});
     std::sort(c.begin(), c.end(), [](const C& a, const C& b) {
         return a.d2 < b.d2 || (a.d2 == b.d2 && a.id < b.id);
     });
     std::vector<std::uint32_t> out;
-    for (std::size_t k = 0; k < c.size() && out.size() < std::size_t(vpi::kMaxNeighbors);) {
+    for (std::size_t k = 0; k < c.size() && out.size() < std::size_t(vpi::detail::kMaxNeighbors);) {
         const std::uint32_t j = c[k].id;
         const double dj = c[k].d2;
         bool wasOld = false;
         for (; k < c.size() && c[k].id == j; ++k) wasOld = wasOld || c[k].old;
-        if (vpi::inWebRange(in, i, j, dj) || (wasOld && out.size() < std::size_t(vpi::kKeepNeighbors)))
+        if (vpi::detail::inWebRange(in, i, j, dj) || (wasOld && out.size() < std::size_t(vpi::detail::kKeepNeighbors)))
             out.push_back(j);
     }
     return out;
@@ -214,7 +214,7 @@ struct Crowd
     static constexpr int count = 400;
     std::vector<Vec3d> pos, nrm;
     std::vector<double> sigma;
-    vpi::NeighborWeb old;
+    vpi::detail::NeighborWeb old;
     Crowd()
     {
         std::mt19937 rng(21);
@@ -226,8 +226,8 @@ struct Crowd
         }
         old.resize(count);
         // One list in ten under kSearchBelow entries: those particles search all the bins.
-        std::uniform_int_distribution<int> any(0, count - 1), len(vpi::kSearchBelow, vpi::kMaxNeighbors);
-        std::uniform_int_distribution<int> few(0, vpi::kSearchBelow - 1);
+        std::uniform_int_distribution<int> any(0, count - 1), len(vpi::detail::kSearchBelow, vpi::detail::kMaxNeighbors);
+        std::uniform_int_distribution<int> few(0, vpi::detail::kSearchBelow - 1);
         for (int k = 0; k < count; ++k) {
             const int n = k % 10 == 0 ? few(rng) : len(rng);
             std::vector<std::uint32_t> l;
@@ -251,19 +251,19 @@ TEST(NeighborWeb, UpdateWithLabelsEqualsItsDefinition)
     const Crowd c;
     std::vector<std::uint32_t> label(Crowd::count);
     for (int k = 0; k < Crowd::count; ++k) label[k] = std::uint32_t(k % 3);
-    vpi::Bins bins;
+    vpi::detail::Bins bins;
     bins.build(c.pos, 2.0);
-    vpi::WebInput in{c.pos.data(), c.nrm.data(), c.sigma.data(), 0.5, 2.0, 0.0};
+    vpi::detail::WebInput in{c.pos.data(), c.nrm.data(), c.sigma.data(), 0.5, 2.0, 0.0};
     in.label = label.data();
-    vpi::WebScratch scratch;
+    vpi::detail::WebScratch scratch;
     int added = 0;
     for (std::uint32_t i = 0; i < std::uint32_t(Crowd::count); ++i) {
-        std::uint32_t list[vpi::kMaxNeighbors];
-        const int n = vpi::updateNeighbors(i, in, c.old, bins, scratch, list);
+        std::uint32_t list[vpi::detail::kMaxNeighbors];
+        const int n = vpi::detail::updateNeighbors(i, in, c.old, bins, scratch, list);
         ASSERT_EQ(std::vector<std::uint32_t>(list, list + n),
                   referenceUpdate(i, in, c.old, Crowd::count))
             << "particle " << i;
-        vpi::WebInput plain = in;
+        vpi::detail::WebInput plain = in;
         plain.label = nullptr;
         added += n != int(referenceUpdate(i, plain, c.old, Crowd::count).size());
     }
@@ -274,14 +274,14 @@ TEST(NeighborWeb, UpdateWithLabelsEqualsItsDefinition)
 TEST(NeighborWeb, ComponentsAreLabelledByTheirSmallestIndex)
 {
     // Links 4-2, 2-7 and 5-1 (one direction only), 0, 3, 6 alone.
-    vpi::NeighborWeb web;
+    vpi::detail::NeighborWeb web;
     web.resize(8);
     auto link = [&](std::uint32_t i, std::uint32_t j) { web.list(i)[web.count[i]++] = j; };
     link(7, 2);
     link(4, 2);
     link(1, 5);
     std::vector<std::uint32_t> label;
-    vpi::labelComponents(web, label);
+    vpi::detail::labelComponents(web, label);
     EXPECT_EQ(label, (std::vector<std::uint32_t>{0, 1, 2, 3, 2, 1, 6, 2}));
     // Sets of several members merged, a larger root under a smaller: 7-6, 5-4 (4 with 2 and 7
     // already), 6-4, 4-1: everything but 0 and 3 is one component, labelled 1.
@@ -289,7 +289,7 @@ TEST(NeighborWeb, ComponentsAreLabelledByTheirSmallestIndex)
     link(5, 4);
     link(6, 4);
     link(4, 1);
-    vpi::labelComponents(web, label);
+    vpi::detail::labelComponents(web, label);
     EXPECT_EQ(label, (std::vector<std::uint32_t>{0, 1, 1, 3, 1, 1, 1, 1}));
 }
 
@@ -301,18 +301,18 @@ TEST(NeighborWeb, LabelledSearchKeepsDisconnectedSheetsApart)
     SheetsInBins w;
     auto& [s, bins, scratch, web] = w;
     for (Vec3d& n : s.nrm) n = Vec3d(0, 0, 1);
-    vpi::WebInput in = s.input();
+    vpi::detail::WebInput in = s.input();
     // Each sheet's web from a search of its own particles: the other sheet's moved far away.
     for (int sheet = 0; sheet < 2; ++sheet) {
         std::vector<Vec3d> apart = s.pos;
         for (std::size_t k = 0; k < apart.size(); ++k)
             if (int(k / 64) != sheet) apart[k][2] += 100.0;
-        vpi::Bins own;
+        vpi::detail::Bins own;
         own.build(apart, 1.2);
-        vpi::WebInput oin = in;
+        vpi::detail::WebInput oin = in;
         oin.positions = apart.data();
         for (std::uint32_t i = 64 * sheet; i < 64u * (sheet + 1); ++i)
-            web.count[i] = std::uint8_t(vpi::searchNeighbors(i, oin, own, scratch, web.list(i)));
+            web.count[i] = std::uint8_t(vpi::detail::searchNeighbors(i, oin, own, scratch, web.list(i)));
     }
     // Particle 9 loses its neighbour 10.
     std::uint32_t* l9 = web.list(9);
@@ -320,26 +320,26 @@ TEST(NeighborWeb, LabelledSearchKeepsDisconnectedSheetsApart)
     std::uint32_t* end = std::remove(l9, l9 + c9, 10u);
     web.count[9] = std::uint8_t(end - l9);
     std::vector<std::uint32_t> label;
-    vpi::labelComponents(web, label);
+    vpi::detail::labelComponents(web, label);
     ASSERT_EQ(label[0], 0u);
     ASSERT_EQ(label[64], 64u);
     in.label = label.data();
     // (The corners, with two neighbours, search all the bins: the paper's rule.)
     for (std::uint32_t i = 0; i < s.pos.size(); ++i) {
-        if (web.count[i] < vpi::kSearchBelow) continue;
-        std::uint32_t list[vpi::kMaxNeighbors];
-        const int n = vpi::updateNeighbors(i, in, web, bins, scratch, list);
+        if (web.count[i] < vpi::detail::kSearchBelow) continue;
+        std::uint32_t list[vpi::detail::kMaxNeighbors];
+        const int n = vpi::detail::updateNeighbors(i, in, web, bins, scratch, list);
         for (int k = 0; k < n; ++k) EXPECT_EQ(list[k] / 64, i / 64) << "particle " << i;
         if (i == 9) { EXPECT_NE(std::find(list, list + n, 10u), list + n); }
     }
     // Without labels 10 stays missing (no neighbour of 9 has it), and a particle with under
     // three neighbours takes the other sheet's.
     in.label = nullptr;
-    std::uint32_t list[vpi::kMaxNeighbors];
-    int n = vpi::updateNeighbors(9, in, web, bins, scratch, list);
+    std::uint32_t list[vpi::detail::kMaxNeighbors];
+    int n = vpi::detail::updateNeighbors(9, in, web, bins, scratch, list);
     EXPECT_EQ(std::find(list, list + n, 10u), list + n);
     web.count[9] = 2;
-    n = vpi::updateNeighbors(9, in, web, bins, scratch, list);
+    n = vpi::detail::updateNeighbors(9, in, web, bins, scratch, list);
     EXPECT_NE(std::find_if(list, list + n, [](std::uint32_t j) { return j >= 64; }), list + n);
 }
 
@@ -349,20 +349,20 @@ TEST(NeighborWeb, UpdateEqualsItsDefinitionOnACrowdedWeb)
     const std::vector<Vec3d>& pos = c.pos;
     const std::vector<Vec3d>& nrm = c.nrm;
     const std::vector<double>& sigma = c.sigma;
-    const vpi::NeighborWeb& old = c.old;
+    const vpi::detail::NeighborWeb& old = c.old;
     const int count = Crowd::count;
-    vpi::Bins bins;
+    vpi::detail::Bins bins;
     bins.build(pos, 2.0);
-    const vpi::WebInput in{pos.data(), nrm.data(), sigma.data(), 0.5, 2.0, 0.0};
-    vpi::WebScratch scratch;
+    const vpi::detail::WebInput in{pos.data(), nrm.data(), sigma.data(), 0.5, 2.0, 0.0};
+    vpi::detail::WebScratch scratch;
     scratch.stamp = ~0u - 150;   // the seen table's stamp wraps around during the loop
     int full = 0;
     for (std::uint32_t i = 0; i < std::uint32_t(count); ++i) {
-        std::uint32_t list[vpi::kMaxNeighbors];
-        const int n = vpi::updateNeighbors(i, in, old, bins, scratch, list);
+        std::uint32_t list[vpi::detail::kMaxNeighbors];
+        const int n = vpi::detail::updateNeighbors(i, in, old, bins, scratch, list);
         const std::vector<std::uint32_t> want = referenceUpdate(i, in, old, std::size_t(count));
         ASSERT_EQ(std::vector<std::uint32_t>(list, list + n), want) << "particle " << i;
-        full += n == vpi::kMaxNeighbors;
+        full += n == vpi::detail::kMaxNeighbors;
     }
     EXPECT_GT(full, 0) << "no list was truncated: the test is too sparse";
 }

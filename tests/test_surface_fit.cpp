@@ -9,6 +9,7 @@
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/quality_report.h"
 #include "vdb_particle_iso/volume.h"
@@ -206,7 +207,7 @@ TEST(SurfaceFit, NoTriangleLosesItsQuality)
     const SurfaceFitSettings fs;
     const SurfaceFitStats st = fitToSurface(m, field, fs);
     auto minAngle = [](const TriangleMesh& mesh, const std::array<std::uint32_t, 3>& t) {
-        return smallestAngle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]) * 180.0 / M_PI;
+        return smallestAngle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]) * 180.0 / vpi::kPi;
     };
     std::size_t held = 0;
     for (const auto& t : m.triangles) {

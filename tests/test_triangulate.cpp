@@ -4,6 +4,7 @@
 
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/triangulate.h"
 #include "vdb_particle_iso/volume.h"
@@ -21,6 +22,7 @@
 #include <random>
 
 using namespace vpi;
+using vpi::detail::Bins;
 namespace fx = vpi::fixtures;
 using Vec3d = openvdb::math::Vec3d;
 
@@ -607,7 +609,7 @@ TEST(TriangulateFront, RejectsABadBlockSize)
     EXPECT_THROW(triangulate(cached("sphere"), s), Error);
 }
 
-// The front's blocks are the leaves of vpi::Bins (detail::leafBlocks finds them by a sort,
+// The front's blocks are the leaves of vpi::detail::Bins (detail::leafBlocks finds them by a sort,
 // without building the point grid): the same particles in the same order, leaves in the
 // grid's tree order, on points around the origin (negative coordinates, several root
 // nodes) at several bin sizes.
@@ -693,7 +695,7 @@ TEST(TriangulateRepair, TrianglesCrossWhereAnEdgePassesThroughTheOther)
 // apart, so that sectors, their widths under a half turn and the arcs between them are kept.
 TEST(TriangulateRules, PseudoAngleOrdersDirectionsAsTheAngleDoes)
 {
-    const double pi = 3.14159265358979323846;
+    const double pi = vpi::kPi;
     auto angle = [pi](double x, double y) {   // atan2 in [0, 2 pi)
         const double a = std::atan2(y, x);
         return a < 0.0 ? a + 2.0 * pi : a;

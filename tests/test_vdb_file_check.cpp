@@ -81,7 +81,7 @@ protected:
         for (int viaLoad = 0; viaLoad < 2; ++viaLoad) {
             try {
                 if (viaLoad) vpi::loadVolume(file);
-                else vpi::checkVdbFile(file);
+                else vpi::detail::checkVdbFile(file);
                 ADD_FAILURE() << "no error for " << file << (viaLoad ? " (loadVolume)" : "");
             } catch (const vpi::Error& e) {
                 const std::string msg = e.what();
@@ -99,7 +99,7 @@ protected:
 
 TEST_F(VdbFileCheckTest, ValidFilesPass)
 {
-    EXPECT_NO_THROW(vpi::checkVdbFile(writeSphere("a.vdb")));
+    EXPECT_NO_THROW(vpi::detail::checkVdbFile(writeSphere("a.vdb")));
     // Several grids of several types, a half-float grid, an instance, an affine transform.
     auto f = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(4.f, openvdb::Vec3f(0.f),
                                                                      0.5f);
@@ -120,9 +120,9 @@ TEST_F(VdbFileCheckTest, ValidFilesPass)
     openvdb::io::File out(file);
     out.write({f, d, v, instance});
     out.close();
-    EXPECT_NO_THROW(vpi::checkVdbFile(file));
+    EXPECT_NO_THROW(vpi::detail::checkVdbFile(file));
     for (const char* sample : {"torus.vdb", "hydrogen.vdb", "sphere.vdb", "hyperboloid.vdb"})
-        EXPECT_NO_THROW(vpi::checkVdbFile(std::string(VPI_SOURCE_DIR) + "/samples/" + sample))
+        EXPECT_NO_THROW(vpi::detail::checkVdbFile(std::string(VPI_SOURCE_DIR) + "/samples/" + sample))
             << sample;
 }
 

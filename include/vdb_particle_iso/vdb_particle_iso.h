@@ -12,6 +12,7 @@
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/extract.h"
 #include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/mesh.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/particle_settings.h"

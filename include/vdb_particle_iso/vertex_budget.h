@@ -129,17 +129,17 @@ struct BudgetResult
     TriangleMesh mesh;
     std::vector<std::uint32_t> particleOfVertex;
     TriangulationStats triangulationStats;   ///< of the last round
+    ParticleStats particleStats;             ///< the particle system's, over all rounds
     BudgetStats budget;
 };
 
-/// Run @a system (fresh or already run) and triangulate, adjusting the scale until the mesh's
-/// vertex count is within the budget, the adjustments are used up, or the next scale would
-/// differ by less than 0.1%. Returns the mesh of the round closest to the target (budget.reached
-/// false when even that one misses). @a startScale is the system's current scale; @a seeds are
-/// the ones @a system was made from (for ParticleSystem::restart).
-/// @throw vpi::Error (Cancelled) from @a progress.
-BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double startScale,
-                          const Field& field, const TriangulationSettings& triangulation,
-                          const VertexBudget& budget, const Progress& progress = {});
+/// Run a particle system on @a seeds of @a field (first round at particles.scale) and
+/// triangulate, adjusting the scale until the mesh's vertex count is within the budget, the
+/// adjustments are used up, or the next scale would differ by less than 0.1%. Returns the mesh
+/// of the round closest to the target (budget.reached false when even that one misses).
+/// @throw vpi::Error (InvalidSetting) for bad settings; (Cancelled) from @a progress.
+BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const ParticleSettings& particles,
+                          const TriangulationSettings& triangulation, const VertexBudget& budget,
+                          const Progress& progress = {});
 
 } // namespace vpi

@@ -7,6 +7,7 @@
 #include "vdb_particle_iso/mesh_analysis.h"
 
 #include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/geometry.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -880,7 +881,7 @@ TriangleQuality triangleQuality(const TriangleMesh& mesh)
                               const Tri& tri = mesh.triangles[t];
                               const Vec3d p[3] = {mesh.vertices[tri[0]], mesh.vertices[tri[1]],
                                                   mesh.vertices[tri[2]]};
-                              minAngle[t] = smallestAngle(p[0], p[1], p[2]) * (180.0 / 3.14159265358979323846);
+                              minAngle[t] = smallestAngle(p[0], p[1], p[2]) * (180.0 / kPi);
                               const double la = (p[1] - p[0]).length(), lb = (p[2] - p[1]).length(),
                                            lc = (p[0] - p[2]).length();
                               const double area2 = (p[1] - p[0]).cross(p[2] - p[0]).lengthSqr() / 4.0;

@@ -112,15 +112,16 @@ std::vector<std::tuple<bool, int, std::size_t>> topologySignature(const Triangle
 
 } // namespace
 
-BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double startScale,
-                          const Field& field, const TriangulationSettings& triangulation,
-                          const VertexBudget& budget, const Progress& progress)
+BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const ParticleSettings& particles,
+                          const TriangulationSettings& triangulation, const VertexBudget& budget,
+                          const Progress& progress)
 {
     validate(budget);
+    ParticleSystem system(field, seeds, particles);
     BudgetResult out, current;
     out.budget.target = budget.target;
     auto miss = [&](std::size_t v) { return std::abs(double(v) - double(budget.target)); };
-    double scale = startScale;
+    double scale = particles.scale;
     long change = 0;   // forced population change of the next round (fine-tuning)
     std::vector<std::tuple<bool, int, std::size_t>> reference;   // the first round's topology
     // The first round's verdict on the output contract (self_check.h): when it met it, a round
@@ -249,6 +250,7 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
         if (std::abs(next / scale - 1.0) < 1e-3) break;
         scale = next;
     }
+    out.particleStats = system.stats();
     return out;
 }
 

@@ -204,18 +204,17 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
     if (settings.targetVertices) {
         // Particles and triangulation alternate round by round: one stage.
         StageClock clock(result.times, "particles+triangulation", progress);
-        ParticleSystem system(*field, seeds, settings.particles);
         VertexBudget budget;
         budget.target = *settings.targetVertices;
         budget.tolerance = settings.targetTolerance;
-        BudgetResult b = meshToBudget(system, seeds, settings.particles.scale, *field,
-                                      settings.triangulation, budget, progress);
+        BudgetResult b = meshToBudget(*field, seeds, settings.particles, settings.triangulation,
+                                      budget, progress);
         result.particles = std::move(b.particles);
         result.mesh = std::move(b.mesh);
         result.particleOfVertex = std::move(b.particleOfVertex);
         result.triangulationStats = b.triangulationStats;
         result.budget = std::move(b.budget);
-        result.particleStats = system.stats();
+        result.particleStats = b.particleStats;
     } else {
         {
             StageClock clock(result.times, "particles", progress);

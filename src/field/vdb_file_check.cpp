@@ -19,7 +19,7 @@
 #include <sstream>
 #include <vector>
 
-namespace vpi {
+namespace vpi::detail {
 
 namespace {
 
@@ -518,4 +518,4 @@ void checkVdbFile(const std::string& path)
     }
 }
 
-} // namespace vpi
+} // namespace vpi::detail

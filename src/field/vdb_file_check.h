@@ -17,10 +17,10 @@
 
 #include <string>
 
-namespace vpi {
+namespace vpi::detail {
 
 /// Check the .vdb file @a path (see above). Call after openvdb::initialize().
 /// @throw vpi::Error (InvalidInput) when the file cannot be opened or its structure is corrupt.
 void checkVdbFile(const std::string& path);
 
-} // namespace vpi
+} // namespace vpi::detail

@@ -248,7 +248,7 @@ Volume loadVolume(const std::string& path, const std::string& gridName,
                   const GridInterpretation& interpretation)
 {
     initialize();
-    checkVdbFile(path);   // bounds what OpenVDB's reader may allocate (vdb_file_check.h)
+    detail::checkVdbFile(path);   // bounds what OpenVDB's reader may allocate (vdb_file_check.h)
     {
         std::ifstream probe(path, std::ios::binary);
         if (!probe) {

@@ -3,6 +3,7 @@
 
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/mesh_analysis.h"
 
 #include <tbb/blocked_range.h>
@@ -112,7 +113,7 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
     }
 
     // The angle each triangle must keep, and its normal before the fit.
-    const double keep = settings.keepAngleDeg * M_PI / 180.0;
+    const double keep = settings.keepAngleDeg * kPi / 180.0;
     std::vector<double> floorAngle(nF), floorSin2(nF);
     std::vector<Vec3d> normal0(nF);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nF, 1024),
@@ -125,7 +126,7 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
             // sin^2 of an angle 1e-6 (relative) above the floor: a triangle whose smallest angle
             // has at least this sine is not worse than its floor (the margin dwarfs the
             // rounding of both computations), decided without the three atan2.
-            const double s = std::sin(std::min(floorAngle[f] * (1.0 + 1e-6), M_PI / 3.0));
+            const double s = std::sin(std::min(floorAngle[f] * (1.0 + 1e-6), kPi / 3.0));
             floorSin2[f] = s * s;
         }
     });

@@ -1,22 +1,24 @@
 #include "particles/curvature.h"
 
+#include "vdb_particle_iso/geometry.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-namespace vpi {
+namespace vpi::detail {
 
 using openvdb::Vec3d;
 
 CurvatureEstimate curvatureFromAngle(double theta, double epsilon, double rMax)
 {
     CurvatureEstimate out;
-    const double halfPi = 0.5 * M_PI;
+    const double halfPi = 0.5 * kPi;
     out.theta = std::clamp(theta, 0.0, halfPi);
     const double t = std::abs(std::tan(out.theta));
     // epsilon / |tan theta|, capped at rMax (also covers theta = 0 and theta = pi/2)
     const double flat = (t * rMax > epsilon) ? epsilon / t : rMax;
-    out.r = (out.theta >= halfPi ? 0.0 : flat) + M_E;
+    out.r = (out.theta >= halfPi ? 0.0 : flat) + kE;
     out.c = std::log(out.r) - 1.0;
     return out;
 }
@@ -37,7 +39,7 @@ CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const Vec3d& p, con
 {
     Vec3d u, v;
     tangentFrame(n, u, v);
-    const double s = M_SQRT1_2;
+    const double s = kSqrtHalf;
     const Vec3d dirs[4] = {u, v, (u + v) * s, (u - v) * s};
     const double start = std::max(epsilon, reach);
     // The probe that turned most per unit distance (tan theta / distance: the inverse of the
@@ -91,7 +93,7 @@ double featureRadius(const CurvatureEstimate& e, double ratio, double rMax)
     const double low = std::abs(e.kLow), high = std::abs(e.kHigh);
     if (!(high > 0.0 || low > 0.0) || std::min(low, high) < ratio * std::max(low, high))
         return rMax;
-    return std::min(std::max(e.r - M_E, 0.0), rMax);
+    return std::min(std::max(e.r - kE, 0.0), rMax);
 }
 
-} // namespace vpi
+} // namespace vpi::detail

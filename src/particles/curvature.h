@@ -24,7 +24,7 @@
 
 #include "vdb_particle_iso/field.h"
 
-namespace vpi {
+namespace vpi::detail {
 
 struct CurvatureEstimate
 {
@@ -68,4 +68,4 @@ double featureRadius(const CurvatureEstimate& e, double ratio, double rMax);
 /// An orthonormal tangent frame (u, v) for unit normal @a n (deterministic).
 void tangentFrame(const openvdb::Vec3d& n, openvdb::Vec3d& u, openvdb::Vec3d& v);
 
-} // namespace vpi
+} // namespace vpi::detail

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace vpi {
+namespace vpi::detail {
 
 using openvdb::Vec3d;
 
@@ -183,4 +183,4 @@ StepResult cashKarpStep(Field::Sampler& sampler, const StepRequest& req)
     return out;
 }
 
-} // namespace vpi
+} // namespace vpi::detail

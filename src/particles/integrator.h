@@ -24,7 +24,7 @@
 
 #include "vdb_particle_iso/field.h"
 
-namespace vpi {
+namespace vpi::detail {
 
 /// The velocity equation above; returns 0 where the gradient vanishes. Inline: the Cash-Karp
 /// step evaluates it at every stage.
@@ -70,4 +70,4 @@ struct StepResult
 
 StepResult cashKarpStep(Field::Sampler& sampler, const StepRequest& request);
 
-} // namespace vpi
+} // namespace vpi::detail

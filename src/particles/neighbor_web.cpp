@@ -13,7 +13,7 @@
 #include <limits>
 #include <unordered_map>
 
-namespace vpi {
+namespace vpi::detail {
 
 using openvdb::Vec3d;
 using openvdb::points::PointDataGrid;
@@ -470,4 +470,4 @@ void labelComponents(const NeighborWeb& web, std::vector<std::uint32_t>& label)
     for (std::size_t i = 0; i < n; ++i) label[i] = find(std::uint32_t(i));
 }
 
-} // namespace vpi
+} // namespace vpi::detail

@@ -37,7 +37,7 @@
 #include <utility>
 #include <vector>
 
-namespace vpi {
+namespace vpi::detail {
 
 /// Longest neighbor list kept (hexagonal packing needs 6; crowded transients are truncated).
 constexpr int kMaxNeighbors = 32;
@@ -151,4 +151,4 @@ inline bool inWebRange(const WebInput& in, std::uint32_t i, std::uint32_t j, dou
     return d2 < range * range;
 }
 
-} // namespace vpi
+} // namespace vpi::detail

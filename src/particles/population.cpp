@@ -1,11 +1,13 @@
 #include "particles/population.h"
 
+#include "vdb_particle_iso/geometry.h"
+
 #include "particles/curvature.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace vpi {
+namespace vpi::detail {
 
 double adaptRadius(double sigma, double energy, double dEdSigma, const ParticleSettings& s,
                    double sigmaMax)
@@ -75,8 +77,8 @@ openvdb::math::Vec3d fissionDirection(std::uint64_t id, std::uint64_t iteration,
 {
     openvdb::math::Vec3d u, v;
     tangentFrame(normal, u, v);
-    const double a = 2.0 * M_PI * unitHash(id, iteration, 2);
+    const double a = 2.0 * kPi * unitHash(id, iteration, 2);
     return u * std::cos(a) + v * std::sin(a);
 }
 
-} // namespace vpi
+} // namespace vpi::detail

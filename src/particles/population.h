@@ -26,7 +26,7 @@
 
 #include <cstdint>
 
-namespace vpi {
+namespace vpi::detail {
 
 /// W&H eq. 10, one Euler step of radiusStep:
 /// sigma += dt * -rho (E - E_hat) / (dE/dsigma + beta), E_hat = desiredEnergy * alpha.
@@ -66,4 +66,4 @@ double unitHash(std::uint64_t id, std::uint64_t iteration, std::uint64_t salt = 
 openvdb::math::Vec3d fissionDirection(std::uint64_t id, std::uint64_t iteration,
                                       const openvdb::math::Vec3d& normal);
 
-} // namespace vpi
+} // namespace vpi::detail

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace vpi {
+namespace vpi::detail {
 
 Repulsion computeRepulsion(std::uint32_t i, const openvdb::math::Vec3d* positions,
                            const double* sigma, const std::uint32_t* neighbors, int count,
@@ -36,4 +36,4 @@ Repulsion computeRepulsion(std::uint32_t i, const openvdb::math::Vec3d* position
     return out;
 }
 
-} // namespace vpi
+} // namespace vpi::detail

@@ -14,7 +14,7 @@
 
 #include <cstdint>
 
-namespace vpi {
+namespace vpi::detail {
 
 struct Repulsion
 {
@@ -27,4 +27,4 @@ Repulsion computeRepulsion(std::uint32_t i, const openvdb::math::Vec3d* position
                            const double* sigma, const std::uint32_t* neighbors, int count,
                            double alpha);
 
-} // namespace vpi
+} // namespace vpi::detail

@@ -3,6 +3,7 @@
 
 #include "vdb_particle_iso/atomic_file.h"
 #include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/geometry.h"
 
 #include <png.h>
 #include <tbb/blocked_range.h>
@@ -21,7 +22,6 @@ namespace {
 
 using Vec3 = openvdb::math::Vec3d;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxSize = 16384;
 constexpr int kBandRows = 8;   // output rows per parallel task
 

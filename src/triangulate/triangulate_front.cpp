@@ -1,7 +1,7 @@
 // triangulate_front.cpp — steps 1-2 of the front method (TriangulationMethod::Front).
 //
 // Front (class FrontBlock, function frontPass): the paper's own algorithm, per block of
-// particles (those in one VDB leaf of the bin lattice of vpi::Bins, spanning frontBlockSize
+// particles (those in one VDB leaf of the bin lattice of vpi::detail::Bins, spanning frontBlockSize
 // median radii, found by leafBlocks without building the point grid; one TBB task each, in the
 // grid's leaf order): from a
 // seed particle and its nearest neighbor, pivots advance an edge list, each one sorting its
@@ -686,7 +686,7 @@ private:
 
 std::vector<std::vector<std::uint32_t>> leafBlocks(const std::vector<Vec3d>& X, double binSize)
 {
-    // The bin of a point as vpi::Bins has it (cell-centered, the same transform), then the
+    // The bin of a point as vpi::detail::Bins has it (cell-centered, the same transform), then the
     // order of the point grid's tree: the root's table (leaf origins & ~4095, lexicographic),
     // the offsets in the two internal nodes (5 and 4 bits per axis), the voxel in the leaf
     // (3 bits per axis), the index.
@@ -744,7 +744,7 @@ std::vector<std::vector<std::uint32_t>> leafBlocks(const std::vector<Vec3d>& X, 
 }
 
 /// Step 1-2 of the front method: one block per VDB leaf of the particle system's bin lattice
-/// (vpi::Bins' PointDataGrid; a leaf is 8^3 bins of frontBlockSize / 8
+/// (vpi::detail::Bins' PointDataGrid; a leaf is 8^3 bins of frontBlockSize / 8
 /// median radii, so it spans frontBlockSize median radii; leafBlocks finds the leaves without
 /// building the grid), one TBB task each, the seeds taken by walking the leaf's points; then
 /// the seams stitched in a fixed order. The stitch reuses the sectors the blocks computed.

@@ -10,6 +10,7 @@
 // include this header.
 #pragma once
 
+#include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/particles.h"
 #include "vdb_particle_iso/triangulate.h"
 
@@ -61,8 +62,6 @@ public:
     std::vector<std::uint32_t> mIds;
 };
 
-inline constexpr double kTwoPi = 6.283185307179586476925286766559;
-inline constexpr double kPi = 3.1415926535897932384626433832795;
 inline constexpr double kAngleEps = 1e-9;
 
 inline double seconds(std::chrono::steady_clock::time_point t0)
@@ -469,7 +468,7 @@ private:
     std::vector<SmallVec<std::uint32_t, 8>> mIncident;  // its incident triangles
 };
 
-/// The particles at world positions @a X by VDB leaf of vpi::Bins built with bins of
+/// The particles at world positions @a X by VDB leaf of vpi::detail::Bins built with bins of
 /// @a binSize: the same blocks in the same order (leaves in the point grid's tree order; within
 /// a leaf voxel by voxel, increasing index within a voxel; non-finite positions left out),
 /// found by one sort instead of building the point grid (triangulate_front.cpp).

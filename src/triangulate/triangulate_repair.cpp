@@ -46,6 +46,7 @@
 //      and taken back otherwise, so the guarantees of steps 2-3 survive. Removed particles stay
 //      in the vertex array, unreferenced (TriangulationStats::removedVertices).
 //
+#include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/mesh.h"
 
 #include "triangulate/triangulate_internal.h"
