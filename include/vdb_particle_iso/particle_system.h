@@ -75,15 +75,18 @@ class ParticleSystem
 {
 public:
     /// Seeds the system (the particles start with sigma = sigma-hat = initialRadius).
-    /// @throw vpi::Error (InvalidSetting) for bad settings (ParticleSettings::validate(field)).
-    ParticleSystem(const Field& field, const Seeds& seeds, const ParticleSettings& settings = {});
+    /// @throw vpi::Error (InvalidSetting) for bad settings (ParticleSettings::validate(field));
+    ///        (Cancelled) when @a progress returns false.
+    ParticleSystem(const Field& field, const Seeds& seeds, const ParticleSettings& settings = {},
+                   const Progress& progress = {});
     ~ParticleSystem();
     ParticleSystem(const ParticleSystem&) = delete;
     ParticleSystem& operator=(const ParticleSystem&) = delete;
 
     /// Iterate until equilibrium or ParticleSettings::maxIterations (limits.maxIterations) more
     /// iterations.
-    /// @throw vpi::Error (Cancelled) when @a progress returns false (polled once per iteration).
+    /// @throw vpi::Error (Cancelled) when @a progress returns false (polled between the phases of
+    ///        every iteration).
     void run(const Progress& progress = {}, const RunLimits& limits = RunLimits{});
     /// New global scale factor for the next run(): the curvature targets are recomputed, the
     /// desired radii relax toward them, births and deaths follow; phi(t) restarts at phiStart.
@@ -92,8 +95,9 @@ public:
     /// Start again from @a seeds at @a scale, as a new ParticleSystem would (the same particles,
     /// bit for bit, after the same runs), for when the redistribution of setScale() fails (the
     /// vertex budget's rounds, vertex_budget.h). stats() keep adding up over both.
-    /// @throw vpi::Error (InvalidSetting) when @a scale is not a positive finite number.
-    void restart(const Seeds& seeds, double scale);
+    /// @throw vpi::Error (InvalidSetting) when @a scale is not a positive finite number;
+    ///        (Cancelled) when @a progress returns false.
+    void restart(const Seeds& seeds, double scale, const Progress& progress = {});
 
     /// Deterministic population change for fine-tuning a budget (paper, section 8): @a change > 0
     /// splits that many particles, those with the largest sigma / sigma-hat (the sparsest), < 0

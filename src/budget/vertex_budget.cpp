@@ -117,7 +117,7 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
                           const Progress& progress)
 {
     validate(budget);
-    ParticleSystem system(field, seeds, particles);
+    ParticleSystem system(field, seeds, particles, progress);
     BudgetResult out, current;
     out.budget.target = budget.target;
     auto miss = [&](std::size_t v) { return std::abs(double(v) - double(budget.target)); };
@@ -152,6 +152,7 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
                                        &current.triangulationStats, progress);
             current.particleOfVertex = dropUnreferencedVertices(current.mesh);
             const bool met = checkOutputContract(current.mesh, field, contract).ok;
+            poll(progress, "particles+triangulation", 1.0);
             if (round == 0) {
                 reference = topologySignature(current.mesh);
                 firstMetContract = met;
@@ -164,7 +165,7 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
         const double leftOut = double(current.particles.size() - current.mesh.vertices.size());
         if (round > 0 && change == 0 &&
             (!kept || leftOut > budget.restartLeftOut * double(current.particles.size()))) {
-            system.restart(seeds, scale);
+            system.restart(seeds, scale, progress);
             system.run(progress);
             kept = mesh();
             r.restarted = true;

@@ -125,7 +125,7 @@ public:
         mSigmaCap = mRMax * mVoxel;
     }
 
-    void init(const Seeds& seeds);
+    void init(const Seeds& seeds, const Progress& progress);
     void run(const Progress& progress, const RunLimits& limits);
     void setScale(double scale);
     /// Target of sigma-hat (voxels) from an unscaled estimate: scale * c (paper, section 4), at
@@ -241,7 +241,7 @@ void System::forEachLeaf(const Body& body) const
         });
 }
 
-void System::init(const Seeds& seeds)
+void System::init(const Seeds& seeds, const Progress& progress)
 {
     State& st = mState;
     Field::Sampler sampler(mField);
@@ -275,6 +275,7 @@ void System::init(const Seeds& seeds)
     st.web.resize(n);
     st.nextWeb.resize(n);
     updateBins(true);
+    poll(progress, "particles", 0.0);
     // Initial web: search the bins (paper, section 3).
     const double sigmaMax = n ? *std::max_element(st.sigma.begin(), st.sigma.end()) : 0.0;
     const WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), sigmaMax, mS.webRange, 0.0};
@@ -283,6 +284,7 @@ void System::init(const Seeds& seeds)
     });
     mRebuilt = false;   // the initial web is a complete search already
     mPhi = mS.phiStart;
+    poll(progress, "particles", 0.0);
 }
 
 void System::updateBins(bool force)
@@ -744,8 +746,12 @@ void System::run(const Progress& progress, const RunLimits& limits)
                              ? int(std::ceil(mS.populationDeadline * double(mS.maxIterations)))
                              : std::numeric_limits<int>::max();
     for (int it = 0; it < maxIterations; ++it) {
-        if (progress && !progress("particles", double(it) / double(std::max(1, maxIterations))))
-            throw Error(Error::Kind::Cancelled, "particles: cancelled");
+        // Polled between the phases too: one iteration over all the seeds is long.
+        const auto check = [&] {
+            if (progress && !progress("particles", double(it) / double(std::max(1, maxIterations))))
+                throw Error(Error::Kind::Cancelled, "particles: cancelled");
+        };
+        check();
         mLastChanges = 0;
         if (it >= deadline) mPopulationSettled = true;
         // Split or kill particles; not in the very first iteration, which has no forces yet.
@@ -755,7 +761,9 @@ void System::run(const Progress& progress, const RunLimits& limits)
         ++mIteration;
         if (st.size() == 0) { mStats.stopReason = "all particles died"; break; }
         updateBins(false);                                     // adjust bin size
+        check();
         webAndForces(true);                                    // web connections, repulsion
+        check();
         // Curvature estimates are kept once this run has settled its population itself.
         motion(mPopulationSettled && !limits.fixedPopulation);  // radii, velocities, positions
         ++mStats.iterations;
@@ -851,10 +859,10 @@ struct ParticleSystem::Impl
     {}
 
     /// A new System at the current settings, seeded (the constructor and restart()).
-    void start(const Seeds& seeds)
+    void start(const Seeds& seeds, const Progress& progress)
     {
         system.emplace(field, settings, stats);
-        timed([&] { system->init(seeds); });
+        timed([&] { system->init(seeds, progress); });
         stats.finalCount = system->size();
     }
 
@@ -873,11 +881,11 @@ struct ParticleSystem::Impl
 };
 
 ParticleSystem::ParticleSystem(const Field& field, const Seeds& seeds,
-                               const ParticleSettings& settings)
+                               const ParticleSettings& settings, const Progress& progress)
 {
     settings.validate(field);
     mImpl = std::make_unique<Impl>(field, settings);
-    mImpl->start(seeds);
+    mImpl->start(seeds, progress);
     if (seeds.positions.empty()) mImpl->stats.stopReason = "no seeds";
 }
 
@@ -903,11 +911,11 @@ void ParticleSystem::setScale(double scale)
     mImpl->system->setScale(scale);
 }
 
-void ParticleSystem::restart(const Seeds& seeds, double scale)
+void ParticleSystem::restart(const Seeds& seeds, double scale, const Progress& progress)
 {
     checkScale(scale);
     mImpl->settings.scale = scale;
-    mImpl->start(seeds);
+    mImpl->start(seeds, progress);
 }
 
 long ParticleSystem::adjustPopulation(long change)
@@ -933,7 +941,7 @@ Particles ParticleSystem::particles()
 Particles runParticleSystem(const Field& field, const Seeds& seeds, const ParticleSettings& settings,
                             ParticleStats* stats, const Progress& progress)
 {
-    ParticleSystem system(field, seeds, settings);
+    ParticleSystem system(field, seeds, settings, progress);
     system.run(progress);
     Particles out = system.particles();
     if (stats) *stats = system.stats();
