@@ -4,6 +4,7 @@
 #pragma once
 
 #include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/setting_names.h"
 
 #include <CLI/CLI.hpp>
 
@@ -259,7 +260,7 @@ inline int exitCode(vpi::Error::Kind kind)
 /// options that set them ("--scale").
 inline std::string inOptions(std::string message)
 {
-    static const std::pair<const char*, const char*> kOptions[] = {
+    return vpi::renameSettings(std::move(message), {
         {"ExtractSettings::isovalue", "--iso"},
         {"ExtractSettings::targetVertices", "--target-verts"},
         {"VertexBudget::target", "--target-verts"},
@@ -268,14 +269,7 @@ inline std::string inOptions(std::string message)
         {"GridInterpretation::gridClass", "--class levelset or --class fog"},
         {"ParticleSettings::scale", "--scale"},
         {"ParticleSettings::threads", "--threads"},
-    };
-    for (const auto& [setting, option] : kOptions) {
-        const std::string from(setting);
-        for (std::size_t at = message.find(from); at != std::string::npos;
-             at = message.find(from, at + 1))
-            message.replace(at, from.size(), option);
-    }
-    return message;
+    });
 }
 
 /// Run @a body, turning every exception into one line on stderr and an exit status

@@ -21,6 +21,7 @@
 #include "vdb_particle_iso/quality_report.h"
 #include "vdb_particle_iso/seeding.h"
 #include "vdb_particle_iso/self_check.h"
+#include "vdb_particle_iso/setting_names.h"
 #include "vdb_particle_iso/surface_fit.h"
 #include "vdb_particle_iso/triangulate.h"
 #include "vdb_particle_iso/version.h"
