@@ -77,6 +77,16 @@ if(VPI_SANITIZE)
     ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tools/fuzz/lsan.supp:print_suppressions=0")
 endif()
 
+# The Python module (src/python), through pytest (python3-pytest) and the interpreter it was
+# built for; its tests also run the command and read the samples.
+if(TARGET vpi_python)
+  add_test(NAME python_module
+           COMMAND ${VPI_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "PYTHONPATH=$<TARGET_FILE_DIR:vpi_python>;VPI_CLI_PATH=$<TARGET_FILE:vdb_particle_iso>;VPI_SAMPLES_DIR=${PROJECT_SOURCE_DIR}/samples")
+endif()
+
 # The installed package, used by a project of its own through find_package.
 add_test(NAME package_consumer
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}

@@ -11,6 +11,8 @@ packages=(
   libpng-dev                                                                 # --preview pictures
   libopenvdb-tools                                                           # vdb_print, vdb_tool (peers)
   libcgal-demo libcgal-dev libeigen3-dev                                     # the real model (CGAL data: Stanford bunny); CGAL for vdb_iso_compare
+  pybind11-dev python3-dev python3-numpy python3-pytest                      # the Python module and its tests
+  python3-openvdb libboost-python-dev                                        # pyopenvdb grids, taken without a copy
 )
 
 missing=()
