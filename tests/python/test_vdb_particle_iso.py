@@ -138,6 +138,15 @@ def test_vdb_from_pyopenvdb_matches_command(tmp_path):
             vpi.extract(vdb.BoolGrid())
 
 
+def test_works_without_pyopenvdb_imported():
+    # pyopenvdb initialises OpenVDB when imported; here the module does it alone.
+    code = ("import sys, vdb_particle_iso as vpi; r = vpi.extract(sys.argv[1]); "
+            "assert 'pyopenvdb' not in sys.modules; print(len(r.triangles))")
+    out = subprocess.run([sys.executable, "-c", code, TORUS], check=True, capture_output=True,
+                         text=True).stdout
+    assert int(out) == len(vpi.extract(TORUS).triangles)
+
+
 @pytest.mark.parametrize("keywords, name", [
     (dict(scale=-1.0), "scale"),
     (dict(scale="fine"), "scale"),
