@@ -20,7 +20,9 @@ else()
   message(STATUS "vdb_particle_iso: Boost.Python not found; the Python module takes no pyopenvdb grids")
 endif()
 
-pybind11_add_module(vpi_python module.cpp pyopenvdb_grid.cpp)
+# NO_EXTRAS: no link-time optimisation (it re-reads OpenVDB's headers and warns about them at
+# link time); the static core is what runs.
+pybind11_add_module(vpi_python NO_EXTRAS module.cpp pyopenvdb_grid.cpp)
 set_target_properties(vpi_python PROPERTIES OUTPUT_NAME vdb_particle_iso)
 target_link_libraries(vpi_python PRIVATE vdb_particle_iso::core)
 # Only PyInit_vdb_particle_iso is exported. The OpenVDB templates the module instantiates
