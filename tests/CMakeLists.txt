@@ -94,3 +94,10 @@ add_test(NAME package_consumer
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/consumer.cmake)
 set_tests_properties(package_consumer PROPERTIES TIMEOUT 600)
+
+# The library taken in with add_subdirectory: no tool, test or Python dependency needed.
+add_test(NAME package_subdirectory
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_subdirectory
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/subdirectory.cmake)
+set_tests_properties(package_subdirectory PROPERTIES TIMEOUT 300)

@@ -1,0 +1,17 @@
+# A project that takes the library in with add_subdirectory (run by ../subdirectory.cmake): only
+# the libraries are configured, and the tools' dependencies are not looked for.
+cmake_minimum_required(VERSION 3.18)
+project(vpi_parent LANGUAGES CXX)
+add_subdirectory(${VPI_SOURCE_DIR} vdb_particle_iso)
+foreach(t vdb_particle_iso vdb_mesh_report vpi_report vpi_preview vpi_samples vpi_python)
+  if(TARGET ${t})
+    message(FATAL_ERROR "add_subdirectory made the target ${t}")
+  endif()
+endforeach()
+foreach(t vdb_particle_iso::core vdb_particle_iso::io)
+  if(NOT TARGET ${t})
+    message(FATAL_ERROR "add_subdirectory did not make ${t}")
+  endif()
+endforeach()
+add_executable(app app.cpp)
+target_link_libraries(app PRIVATE vdb_particle_iso::core)
