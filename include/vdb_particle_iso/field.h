@@ -167,8 +167,8 @@ private:
     // (value, gx, gy, gz) as floats — the value grid's value there (its leaf's or its tile's)
     // and the gradient, in one 16-byte row: a cell's eight corners are eight loads. Block l's
     // rows start at mRows[l * 512 * 4]; mRowIndex holds l as an active leaf-sized tile at the
-    // block's origin (no leaf is allocated). The gradient grid itself is not kept (12 bytes a
-    // voxel more: 28 MB on the 200-voxel bunny). Elsewhere the gradient is 0.
+    // block's origin (no leaf is allocated). The gradient grid itself is not kept (it would
+    // cost 12 bytes a voxel more). Elsewhere the gradient is 0.
     std::vector<float> mRows;
     openvdb::Int32Grid::Ptr mRowIndex;
     double mIso;

@@ -89,7 +89,7 @@ struct TopologyReport
     }
 };
 
-/// Topology of @a mesh, see TopologyReport. Linear time; about 0.2 s per million triangles.
+/// Topology of @a mesh, see TopologyReport. Linear time.
 /// With @a componentOf, also each triangle's index into components (#F; 0xffffffff for
 /// index-degenerate triangles).
 TopologyReport analyzeTopology(const TriangleMesh& mesh,

@@ -2,8 +2,8 @@
 // default and the reason for it. Lengths are in VOXELS (one voxel = Field::voxelLength() world
 // units) unless a member says otherwise, so the defaults mean the same on any grid.
 //
-// validate() throws vpi::Error (Kind::InvalidSetting) with a one-line message naming the option
-// ("--scale", "--alpha", "--epsilon", or the member name for the internal knobs).
+// validate() throws vpi::Error (Kind::InvalidSetting) with a one-line message naming the member
+// ("ParticleSettings::scale must be a positive number, not -1").
 #pragma once
 
 namespace vpi {
@@ -37,10 +37,9 @@ struct ParticleSettings
     /// (the hexagonal packing puts them near 2 sigma). The curvature is then measured over the
     /// extent the particle covers: a particle whose radius is set by the gentle curvature at its
     /// own position still sees a tight feature one neighbour away, shrinks, and draws particles
-    /// to it. With the fixed 2-voxel probe the particles beside the hydrogen ring's hole (a rim 2
-    /// voxels in radius) never saw the rim at scales of 3.5 and more: no particle came within 3
-    /// voxels of it, and the triangulation capped the hole (ring of genus 0). On a surface of
-    /// uniform curvature the estimate does not depend on the probe distance. 0: epsilon only.
+    /// to it. With a fixed probe, coarse particles beside a hole whose rim is tighter than their
+    /// spacing never see the rim, and the triangulation caps the hole. On a surface of uniform
+    /// curvature the estimate does not depend on the probe distance. 0: epsilon only.
     double probeReach = 2.0;
     /// Scale-independent bound on the desired radius: sigma-hat <= featureCap * the radius of
     /// the feature the particle is on (featureRadius, curvature.h: at saddles, the rims of holes
@@ -48,11 +47,11 @@ struct ParticleSettings
     /// At 0.5 the neighbour spacing (about 2 sigma-hat) stays within that radius, an arc of 60
     /// degrees at most, whatever the scale: the level of detail coarsens the flat and gently
     /// curved parts but keeps enough particles around every hole and neck, and on every small
-    /// closed component (a sphere keeps about 15), for the triangulation to keep the topology.
+    /// closed component, for the triangulation to keep the topology.
     /// The paper's scale * c is below the bound at every radius r for scale <= 1
     /// (ln(r + e) - 1 < r / 2), so it binds only at coarse scales. Without it (0, the paper)
-    /// the hydrogen ring came out of genus 0 from scale 3.5 on, the torus at scale 8, and the
-    /// two-spheres inputs refused at scale 8 (too few particles for a triangle).
+    /// coarse scales close holes (a torus comes out of genus 0) and leave small components too
+    /// few particles for a triangle.
     /// At saddles the bound applies again after the smoothing of the targets
     /// (targetSmoothing), which can raise a target above it; on caps it does not
     /// (particle_system.cpp, System::motion).
@@ -67,8 +66,8 @@ struct ParticleSettings
     /// the seed spacing, so the dense seeds (one per crossing edge) start near E = E-hat.
     double initialRadius = 0.5;
     /// Euler step of the desired radius, d(sigma-hat)/dt = -(sigma-hat - c) (paper, section 4),
-    /// and of the repulsion radius (W&H eq. 10). 0.2: sigma-hat relaxes in ~10 iterations, which
-    /// also paces the deaths of the surplus seeds.
+    /// and of the repulsion radius (W&H eq. 10). 0.2: sigma-hat relaxes within a few
+    /// iterations, which also paces the deaths of the surplus seeds.
     double radiusStep = 0.2;
 
     // --- adaptive repulsion radius and population (Witkin & Heckbert 1994, section 6) --------
@@ -79,22 +78,18 @@ struct ParticleSettings
     double desiredEnergy = 0.8;
     /// "Near equilibrium" (W&H): speed |p_dot| < gamma * sigma. Only near-equilibrium particles
     /// may split or die. 0.5, not W&H's 4: our steps are at most maxMove * sigma long and at most
-    /// 1 time unit, so a speed of 4 sigma was never reached and every particle, however fast it
-    /// moved, counted as near equilibrium. On the real model (samples/model*.vdb) the ungated
-    /// splits then outran the deaths after ~300 iterations (100-voxel bunny: 7.9k -> 11.6k
-    /// particles by 600 iterations, the 200-voxel one 16k -> 101k); with 0.5 the population stays
-    /// flat (7.8k) and churn falls below 1% per iteration.
+    /// 1 time unit, so a speed of 4 sigma is never reached and every particle, however fast it
+    /// moves, would count as near equilibrium. On real models the ungated splits then outrun the
+    /// deaths and the population grows without bound; with 0.5 it stays flat.
     double gamma = 0.5;
     /// Largest repulsion radius, as a multiple of the particle's desired radius: sigma <=
     /// maxRadiusRatio * sigma-hat. In W&H a particle whose radius outgrows its desired radius
     /// splits; ours split only near equilibrium and not at all once the population has settled
-    /// (populationSettle), and without this cap a few particles grew to 8x their desired radius
-    /// on the 200-voxel bunny: each sat alone in a hole ~45 voxels across that it kept open
-    /// (its neighbours' energy with it balanced) and wandered ~4 voxels per iteration, holding
-    /// the RMS displacement above positionTolerance for ~130 iterations after everything else
-    /// had settled (231 iterations in all; with the cap 141) and leaving the worst triangles
-    /// (min angle 24.9 deg; with the cap 32.2). 1.5: just above the death band's upper end,
-    /// 1 / delta = 1.43, so a particle the size its neighbours expect is never held back.
+    /// (populationSettle), so without this cap a lone particle can grow far beyond its desired
+    /// radius: it holds a hole open (its neighbours' energy with it balanced) and wanders, keeping
+    /// the RMS displacement above positionTolerance long after everything else has settled and
+    /// leaving the worst triangles of the mesh around it. 1.5: just above the death band's
+    /// upper end, 1 / delta = 1.43, so a particle the size its neighbours expect is never held back.
     double maxRadiusRatio = 1.5;
     /// Fission energy test (W&H): a particle with sigma > sigma-hat splits only when its energy
     /// exceeds nu * E-hat. Our value: half the desired energy.
@@ -105,10 +100,9 @@ struct ParticleSettings
     double delta = 0.7;
     /// Passes of smoothing of the curvature-radius target of sigma-hat over the web (each pass:
     /// harmonic mean of the particle's and its web neighbours' radii). The 8-probe estimate
-    /// changes by ~2% (median) per 0.1 voxel of motion and web neighbours' raw targets differ by
-    /// 10% (median) to 29% (p90): more than the [delta, 1] band between death and fission, so
-    /// neighbours kept splitting and dying (100-voxel bunny: 30k births, 57k deaths in 600
-    /// iterations for 7.8k particles). The harmonic mean keeps small radii (fine detail). 0: off.
+    /// moves with the particle, and web neighbours' raw targets differ by more than the
+    /// [delta, 1] band between death and fission, so unsmoothed neighbours keep splitting and
+    /// dying. The harmonic mean keeps small radii (fine detail). 0: off.
     int targetSmoothing = 4;
     /// Births and deaths stop once births + deaths stayed at most populationTolerance * count
     /// for this many consecutive iterations; the positions and radii then relax without the
@@ -119,11 +113,10 @@ struct ParticleSettings
     /// ... and at the latest after this share of maxIterations iterations of a run (with the
     /// default cap: after 300). On a small population one birth or death per iteration is
     /// already more than populationTolerance, and some systems never keep quiet for
-    /// populationSettle iterations: the hyperboloid at scale 8 churned between 45 and 63
-    /// particles for all 600 iterations, and a child born just before the cap, 2.7 voxels from
-    /// its neighbours at a sigma-hat of ~5, gave 7.5% of the triangles under 30 degrees. With
-    /// the deadline the remaining iterations relax a fixed population (45 particles, equilibrium
-    /// after 388 iterations, none under 30). The deadline counts in this maxIterations, also in
+    /// populationSettle iterations (a small surface at a coarse level of detail): they churn up
+    /// to the iteration cap, and a child born just before it, too close to its neighbours, leaves
+    /// bad triangles. With the deadline the remaining iterations relax a fixed population until
+    /// equilibrium. The deadline counts in this maxIterations, also in
     /// a run with a smaller RunLimits::maxIterations: the vertex budget's 150-iteration rounds
     /// never reach it at the default cap. 1: no deadline. Must be in (0, 1].
     double populationDeadline = 0.5;
@@ -140,11 +133,10 @@ struct ParticleSettings
     /// the Cash-Karp step is one explicit Euler step of the coupled gradient flow of all the
     /// particles, and its 4th/5th order error estimate does not see that stiffness. The flow's
     /// fastest mode (neighbours moving against each other) has rate ~4.3 in the hexagonal packing
-    /// at E-hat = 0.8 alpha (dimensionless: P scales with sigma), so Euler needs h < 0.46; the
-    /// measured limit is 0.35-0.4 (torus at fixed phi: 0.35 settles in 41 iterations, 0.4 never).
-    /// With 1.0 the particles swung back and forth (displacement of consecutive iterations
-    /// anti-parallel, correlation -0.99) at the maxMove clip, and only settled once
-    /// stability / phi fell below ~0.46, i.e. phi > 5.4. 0.3 leaves a margin.
+    /// at E-hat = 0.8 alpha (dimensionless: P scales with sigma), so Euler needs h < 0.46, and
+    /// on real packings a little less. Above the limit the particles swing back and forth
+    /// (consecutive displacements anti-parallel) at the maxMove clip and settle only once
+    /// stability / phi falls below it. 0.3 leaves a margin.
     double maxStep = 0.3;
     /// The step is also kept below stability / phi (the explicit RK limit of the stiff phi * F
     /// term of the normal correction, paper section 5).
@@ -159,9 +151,8 @@ struct ParticleSettings
     /// voxels, and the 90th percentile over the particles of the relative change of sigma and of
     /// sigma-hat below radiusTolerance. A radius under one voxel has its change taken relative to
     /// one voxel instead: W&H eq. 10 moves sigma by the same absolute amount for the same energy
-    /// noise whatever its size, so sub-voxel particles (torus at scale 0.5: sigma ~0.5 voxel)
-    /// kept a relative change of 0.6% per iteration from 0.005-voxel jitter and ran into the
-    /// iteration cap (600 iterations, 5 s; with the floor 23 iterations, 0.2 s).
+    /// noise whatever its size, so the relative change of sub-voxel particles stays above the
+    /// tolerance from jitter alone and they would run into the iteration cap.
     double populationTolerance = 0.01;
     double positionTolerance = 0.02;
     double radiusTolerance = 5e-3;

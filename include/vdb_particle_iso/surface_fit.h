@@ -9,9 +9,9 @@
 // with the offsets interpolated by the hat functions b_i (barycentric coordinates): each
 // iteration is a Richardson step with the lumped mass matrix,
 //     t_i <- t_i - (integral of b_i d dA) / (integral of b_i dA),
-// the integrals taken with a degree-5, 7-point rule (Dunavant) per triangle. On the samples two
-// iterations halve the surface RMS error; the vertices then lie off the isosurface by about a
-// third of the local sag. Connectivity and normals are unchanged (the normals stay the
+// the integrals taken with a degree-5, 7-point rule (Dunavant) per triangle. The default two
+// iterations take most of the chord error away; the vertices then lie off the isosurface by a
+// fraction of the local sag. Connectivity and normals are unchanged (the normals stay the
 // gradient direction at the particle).
 //
 // Guards: a vertex moves by at most maxOffset times its shortest edge, and never out of the
@@ -20,7 +20,7 @@
 // angle fell below min(its smallest angle before the fit, keepAngleDeg), or whose normal turned
 // by 90 degrees or more, sends its three vertices back to their previous offsets (repeated
 // until no triangle is worse; the previous offsets satisfy the rule). Vertices of no triangle
-// do not move. No two triangles intersect (issue 4): after the iterations, a pair that
+// do not move. No two triangles intersect: after the iterations, a pair that
 // intersects (mesh_analysis.h findSelfIntersections) but did not at the particles sends the six
 // vertices of its two triangles back to their particles, every such pair at once, and the angle
 // rule is checked again around them; repeated until no new pair is left (at most 20 rounds, then
@@ -66,7 +66,7 @@ struct SurfaceFitStats
     std::size_t crossingReverts = 0;   ///< vertex moves taken back so that no new pair intersects
 };
 
-/// @throw vpi::Error (InvalidSetting) naming the member (or --no-fit) for an out-of-range setting.
+/// @throw vpi::Error (InvalidSetting) naming the member for an out-of-range setting.
 void validate(const SurfaceFitSettings& settings);
 
 /// Fits @a mesh (vertices and normals in world space, #normals == #vertices) to @a field's

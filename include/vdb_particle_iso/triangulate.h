@@ -24,7 +24,8 @@
 //   - particles in no triangle are inserted where they project into the mesh, so that on a
 //     reasonable packing every particle is a vertex of the mesh (unreferencedVertices), except
 //     those the quality repair takes out (removedVertices, see below);
-//   - triangle quality (issue 4: no smallest angle under 20 degrees, at most 2% under 30):
+//   - triangle quality (the output contract: no smallest angle under 20 degrees, at most 2%
+//     under 30):
 //     edge flips raise the smallest angles where the packing allows it; where two particles are
 //     too close for any triangulation keeping both, one of them is left out of the mesh and its
 //     neighbourhood re-triangulated (TriangulationSettings::removeBelowDeg,
@@ -78,7 +79,7 @@ struct TriangulationSettings
     /// (32: bins of 4 sigma, a few hundred particles of a surface per block); the leaves are
     /// found by a sort of the particles' leaf keys, the point grid itself is not built
     /// (detail::leafBlocks). Larger blocks leave fewer triangles to the serial stitch of the
-    /// seams (16 left a quarter of them there on the torus at scale 0.5) and fewer tasks.
+    /// seams and make fewer tasks.
     /// Must be > 0.
     double frontBlockSize = 32.0;
     /// false: the primary pass alone, without the hole and quality repairs (steps 3-4): for

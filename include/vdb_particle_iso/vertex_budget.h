@@ -26,14 +26,13 @@
 //     search stops.
 // Why not the scale alone: the count at a given scale is a staircase with wide steps (a particle
 // splits when sigma exceeds sigma-hat but dies only below delta = 0.7 sigma-hat, so a whole
-// range of populations is stable at one scale; torus: 427 vertices for every scale from 1.552
-// to 1.988, 545 from 1.422 to 1.551), and at coarse scales the rounds do not settle at all
-// (hydrogen, hyperboloid: births and deaths of 1-2% of the count per iteration for 600
-// iterations), so the count is noisy; the search then stepped over the budget or went to scales
-// where the mesh fell apart (hyperboloid at 125: 13 open pieces). Fine-tuning sets the count.
+// range of populations is stable at one scale), and at coarse scales the rounds do not settle
+// at all (births and deaths go on at every iteration), so the count is noisy: a search by the
+// scale alone steps over the budget or goes on to scales where the mesh falls apart.
+// Fine-tuning sets the count.
 // The first round (the finest, at the caller's scale) gives the reference topology: a coarser
 // round whose mesh has other components, genus or borders (a surface too thin for the particle
-// size: hydrogen's ring at ~425 vertices can close up), or that fails the output contract the
+// size: a thin ring can close up), or that fails the output contract the
 // first round met (a thin part cut off), is not returned while some round kept both, and
 // BudgetRound::topologyKept says which rounds did.
 // Deterministic: the same input gives the same rounds at any thread count.
@@ -70,19 +69,17 @@ struct VertexBudget
     /// A round at a new scale whose mesh lost the first round's topology or leaves out more
     /// than this share of the particles starts again from the seeds at that scale (a fresh run,
     /// up to maxIterations) instead. The redistribution can fail on large jumps of the scale:
-    /// 200-voxel bunny, scale 2 -> 3.29, 150 iterations (or 600): 1510 particles of which 1188
-    /// were in no triangle, 3 components; deaths outran the growth of the survivors' radii,
-    /// and the particles left alone in the holes, their radius at the cap (maxRadiusRatio) with
-    /// too little energy to split (W&H's fission test), kept them open. A fresh run at that
-    /// scale meshes all but 1.
+    /// deaths outrun the growth of the survivors' radii, and the particles left alone in the
+    /// holes, their radius at the cap (maxRadiusRatio) with too little energy to split (W&H's
+    /// fission test), keep them open, with most particles in no triangle. A fresh run at that
+    /// scale does not leave such holes.
     double restartLeftOut = 0.01;
     /// A floor of the count: when a round at a coarser scale than the last (both with too many
     /// vertices) lowered the count by less than scale^-floorExponent (the free count falls about
     /// as scale^-2), the next round fine-tunes to the target whatever the distance. The feature
     /// bound (ParticleSettings::featureCap) keeps particles around every hole, neck and small
     /// component at any scale, so a coarse budget meets a count that coarser scales no longer
-    /// lower: hydrogen 661, 613, 607 vertices at scales 3.1, 4.8, 7.0; the search went on to
-    /// scale 59 (12 rounds, each restarted from the seeds) and missed a budget of 425.
+    /// lower; a search by the scale alone would go on to ever coarser scales and miss it.
     double floorExponent = 0.5;
 };
 
@@ -113,7 +110,7 @@ struct BudgetStats
     int adjustments() const { return rounds.empty() ? 0 : int(rounds.size()) - 1; }
 };
 
-/// @throw vpi::Error (InvalidSetting) naming --target-verts for a zero target, a tolerance outside
+/// @throw vpi::Error (InvalidSetting) naming the member for a zero target, a tolerance outside
 ///        (0, 1) or a negative maxAdjustments.
 void validate(const VertexBudget& budget);
 

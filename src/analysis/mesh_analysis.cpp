@@ -717,7 +717,7 @@ findSelfIntersections(const TriangleMesh& mesh, std::size_t maxPairs)
         sumExtent += std::max({ext[0], ext[1], ext[2]});
     }
 
-    // Grid: cells of twice the mean box extent (measured fastest on volumeToMesh output),
+    // Grid: cells of twice the mean box extent (fastest on dense marching-cubes meshes),
     // coarsened while the boxes would cover too many cells (a few huge triangles), and at most
     // 2^21 cells per axis.
     constexpr std::int32_t kMaxDim = (1 << 21) - 1;

@@ -124,8 +124,8 @@ BudgetResult meshToBudget(ParticleSystem& system, const Seeds& seeds, double sta
     long change = 0;   // forced population change of the next round (fine-tuning)
     std::vector<std::tuple<bool, int, std::size_t>> reference;   // the first round's topology
     // The first round's verdict on the output contract (self_check.h): when it met it, a round
-    // that does not (a coarse mesh that cut off a thin part: 200-voxel bunny at 300 vertices,
-    // an ear 70 voxels from the mesh) has not kept the first round's surface either.
+    // that does not (a coarse mesh that cut off a thin part, such as an ear) has not kept the
+    // first round's surface either.
     const ContractReference contract = makeContractReference(field);
     bool firstMetContract = false;
     bool bestKept = true;

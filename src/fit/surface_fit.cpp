@@ -231,7 +231,7 @@ SurfaceFitStats fitToSurface(TriangleMesh& mesh, const Field& field,
         next = offset;
     }
 
-    // Issue 4: no two triangles intersect. A pair that crosses now but did not before the fit
+    // No two triangles intersect. A pair that crosses now but did not before the fit
     // (the triangulator's own pairs are neither blamed nor hidden) sends the vertices of both
     // triangles back to their particles (offset 0), all at once, in index order; the angle rule
     // is then checked again around them. The particles' positions satisfy both rules and every

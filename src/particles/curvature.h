@@ -8,7 +8,7 @@
 //   c = ln(r) - 1                                    (times the global scale by the caller)
 //
 // The paper's text puts e twice ("natural log of r - 1", "we add e to r prior to taking the
-// log"); we read it as the issue does: e is added once, inside r, so r >= e and c >= 0, with
+// log"); we read it as e added once, inside r, so r >= e and c >= 0, with
 // c = 0 only for theta >= 90 degrees (theta is clamped to 90: a sharper fold means the
 // smallest sphere). Flat regions (theta -> 0) are capped at r = rMax, the volume's largest
 // extent in voxels: no sphere larger than the data is meaningful. Probes outside the domain,

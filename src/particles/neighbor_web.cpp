@@ -22,8 +22,8 @@ using PointDataLeaf = PointDataGrid::TreeType::LeafNodeType;
 struct Bins::Impl
 {
     // Kept from build to build: a new build replaces the leaves only. The internal nodes stay
-    // (their child tables are large, and allocating and zeroing them on every build was most of
-    // its cost); an internal node left without leaves holds no points and is never reached.
+    // (their child tables are large, and allocating and zeroing them on every build would be
+    // most of its cost); an internal node left without leaves holds no points and is never reached.
     PointDataGrid::Ptr grid = PointDataGrid::create();
     openvdb::points::AttributeSet::Descriptor::Ptr positionOnly, descriptor;   // "P"; "P", "id"
     // Bin coordinates are positions times invBinSize (what a uniform scale map computes, inline:
@@ -407,8 +407,8 @@ int updateNeighbors(std::uint32_t i, const WebInput& in, const NeighborWeb& old,
         s.seen.assign(s.seen.size(), 0);
         s.stamp = 1;
     }
-    // Each id is tested once and enters the candidates at most once (the duplicates the sort
-    // used to merge had the same distance, computed the same way, so the result is unchanged).
+    // Each id is tested once and enters the candidates at most once (a duplicate would have the
+    // same distance, computed the same way, so merging them by a sort is not needed).
     // i itself is marked seen first, so it is never a candidate.
     const std::uint32_t* mine = old.list(i);
     const int n = old.count[i];

@@ -19,13 +19,13 @@
 // After every rebuild of the bins, every particle also searches them, among the particles of
 // its own web component (labelComponents): it finds the links the incremental update missed
 // (particles that slid past each other, a child's neighbours beyond its parent's) without
-// joining two disconnected sheets within range of each other: where their normals agree (the
-// saddle-shaped gap between the hydrogen sample's lobes and its ring) that they are apart in
+// joining two disconnected sheets within range of each other: where their normals agree (a
+// saddle-shaped gap between two components) that they are apart in
 // the web is all that tells them apart. The search of a particle under three neighbours is not
 // labelled (the paper's rule: a lone particle must find neighbours), so it can still link two
 // such sheets; one link joins their labels, and the next rebuild's search then links them
-// wherever they are in range. Not seen on the contract sweep's inputs (tools/contract_sweep:
-// hydrogen keeps its three components at all 17 scales measured from 0.5 to 20).
+// wherever they are in range (the contract sweep, tools/contract_sweep, checks that components
+// stay apart).
 // Reads other particles' old state only, so lists can be rebuilt in parallel deterministically.
 #pragma once
 

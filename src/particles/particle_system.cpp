@@ -427,12 +427,10 @@ void System::motion(bool keepEstimates)
     // particle's and its neighbours' radii, settings.targetSmoothing passes). Each pass reads
     // the previous pass only: deterministic at any thread count. A radius under the minimum
     // enters as the minimum (sigma-hat never goes below it either). Where the probes' normals turn by nearly 90 degrees
-    // (a gap under a voxel wide, the hyperboloid's neck, the hydrogen lobes' tips) the estimate
-    // falls to 0.02-0.2 voxel; unclamped, its inverse outweighed a dozen neighbours' and dragged
-    // the means of everything within the smoothing's reach down by ragged amounts (neighbouring
-    // targets up to 2x apart), and the particles there kept splitting and dying to the iteration
-    // cap at every scale above 1 (twoSpheres(8, 0.3) at scale 3: 260 particles, 5% of the triangles
-    // under 30 degrees; clamped 59, none).
+    // (a gap under a voxel wide, a neck, the tip of a lobe) the estimate falls far below a
+    // voxel; unclamped, its inverse outweighs a dozen neighbours' and drags the means of
+    // everything within the smoothing's reach down by ragged amounts, and the particles there
+    // keep splitting and dying up to the iteration cap.
     const bool targeted = mS.targetSmoothing > 0;
     if (targeted) {
         std::vector<double>& inv = mSmoothA;   // reused buffers: this runs every iteration
@@ -511,10 +509,9 @@ void System::motion(bool keepEstimates)
         // Once this run's births and deaths have stopped (populationSettle, populationDeadline;
         // not in a run started with a fixed population) the estimates are kept, a child born
         // just before with its parent's: the reach follows sigma-hat and the estimate follows
-        // the reach, and without births to hold the radii down that loop ran away where the
-        // particles are far apart for their curvature. In a neck 1.5 voxels in radius at scale
-        // 5, sigma-hat grew from 0.9 to 1.8 voxels in 150 iterations and the particles drained
-        // out of the neck (18 to 4 within 3 voxels of its middle) until the mesh came apart.
+        // the reach, and without births to hold the radii down that loop runs away where the
+        // particles are far apart for their curvature: in a thin neck at a coarse scale
+        // sigma-hat grows and the particles drain out of the neck until the mesh comes apart.
         const double reach = std::max(mS.epsilon, mS.probeReach * st.sigmaHat[i] / vox);
         const bool refresh = !keepEstimates || !(st.curvatureReach[i] > 0.0);
         if (glen > 0.0 && refresh
@@ -532,13 +529,11 @@ void System::motion(bool keepEstimates)
         const double h0 = st.sigmaHat[i];
         // At a saddle the smoothed target is bounded by the particle's own feature radius again
         // (featureCap): the mean of the neighbours' targets can exceed it, and the rim of a
-        // hole or a neck then gets too few particles to stay open: the hydrogen ring's hole (a
-        // rim 2 voxels in radius, bound 1 voxel, smoothed 1.2-1.4) closed at scale 7. On a cap
-        // (one-signed turns) the smoothing is left to widen the bound: a bump next to gentler
-        // parts coarsens with them, which changes no topology (a small closed component has the
-        // same bound all round, so its mean is the bound), and bounding caps too raised the
-        // bunny's vertex count at coarse scales by about 1.8x (model_small at scale 8: 974 ->
-        // 1839, against 1549 at saddles only).
+        // hole or a neck then gets too few particles to stay open. On a cap (one-signed turns)
+        // the smoothing is left to widen the bound: a bump next to gentler parts coarsens with
+        // them, which changes no topology (a small closed component has the same bound all
+        // round, so its mean is the bound), while bounding caps too would keep many more
+        // vertices than coarse scales ask for.
         double target = targeted && mTarget[i] > 0.0
                             ? mTarget[i]
                             : desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
@@ -701,11 +696,10 @@ long System::adjustPopulation(long change)
     // at the smallest ratio (the most crowded, the next to die): the natural population's own
     // choice (population.h), without its thresholds. Deaths take the particles whose target the
     // feature bound holds down (featureCap: holes, necks, small bumps) only when no other is
-    // left: a budget far below the count the bound keeps (the 200-voxel bunny at 500 vertices,
-    // a thirtieth of its count at scale 1) otherwise thinned a small feature to a few particles at
-    // their largest radius, 5-10 voxels apart with normals 90 degrees apart, where no flip or
-    // removal of the quality repair passed (min angle 19.7 degrees); flat and gently curved
-    // parts, thinned first, triangulate well at any spacing. Per pass no two web neighbours change;
+    // left: a budget far below the count the bound keeps would otherwise thin a small feature
+    // to a few particles at their largest radius, far apart with normals far apart, where no
+    // flip or removal of the quality repair passes; flat and gently curved parts, thinned
+    // first, triangulate well at any spacing. Per pass no two web neighbours change;
     // passes repeat on the updated web until the change is made or no candidate is left. Order:
     // the ratio, ties by id: the same at any thread count.
     const auto t0 = Clock::now();

@@ -259,8 +259,8 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
     double sum = 0.0;
     for (const Tri& t : tris) sum += (X[t[1]] - X[t[0]]).length();
     const double mean = sum / double(tris.size());
-    // Cells of 4 mean edges: with the sweep below, fewer entries (each box in about 2 cells
-    // instead of 3.4) cost less than the longer sweeps; the span limit keeps its old cells.
+    // Cells of 4 mean edges: with the sweep below, fewer entries (each box in fewer cells) cost
+    // less than the longer sweeps; the span limit uses cells of 2 mean edges.
     const double cell = 4.0 * mean, spanCell = 2.0 * mean;
     if (!(cell > 0.0) || !(spanCell > 0.0)) return result;
     auto key = [cell](double x) { return std::int64_t(std::floor(x / cell)); };
@@ -356,7 +356,7 @@ crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
     }
     // What the sweep reads of a cell's boxes, gathered in its order as arrays: no random
     // access inside, and the test of a box against the boxes after it runs without branches
-    // (10% faster than a test per pair with early exits, on the torus at scale 0.5).
+    // (cheaper than a test per pair with early exits).
     struct CellBoxes
     {
         std::vector<double> lx, hx, ly, hy, lz, hz;
@@ -1132,8 +1132,8 @@ private:
 ///      worst triangles get the removals, the rest keeps its vertices). Since these removals
 ///      are spent on the count, the vertex removed for a triangle is the one whose removal
 ///      takes the most triangles out of those under qualityTargetDeg (then the best fill), and
-///      none that takes out none (two spheres under a voxel apart at scale 2, a crowded band
-///      by the gap: 35 removals left 2.4% under 30 degrees this way, 34 now leave 1.6%).
+///      none that takes out none (in a crowded band, such as two surfaces under a voxel apart,
+///      the removals then go where they lower the count most).
 /// Rounds of flipping and removal alternate until a round changes nothing (at most 8). Every
 /// step is sequential over a list sorted by (angle, vertex ids): the result does not depend on
 /// the thread count.

@@ -2,7 +2,7 @@
 # sweep.sh BIN IN_DIR OUT_DIR "SCALES" ["THREADS"] — BIN (vdb_particle_iso) on every IN_DIR/*.vdb
 # at every scale and thread count (default "1 2"), one run at a time. Per run, in OUT_DIR:
 # NAME_sS_tT.{ply,stats.json,rep.json,err,rc,time}. Then `check.py OUT_DIR`.
-# The contract sweep of issue 4: make_inputs.sh, then
+# The contract sweep: make_inputs.sh, then
 #   sweep.sh build/tools/vdb_particle_iso IN OUT "0.5 1 2 3 5 8" && check.py OUT
 # (126 input/scale pairs, 252 runs, about 3 minutes on the 2-core machine). Real meshes:
 #   make_real.sh build REAL && sweep.sh build/tools/vdb_particle_iso REAL OUT "1 2 4" && check.py OUT
