@@ -11,7 +11,7 @@ add_executable(vdb_mesh_report vdb_mesh_report.cpp)
 target_link_libraries(vdb_mesh_report PRIVATE vdb_particle_iso::io vpi_report vpi_preview CLI11::CLI11)
 vpi_set_warnings(vdb_mesh_report)
 # vdb_iso_compare: ours against OpenVDB volumeToMesh and marching cubes + CGAL quadric decimation
-# at the same vertex count (issue 5). Optional: CGAL (libcgal-dev) is a dependency of this tool
+# at the same vertex count. Optional: CGAL (libcgal-dev) is a dependency of this tool
 # only, never of the core library.
 find_package(CGAL QUIET)
 find_package(Eigen3 3.1.0 QUIET)   # libeigen3-dev: CGAL's Garland-Heckbert policies need it

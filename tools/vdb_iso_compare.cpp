@@ -1,5 +1,5 @@
 // vdb_iso_compare — our mesh against the meshes users would make instead, at the same vertex
-// count, judged by the same code (issue 5).
+// count, judged by the same code.
 //
 //   vdb_iso_compare INPUT.vdb [--grid NAME] [--iso S] [--scale S1 S2 ...] [--target-verts N1,N2]
 //                   [--table FILE.md] [--json FILE.json] [--meshes DIR] [--max-tries K]

@@ -1,4 +1,4 @@
-// comparison.h — one volume, three meshers, one judge (vdb_iso_compare, issue 5).
+// comparison.h — one volume, three meshers, one judge (vdb_iso_compare).
 //
 // compareAtBudget() meshes a loaded volume with
 //   "ours"           vpi::extractIsosurface() with the given settings; its vertex count N (the

@@ -1,4 +1,4 @@
-// peers.h — the meshers a user would pick instead of ours, for vdb_iso_compare (issue 5).
+// peers.h — the meshers a user would pick instead of ours, for vdb_iso_compare.
 //
 // Two peers, both producing a vpi::TriangleMesh in the library's conventions (mesh.h: world
 // space, counter-clockwise seen from outside), so that quality_report.h judges them by the same
