@@ -33,7 +33,7 @@ else
   WORK=$(mktemp -d "${TMPDIR:-/tmp}/vpi_results.XXXXXX"); trap 'rm -rf "$WORK"' EXIT
 fi
 LOG=$WORK/commands.log   # one line per command: TAG<TAB>command as run
-T0=$(date +%s)
+T0=$(date +%s); STARTED=$(date -u "+%Y-%m-%d %H:%M UTC")
 
 # run TAG CMD... — run CMD under /usr/bin/time -v (WORK/TAG.time) with its stderr in WORK/TAG.err.
 run() {
@@ -116,5 +116,5 @@ fi
 
 SECONDS_TOTAL=$(($(date +%s) - T0))
 python3 "$HERE/results.py" --work "$WORK" --repo "$REPO" --build "$BUILD" --out "$OUT" \
-    --seconds "$SECONDS_TOTAL" --command "tools/results/make_results.sh ${ARGS[*]}"
+    --seconds "$SECONDS_TOTAL" --date "$STARTED" --command "tools/results/make_results.sh ${ARGS[*]}"
 echo "wrote $OUT (${SECONDS_TOTAL} s)" >&2

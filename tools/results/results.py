@@ -12,7 +12,6 @@ import os
 import platform
 import re
 import subprocess
-import datetime
 
 SAMPLES = [  # tag, label
     ("sphere", "sphere"),
@@ -90,6 +89,7 @@ def main():
     for a in ("work", "repo", "build", "out", "command"):
         ap.add_argument("--" + a, required=True)
     ap.add_argument("--seconds", type=int, required=True)
+    ap.add_argument("--date", required=True, help="when the runs started (UTC)")
     args = ap.parse_args()
     W = args.work
     log = {}
@@ -99,13 +99,16 @@ def main():
 
     def shown(cmd):  # the command as run, with the machine's paths named
         cmd = cmd.replace(W + "/", "WORK/").replace(args.build + "/", "BUILD/")
-        return cmd.replace(args.repo + "/", "")
+        return cmd.replace(args.repo + "/", "").replace(args.build + " ", "BUILD ")
 
     out = []
     p = out.append
     nproc, model, mem = machine()
     commit = sh(["git", "-C", args.repo, "rev-parse", "HEAD"]) or "unknown"
-    dirty = sh(["git", "-C", args.repo, "status", "--porcelain", "--untracked-files=no"])
+    # Files changed since the commit, but for the ones this script writes.
+    dirty = [l[3:] for l in sh(["git", "-C", args.repo, "status", "--porcelain",
+                                "--untracked-files=no"]).splitlines()
+             if not l[3:].startswith(("docs/results.md", "samples/pictures/"))]
     version = sh([os.path.join(args.build, "tools", "vdb_particle_iso"), "--version"])
     p("# Results")
     p("")
@@ -116,8 +119,8 @@ def main():
     p("")
     p(f"- machine: {nproc} cores ({model}), {mem:.1f} GiB of memory, {platform.system()} "
       f"{platform.release()}")
-    p(f"- date: {datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}")
-    p(f"- commit: `{commit}`" + (" with local changes" if dirty else ""))
+    p(f"- date: {args.date}")
+    p(f"- commit: `{commit}`" + (f" with local changes to {', '.join(dirty)}" if dirty else ""))
     p(f"- binaries: `{version}` from BUILD (the build directory given); WORK is a temporary "
       f"directory")
     p(f"- the whole script took {args.seconds} s")
