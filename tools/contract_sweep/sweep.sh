@@ -4,9 +4,8 @@
 # NAME_sS_tT.{ply,stats.json,rep.json,err,rc,time}. Then `check.py OUT_DIR`.
 # The contract sweep: make_inputs.sh, then
 #   sweep.sh build/tools/vdb_particle_iso IN OUT "0.5 1 2 3 5 8" && check.py OUT
-# (126 input/scale pairs, 252 runs, about 3 minutes on the 2-core machine). Real meshes:
+# (tools/results/make_results.sh --sweep runs it and reports check.py's summary). Real meshes:
 #   make_real.sh build REAL && sweep.sh build/tools/vdb_particle_iso REAL OUT "1 2 4" && check.py OUT
-# (36 runs, about 4 minutes).
 set -uo pipefail
 if [ $# -lt 4 ]; then echo "usage: $0 BIN IN_DIR OUT_DIR \"SCALES\" [\"THREADS\"]" >&2; exit 2; fi
 BIN=$(readlink -f "$1"); IN=$(readlink -f "$2"); OUT=$3; SCALES=$4; THREADS=${5:-"1 2"}

@@ -106,9 +106,10 @@ def main():
     nproc, model, mem = machine()
     commit = sh(["git", "-C", args.repo, "rev-parse", "HEAD"]) or "unknown"
     # Files changed since the commit, but for the ones this script writes.
-    dirty = [l[3:] for l in sh(["git", "-C", args.repo, "status", "--porcelain",
-                                "--untracked-files=no"]).splitlines()
-             if not l[3:].startswith(("docs/results.md", "samples/pictures/"))]
+    status = subprocess.run(["git", "-C", args.repo, "status", "--porcelain", "-z",
+                             "--untracked-files=no"], capture_output=True, text=True).stdout
+    dirty = [e[3:] for e in status.split("\0") if len(e) > 3
+             and not e[3:].startswith(("docs/results.md", "samples/pictures/"))]
     version = sh([os.path.join(args.build, "tools", "vdb_particle_iso"), "--version"])
     p("# Results")
     p("")
