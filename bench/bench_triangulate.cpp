@@ -4,10 +4,10 @@
 // ~100k particles: the time should grow linearly with the particle count. Counters: the stage
 // timings of TriangulationStats (seconds), and the quality repair's flips and removed vertices.
 //
-// BM_Share: issue 4, part 4 — "triangulation is a small share of the total (target under 10%
-// of the particle system's time) and it scales with the particle count, not with the volume's
-// size". On the samples (the same grids as samples/*.vdb) and the ~200-voxel bunny, the particle
-// system runs once (its secondsTotal is the denominator), then the triangulation the CLI runs
+// BM_Share: the triangulation's share of the total (meant to stay under 10% of the particle
+// system's time) and its scaling with the particle count rather than the volume's size. On the
+// samples (the same grids as samples/*.vdb) and the ~200-voxel bunny, the particle system runs
+// once (its secondsTotal is the denominator), then the triangulation the CLI runs
 // (triangulate with the field, default settings) is timed per iteration. Counters:
 //   particle_s       the particle system, one run
 //   triangulation_s  triangulate(), mean over the iterations

@@ -1,5 +1,5 @@
 // Tests for extract.h through the whole pipeline (field, seeds, particle system, triangulation)
-// on the analytic sample volumes of samples.h: the triangulation's output contract (issue 4)
+// on the analytic sample volumes of samples.h: the triangulation's output contract
 // must hold on what the particle system really produces, not only on the synthetic packings of
 // test_triangulate.cpp. Every point of the contract is asserted with mesh_analysis.h and
 // quality_report.h:
@@ -283,12 +283,11 @@ TEST(ExtractContract, HyperboloidTwoOpenSheetsBorderOnTheFaces)
         checkBoundaryOnFaces(retriangulate(r, m), r.field->worldBounds());
 }
 
-// Review of issue 4 (front as the default): at coarse levels of detail the hyperboloid's border
-// left the faces (a notch reaching 0.44 world units, 2.5 median edges, into the lower sheet at
-// scale 2, 2 of 140 border vertices 0.10 off at scale 0.5) and at scale 3 a triangle's smallest
-// angle was 9.3 degrees (two face particles 0.6 sigma apart). Fixed by closing notches in the
-// hole repair and removing border vertices in the quality repair; the CLI repro:
-// vdb_particle_iso samples/hyperboloid.vdb --iso 0.0005 --scale 2 (or 3, 0.5) --report r.json.
+// At coarse levels of detail the hyperboloid's border must stay on the box faces (a notch of the
+// front can reach into a sheet) and two face particles close together must not leave a thin
+// triangle: the hole repair closes notches, the quality repair removes border vertices. The CLI
+// equivalent: vdb_particle_iso samples/hyperboloid.vdb --iso 0.0005 --scale 2 (or 3, 0.5)
+// --report r.json.
 void checkHyperboloidAtScales(std::initializer_list<double> scales)
 {
     openvdb::initialize();
@@ -327,17 +326,12 @@ TEST(ExtractContract, TwoSpheresUnderOneVoxelApart)
     checkBothMethods("twoSpheres", r, {{0, 0}, {0, 0}});
 }
 
-// Review of issue 4: at scale 2, two spheres under one voxel apart had 2.1-2.4% of their
-// triangles under 30 degrees (both methods), and passed the rest only by the quality repair
-// removing 28 of 291 (radius 8) and 34 of 354 (radius 12) particles, more than the 8%
-// checkContract allows. The cause was upstream of the triangulation: by the gap the curvature
-// probes reach across it and the estimate falls to 0.02-0.2 voxel; unclamped, it dominated the
-// harmonic smoothing of the target over the spheres around, whose ragged desired radii
-// (neighbours up to 2x apart) the particles kept splitting and dying to follow until the
-// iteration cap. Fixed by clamping the estimate to the minimum radius before the smoothing
-// (particle_system.cpp, System::motion): ~126 and ~190 particles, none removed, none under 30
-// degrees. The CLI repro: a twoSpheres(12, 0.6) level
-// set, --scale 2 --report r.json --stats s.json (removed_vertices).
+// Two spheres under one voxel apart at scale 2: by the gap the curvature probes reach across it
+// and the estimate falls far below a voxel. Clamped to the minimum radius before the smoothing
+// (particle_system.cpp, System::motion), it does not dominate the smoothed target of the
+// spheres around, whose desired radii stay even: no triangle under 30 degrees and no particle
+// removed by the quality repair. The CLI equivalent: a twoSpheres(12, 0.6) level set,
+// --scale 2 --report r.json --stats s.json (removed_vertices).
 // A sparse fog volume, the way pipelines make them (vdb_tool -ls2fog, Houdini, smoke sims:
 // OpenVDB's sdfToFogVolume, the inside active from 1 down to 0 at the surface, the outside
 // inactive at the background 0), came out open at coarse scales: the field's domain was the

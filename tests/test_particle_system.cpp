@@ -214,8 +214,7 @@ TEST(ParticleSystem, DesiredRadiusEvenAroundAGapKink)
               << worst << "; gap 6: " << apart.particles.size() << " particles\n";
     EXPECT_LT(worst, 1.5);
     // The particles a neighbour's distance from the gap see it too (ParticleSettings::probeReach)
-    // and are smaller: 94 particles against 57 (1.5x without the reach). The fault this guards
-    // against was 5.6x.
+    // and are smaller, but the count stays within 2x of the spheres' apart.
     EXPECT_LT(double(p.size()), 2.0 * double(apart.particles.size()));
 }
 

@@ -231,7 +231,7 @@ TEST(SurfaceFit, MovesThatWouldMakeTrianglesCrossAreTakenBack)
     // Two tilted sheets (s = 0.15): apart before the fit (gap 2 - 2 s |x| >= 0.8). The fit takes
     // out each sheet's constant offset in one iteration but only 1/4 of its tilt per iteration,
     // so both land on the surface still tilted opposite ways and would cross along x = 0.
-    // Issue 4: no two triangles intersect, so the fit must take those moves back.
+    // The output contract: no two triangles intersect, so the fit must take those moves back.
     const Field field = sphereField();
     const TriangleMesh m = twoTiltedSheets(20.0, 0.15);
     ASSERT_GT(((m.vertices[1] - m.vertices[0]).cross(m.vertices[2] - m.vertices[0])).z(), 0.0);

@@ -279,8 +279,8 @@ TEST(VertexBudget, FineTuningReachesTheBudgetsTheStaircaseMissed)
 /// Below the count that the feature bound keeps at every scale (hydrogen: about 600 vertices
 /// from scale 3 on; ParticleSettings::featureCap): the scale search alone went on to scale 59
 /// and missed the budget. Once a coarser scale no longer lowers the count
-/// (VertexBudget::floorExponent) the rounds fine-tune. The first fine-tuning (620 -> 204)
-/// closes the ring's hole; the round after it regrows the population at that scale (here from
+/// (VertexBudget::floorExponent) the rounds fine-tune. A large first fine-tuning can
+/// close the ring's hole; the round after it regrows the population at that scale (here from
 /// the seeds) and the next fine-tuning keeps the hole.
 TEST(VertexBudget, BudgetBelowTheFeatureFloorIsReachedByFineTuning)
 {
