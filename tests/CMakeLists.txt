@@ -90,7 +90,7 @@ endif()
 # The installed package, used by a project of its own through find_package.
 add_test(NAME package_consumer
          COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
-                 -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package
+                 -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package "-DSANITIZE=${VPI_SANITIZE}"
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/consumer.cmake)
 set_tests_properties(package_consumer PROPERTIES TIMEOUT 600)
