@@ -30,17 +30,4 @@ private:
     Kind mKind;
 };
 
-/// "invalid input", "invalid setting", "I/O", "cancelled", "internal".
-inline const char* toString(Error::Kind kind)
-{
-    switch (kind) {
-    case Error::Kind::InvalidInput: return "invalid input";
-    case Error::Kind::InvalidSetting: return "invalid setting";
-    case Error::Kind::IO: return "I/O";
-    case Error::Kind::Cancelled: return "cancelled";
-    case Error::Kind::Internal: return "internal";
-    }
-    return "internal";
-}
-
 } // namespace vpi

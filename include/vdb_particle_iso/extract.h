@@ -123,7 +123,4 @@ ExtractResult extractIsosurface(const std::string& path, const std::string& grid
 ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& settings,
                                 const Progress& progress = {});
 
-/// A Progress that polls @a interrupter (none when null): wasInterrupted(percent) cancels.
-Progress progressOf(openvdb::util::NullInterrupter* interrupter);
-
 } // namespace vpi

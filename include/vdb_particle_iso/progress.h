@@ -13,7 +13,7 @@ namespace vpi {
 using Progress = std::function<bool(const char* stage, double fraction)>;
 
 /// Tells @a progress (when set) that @a stage is at @a fraction.
-/// @throw vpi::Error (Kind::Cancelled) when progress returns false.
+/// @throw vpi::Error (Kind::Cancelled, "STAGE: cancelled") when progress returns false.
 void poll(const Progress& progress, const char* stage, double fraction);
 
 /// Runs body(begin, end) over [0, count) in consecutive batches of @a batch items and tells

@@ -97,7 +97,6 @@ std::string reportJson(const QualityReport& r, int indent)
 std::string selfCheckJson(const SelfCheck& c)
 {
     using nlohmann::json;
-    auto number = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
     json leftOut = json::array();
     for (const LeftOutComponent& l : c.leftOut) {
         const json center = {number(l.center[0]), number(l.center[1]), number(l.center[2])};

@@ -151,13 +151,16 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
             current.mesh = triangulate(current.particles, field, triangulation,
                                        &current.triangulationStats, progress);
             current.particleOfVertex = dropUnreferencedVertices(current.mesh);
-            const bool met = checkOutputContract(current.mesh, field, contract).ok;
+            const auto signature = topologySignature(current.mesh);
+            // Once the first round failed the contract, later verdicts decide nothing.
+            const bool met = (round == 0 || firstMetContract) &&
+                             checkOutputContract(current.mesh, field, contract).ok;
             poll(progress, "particles+triangulation", 1.0);
             if (round == 0) {
-                reference = topologySignature(current.mesh);
+                reference = signature;
                 firstMetContract = met;
             }
-            return topologySignature(current.mesh) == reference && (met || !firstMetContract);
+            return signature == reference && (met || !firstMetContract);
         };
         bool kept = mesh();
         BudgetRound r;

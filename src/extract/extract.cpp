@@ -22,7 +22,7 @@ public:
     StageClock(std::vector<StageTime>& out, const char* name, const Progress& progress)
         : mOut(out), mName(name), mStart(std::chrono::steady_clock::now())
     {
-        if (progress && !progress(name, 0.0)) throw Error(Error::Kind::Cancelled, "cancelled");
+        poll(progress, name, 0.0);
     }
     ~StageClock()
     {
@@ -268,6 +268,9 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
     return result;
 }
 
+namespace {
+
+/// A Progress that polls @a interrupter (none when null): wasInterrupted(percent) cancels.
 Progress progressOf(openvdb::util::NullInterrupter* interrupter)
 {
     if (!interrupter) return {};
@@ -275,8 +278,6 @@ Progress progressOf(openvdb::util::NullInterrupter* interrupter)
         return !interrupter->wasInterrupted(fraction >= 0.0 ? int(100.0 * fraction) : -1);
     };
 }
-
-namespace {
 
 /// start() and end() around a run.
 struct Interruptible

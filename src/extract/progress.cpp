@@ -3,12 +3,14 @@
 #include "vdb_particle_iso/error.h"
 
 #include <algorithm>
+#include <string>
 
 namespace vpi {
 
 void poll(const Progress& progress, const char* stage, double fraction)
 {
-    if (progress && !progress(stage, fraction)) throw Error(Error::Kind::Cancelled, "cancelled");
+    if (progress && !progress(stage, fraction))
+        throw Error(Error::Kind::Cancelled, std::string(stage) + ": cancelled");
 }
 
 void inBatches(std::size_t count, std::size_t batch, const char* stage, const Progress& progress,

@@ -23,18 +23,17 @@ public:
     template<typename T> std::vector<T>& add()
     {
         auto array = std::make_unique<Array<T>>();
-        array->data.resize(mSize);
+        array->data.resize(size());
         std::vector<T>& data = array->data;
         mArrays.push_back(std::move(array));
         return data;
     }
 
-    std::size_t size() const { return mSize; }
+    std::size_t size() const { return mArrays.empty() ? 0 : mArrays.front()->size(); }
 
     void resize(std::size_t n)
     {
         for (auto& a : mArrays) a->resize(n);
-        mSize = n;
     }
 
     /// Particle @a from into slot @a to, in every array.
@@ -50,7 +49,6 @@ public:
         tbb::task_group tasks;
         for (auto& a : mArrays) tasks.run([&a, &keep, first] { a->compact(keep, first); });
         tasks.wait();
-        mSize = keep.size();
     }
 
     /// Particle @a newToOld[k] to slot k. One task per array.
@@ -59,13 +57,13 @@ public:
         tbb::task_group tasks;
         for (auto& a : mArrays) tasks.run([&a, &newToOld] { a->permute(newToOld); });
         tasks.wait();
-        mSize = newToOld.size();
     }
 
 private:
     struct Base
     {
         virtual ~Base() = default;
+        virtual std::size_t size() const = 0;
         virtual void resize(std::size_t n) = 0;
         virtual void copy(std::size_t from, std::size_t to) = 0;
         virtual void compact(const std::vector<std::uint32_t>& keep, std::size_t first) = 0;
@@ -77,6 +75,7 @@ private:
         std::vector<T> data;
         std::vector<T> spare;   // permute's scratch, kept for its capacity
 
+        std::size_t size() const override { return data.size(); }
         void resize(std::size_t n) override { data.resize(n); }
         void copy(std::size_t from, std::size_t to) override { data[to] = data[from]; }
         void compact(const std::vector<std::uint32_t>& keep, std::size_t first) override
@@ -94,7 +93,6 @@ private:
     };
 
     std::vector<std::unique_ptr<Base>> mArrays;
-    std::size_t mSize = 0;
 };
 
 } // namespace vpi::detail

@@ -741,11 +741,8 @@ void System::run(const Progress& progress, const RunLimits& limits)
                              : std::numeric_limits<int>::max();
     for (int it = 0; it < maxIterations; ++it) {
         // Polled between the phases too: one iteration over all the seeds is long.
-        const auto check = [&] {
-            if (progress && !progress("particles", double(it) / double(std::max(1, maxIterations))))
-                throw Error(Error::Kind::Cancelled, "particles: cancelled");
-        };
-        check();
+        const double done = double(it) / double(std::max(1, maxIterations));
+        poll(progress, "particles", done);
         mLastChanges = 0;
         if (it >= deadline) mPopulationSettled = true;
         // Split or kill particles; not in the very first iteration, which has no forces yet.
@@ -755,9 +752,9 @@ void System::run(const Progress& progress, const RunLimits& limits)
         ++mIteration;
         if (st.size() == 0) { mStats.stopReason = "all particles died"; break; }
         updateBins(false);                                     // adjust bin size
-        check();
+        poll(progress, "particles", done);
         webAndForces(true);                                    // web connections, repulsion
-        check();
+        poll(progress, "particles", done);
         // Curvature estimates are kept once this run has settled its population itself.
         motion(mPopulationSettled && !limits.fixedPopulation);  // radii, velocities, positions
         ++mStats.iterations;
@@ -790,8 +787,7 @@ void System::run(const Progress& progress, const RunLimits& limits)
     }
     mStats.finalPhi = mPhi;
     mStats.finalCount = st.size();
-    if (progress && !progress("particles", 1.0))
-        throw Error(Error::Kind::Cancelled, "particles: cancelled");
+    poll(progress, "particles", 1.0);
 }
 
 double System::desiredFromCurvature(double c, double r) const
