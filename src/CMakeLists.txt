@@ -28,6 +28,8 @@ add_library(vdb_particle_iso_core STATIC
   triangulate/triangulate_repair.cpp
   # fit: vertices onto the isosurface
   fit/surface_fit.cpp
+  # geometry: the triangle-triangle intersection test and its search over a mesh
+  geometry/triangle_intersection.cpp
   # analysis: topology, quality and the output contract
   analysis/mesh_analysis.cpp
   analysis/quality_report.cpp

@@ -17,6 +17,7 @@ set(VPI_TESTS
   test_vertex_budget
   test_triangulate
   test_surface_fit
+  test_triangle_intersection
   test_extract
   test_mesh_io
   test_point_io

@@ -635,61 +635,6 @@ TEST(TriangulateFront, LeafBlocksAreTheLeavesOfTheBins)
     }
 }
 
-// The repair's crossing search (detail::crossingPairs: a grid of boxes, swept by bucket and
-// cell) finds exactly the pairs that testing every pair finds, on soups of triangles of mixed
-// sizes with many crossings, shared vertices and boxes spanning many cells, at every thread
-// count.
-TEST(TriangulateRepair, CrossingSearchFindsWhatTestingEveryPairFinds)
-{
-    std::mt19937 rng(11);
-    for (int soup = 0; soup < 3; ++soup) {
-        std::uniform_real_distribution<double> u(-8.0, 8.0), small(-1.0, 1.0);
-        std::vector<Vec3d> X;
-        std::vector<detail::Tri> tris;
-        for (int i = 0; i < 600; ++i) {
-            // Mostly small triangles, a few spanning the whole soup; one vertex in five is an
-            // earlier one (shared vertices, fans).
-            const double size = i % 50 == 0 ? 12.0 : 1.0 + soup;
-            detail::Tri t;
-            const Vec3d c(u(rng), u(rng), u(rng));
-            for (int k = 0; k < 3; ++k) {
-                if (!X.empty() && rng() % 5 == 0) {
-                    t[k] = std::uint32_t(rng() % X.size());
-                } else {
-                    X.push_back(c + size * Vec3d(small(rng), small(rng), small(rng)));
-                    t[k] = std::uint32_t(X.size() - 1);
-                }
-            }
-            if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
-            tris.push_back(t);
-        }
-        std::vector<std::pair<std::uint32_t, std::uint32_t>> expected;
-        for (std::uint32_t i = 0; i < tris.size(); ++i)
-            for (std::uint32_t j = i + 1; j < tris.size(); ++j)
-                if (detail::trianglesCross(X, tris[i], tris[j])) expected.emplace_back(i, j);
-        ASSERT_GT(expected.size(), 100u) << "soup " << soup << ": too few crossings to test";
-        for (int threads : {1, 2}) {
-            tbb::global_control c(tbb::global_control::max_allowed_parallelism, threads);
-            EXPECT_EQ(expected, detail::crossingPairs(X, tris)) << "soup " << soup << ", " << threads << " threads";
-        }
-    }
-}
-
-// The per-pair test: an edge through the other triangle is a crossing; two triangles sharing
-// a vertex or an edge are not tested (the sector rule keeps them apart in the mesh).
-TEST(TriangulateRepair, TrianglesCrossWhereAnEdgePassesThroughTheOther)
-{
-    const std::vector<Vec3d> X{{0, 0, 0}, {2, 0, 0}, {0, 2, 0},        // a, in z = 0
-                               {0.5, 0.5, -1}, {0.5, 0.5, 1}, {3, 3, 0},   // b pierces a
-                               {0.5, 0.5, 0.1}, {1, 0.5, 1}, {0.5, 1, 1},  // c above a
-                               {1, 1, -1}};
-    EXPECT_TRUE(detail::trianglesCross(X, {0, 1, 2}, {3, 4, 5}));
-    EXPECT_TRUE(detail::trianglesCross(X, {3, 4, 5}, {0, 1, 2}));
-    EXPECT_FALSE(detail::trianglesCross(X, {0, 1, 2}, {6, 7, 8}));
-    // Through the other triangle, but with a common vertex: not reported.
-    EXPECT_FALSE(detail::trianglesCross(X, {0, 1, 2}, {0, 4, 9}));
-}
-
 // The rules of step 2 read angles through detail::pseudoAngle: it must order directions as
 // atan2 does, agree with it at the quarter turns and put opposite directions half a turn
 // apart, so that sectors, their widths under a half turn and the arcs between them are kept.

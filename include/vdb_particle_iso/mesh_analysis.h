@@ -109,13 +109,14 @@ constexpr double kIntersectionTolerance = 1e-9;
 ///   tolerance of the other's plane) and overlap farther than the tolerance from the edge (a
 ///   fold-over). Non-coplanar triangles on a common edge meet only in that edge.
 /// - all three vertices shared (duplicates, either orientation): always reported.
-/// Broad phase: a uniform grid over triangle bounding boxes; narrow phase: the plane-distance
-/// interval test of Möller (1997) with distances snapped to zero within the tolerance, and
-/// Sutherland-Hodgman clipping in the common plane for coplanar pairs and for nearly coplanar
-/// ones (normals within 1e-6 radians of parallel), whose common line is ill-conditioned.
+/// Broad phase: a uniform grid over triangle bounding boxes, each cell swept along x; narrow
+/// phase: the plane-distance interval test of Möller (1997) with distances snapped to zero
+/// within the tolerance, and Sutherland-Hodgman clipping in the common plane for coplanar pairs
+/// and for nearly coplanar ones (normals within 1e-6 radians of parallel), whose common line
+/// is ill-conditioned. (Both in src/geometry/triangle_intersection.)
 /// Index-degenerate and zero-area triangles are skipped (analyzeTopology counts them).
 /// Returns the first @a maxPairs pairs in lexicographic order (so the result is the same at any
-/// thread count; the search stops early once maxPairs pairs are certain).
+/// thread count; the search holds at most a few times maxPairs pairs at once).
 std::vector<std::pair<std::uint32_t, std::uint32_t>>
 findSelfIntersections(const TriangleMesh& mesh, std::size_t maxPairs = SIZE_MAX);
 

@@ -199,7 +199,7 @@ void consensusPass(const Particles& P, const Web& web, const std::vector<Frame>&
                       [&](const tbb::blocked_range<std::size_t>& r) {
                           for (std::size_t i = r.begin(); i != r.end(); ++i) {
                               const Tri& t = cands[i].t;
-                              cands[i].quality = minAngleTan(P.positions[t[0]], P.positions[t[1]],
+                              cands[i].quality = smallestAngleTan(P.positions[t[0]], P.positions[t[1]],
                                                              P.positions[t[2]]);
                           }
                       });

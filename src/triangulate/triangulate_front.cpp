@@ -338,10 +338,10 @@ private:
     }
 
     /// A triangle's quality for the front's choices: the tan of its smallest angle
-    /// (minAngleTan), which orders triangles as the angle does.
+    /// (smallestAngleTan), which orders triangles as the angle does.
     double quality(std::uint32_t a, std::uint32_t b, std::uint32_t c) const
     {
-        return minAngleTan(mLP.positions[a], mLP.positions[b], mLP.positions[c]);
+        return smallestAngleTan(mLP.positions[a], mLP.positions[b], mLP.positions[c]);
     }
 
     /// Circumradius of the 3D triangle (infinite when degenerate).
@@ -864,7 +864,7 @@ void frontPass(const Particles& P, const Web& web, const std::vector<Frame>& fra
                       [&](const tbb::blocked_range<std::size_t>& r) {
                           for (std::size_t k = r.begin(); k != r.end(); ++k) {
                               const Tri& t = cands[k].c.t;
-                              cands[k].c.quality = minAngleTan(P.positions[t[0]], P.positions[t[1]],
+                              cands[k].c.quality = smallestAngleTan(P.positions[t[0]], P.positions[t[1]],
                                                                P.positions[t[2]]);
                           }
                       });

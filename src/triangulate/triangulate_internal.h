@@ -102,38 +102,6 @@ inline double pseudoAngle(double x, double y)
     return d * (0.5 * kPi);
 }
 
-/// Smallest angle of the 3D triangle as (|s1||s2| sin, |s1||s2| cos) of the sides s1, s2 at it;
-/// {0, 1} when degenerate.
-inline std::pair<double, double> minAngleSinCos(const Vec3d& a, const Vec3d& b, const Vec3d& c)
-{
-    const double la = (b - c).lengthSqr(), lb = (c - a).lengthSqr(), lc = (a - b).lengthSqr();
-    const double area2 = (b - a).cross(c - a).length();   // twice the area
-    if (!(area2 > 0.0)) return {0.0, 1.0};
-    // Angle opposite side s0: |s1||s2| sin = 2 area, |s1||s2| cos = (s1^2 + s2^2 - s0^2) / 2.
-    // atan2(area2, x) does not increase with x (area2 > 0), so the smallest of the three angles
-    // is the one with the largest x (opposite the shortest side).
-    return {area2, std::max({lb + lc - la, lc + la - lb, la + lb - lc}) * 0.5};
-}
-
-/// Smallest angle (radians) of the 3D triangle; 0 when degenerate.
-inline double minAngle(const Vec3d& a, const Vec3d& b, const Vec3d& c)
-{
-    const auto [s, x] = minAngleSinCos(a, b, c);
-    return std::min(kPi, std::atan2(s, x));
-}
-
-/// tan of the smallest angle of the 3D triangle (at most tan 60 degrees = sqrt 3); 0 when
-/// degenerate. It orders triangles as minAngle does, without the atan2.
-inline double minAngleTan(const Vec3d& a, const Vec3d& b, const Vec3d& c)
-{
-    const auto [s, x] = minAngleSinCos(a, b, c);
-    // The smallest angle is at most 60 degrees, so x >= |s1||s2| / 2 > 0.
-    return x > 0.0 ? s / x : 0.0;
-}
-
-/// tan(30 degrees): minAngleTan at the paper's 30-degree quality mark.
-inline constexpr double kTan30 = 0.57735026918962576451;
-
 /// Winding normal of triangle @a t (not normalised): (b - a) x (c - a).
 inline Vec3d faceNormal(const Particles& P, const Tri& t)
 {
@@ -229,7 +197,7 @@ struct Candidate
 {
     Tri t;              // rotated so that t[0] is the smallest id (orientation kept)
     std::uint8_t votes;
-    double quality;     // tan of the smallest angle (minAngleTan)
+    double quality;     // tan of the smallest angle (smallestAngleTan)
 };
 
 /// The mesh under construction with the acceptance rules of step 2. Triangles can be removed
@@ -492,17 +460,6 @@ void consensusPass(const Particles& P, const Web& web, const std::vector<Frame>&
 void repairHoles(const Particles& P, const Web& web, const std::vector<std::uint8_t>& border,
                  const std::vector<std::uint8_t>& onFace, MeshBuilder& mesh,
                  const TriangulationSettings& settings, TriangulationStats& stats);
-
-/// Triangles @a a and @a b (vertices in @a X) of a mesh built under the rules of step 2 cross
-/// each other: an edge of one passes through the other. Triangles with a common vertex never
-/// do (the sector rule keeps them apart; triangulate_repair.cpp gives the argument).
-bool trianglesCross(const std::vector<Vec3d>& X, const Tri& a, const Tri& b);
-
-/// The pairs (i, j), i < j, of @a tris for which trianglesCross holds, sorted: the repair's
-/// crossing search (step 3d), which tests only the pairs whose bounding boxes overlap. A
-/// triangle whose box spans more than 10^6 cells of twice the mean edge length is left out.
-std::vector<std::pair<std::uint32_t, std::uint32_t>> crossingPairs(const std::vector<Vec3d>& X,
-                                                                   const std::vector<Tri>& tris);
 
 /// Step 4 (triangulate_repair.cpp): flips and vertex removal for the triangle quality.
 void repairQuality(const Particles& P, const std::vector<std::uint8_t>& border, MeshBuilder& mesh,

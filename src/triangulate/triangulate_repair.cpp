@@ -33,8 +33,9 @@
 //      next to the mesh, another round follows (a fill around one of the particles an erosion
 //      freed covers the others, which the next round inserts).
 //      d. When a round leaves no open hole and inserts nothing, crossing triangle pairs are
-//         searched (uniform grid of boxes, segment-triangle tests; only pairs without a common
-//         vertex, as the sector rule keeps the others apart: see trianglesCross); both
+//         searched (detail::intersectingPairs, the output contract's own test; only pairs
+//         without a common vertex, as the sector rule keeps the others apart: see
+//         removeIntersections); both
 //         triangles of each pair are removed and the next round closes the holes. The last
 //         round only fills.
 //   4. Quality (class QualityRepair): Lawson flips of the edges of triangles under
@@ -49,6 +50,7 @@
 #include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/mesh.h"
 
+#include "geometry/triangle_intersection.h"
 #include "triangulate/triangulate_internal.h"
 
 #include <tbb/blocked_range.h>
@@ -119,316 +121,7 @@ inline std::uint64_t edgeKey(std::uint32_t a, std::uint32_t b)
     return (std::uint64_t(a) << 32) | b;
 }
 
-/// Key of grid cell (i, j, k) of the crossing searches.
-inline std::uint64_t hashCell(std::int64_t i, std::int64_t j, std::int64_t k)
-{
-    return (std::uint64_t(i + (1 << 20)) << 42) ^ (std::uint64_t(j + (1 << 20)) << 21) ^
-           std::uint64_t(k + (1 << 20));
-}
-
-/// Does segment pq cross triangle abc? Möller-Trumbore; a segment in the triangle's plane is
-/// not counted (curved sheets make that case vanishingly rare).
-bool segmentHitsTriangle(const Vec3d& p, const Vec3d& q, const Vec3d& a, const Vec3d& b,
-                         const Vec3d& c)
-{
-    const Vec3d e1 = b - a, e2 = c - a, d = q - p;
-    const Vec3d h = d.cross(e2);
-    const double det = e1.dot(h);
-    if (!(std::abs(det) > 1e-12 * e1.length() * e2.length() * d.length())) return false;
-    const double inv = 1.0 / det;
-    const Vec3d s = p - a;
-    const double u = s.dot(h) * inv;
-    if (u < 0.0 || u > 1.0) return false;
-    const Vec3d qv = s.cross(e1);
-    const double v = d.dot(qv) * inv;
-    if (v < 0.0 || u + v > 1.0) return false;
-    const double t = e2.dot(qv) * inv;
-    return t >= 0.0 && t <= 1.0;
-}
-
-/// A triangle's plane for the rejection test of trianglesCross: n = e1 x e2 with the edge
-/// vectors of the Möller-Trumbore test (e1 = T1 - T0, e2 = T2 - T0), usable when T's angle at
-/// T0 has a sine of at least 0.1 (~5.7 degrees).
-struct TrianglePlane
-{
-    Vec3d a, n;
-    double n2 = 0.0;
-    double longest2 = 0.0;   // longest edge, squared
-    bool usable = false;
-
-    TrianglePlane() = default;
-    TrianglePlane(const std::vector<Vec3d>& X, const Tri& T) : a(X[T[0]])
-    {
-        const Vec3d e1 = X[T[1]] - a, e2 = X[T[2]] - a;
-        n = e1.cross(e2);
-        n2 = n.lengthSqr();
-        const double l1 = e1.lengthSqr(), l2 = e2.lengthSqr();
-        longest2 = std::max({l1, l2, (X[T[2]] - X[T[1]]).lengthSqr()});
-        usable = n2 > 0.0 && n2 >= 0.01 * l1 * l2;
-    }
-};
-
-/// Which edges of the pair (A, B), which share no vertex, can make trianglesCross true: bit i
-/// (0-2) edge (A[i], A[i+1]) tested against B, bit 3 + i edge (B[i], B[i+1]) against A. An
-/// edge cannot hit the other triangle T when both its ends lie on one side of T's plane, at
-/// least m = 1e-4 of the pair's longest edge L from it (Möller's plane rejection, edge by
-/// edge) — in exact arithmetic and in the floating point of segmentHitsTriangle alike: with
-/// K = |e1| |e2| and sin(alpha) = |e1 x e2| / K >= 0.1 for T, the computed triple products of
-/// the test carry errors under 2e-15 (|s| + |d|) K, so the edge's exact parameter t lies
-/// outside [0, 1] by more than m / |d|, and t's sign and its comparison with 1 come out right
-/// (m sin(alpha) >= 1e-5 L dwarfs 2e-15 (|s| + |d|) for any |s| < 1e9 L; when the det guard
-/// passes, det's sign is exact). So dropping those edges leaves trianglesCross's answer
-/// unchanged.
-int crossingCandidates(const std::vector<Vec3d>& X, const Tri& A, const TrianglePlane& pa,
-                       const Tri& B, const TrianglePlane& pb)
-{
-    const double m2 = 1e-8 * std::max(pa.longest2, pb.longest2);
-    int which = 0;
-    for (int k = 0; k < 2; ++k) {
-        const Tri& S = k ? B : A;
-        const TrianglePlane& pl = k ? pa : pb;
-        if (!pl.usable) {
-            which |= 7 << (3 * k);
-            continue;
-        }
-        // Side of each vertex: 1, 2 off T's plane on the positive, negative side; 0 near it.
-        int side[3];
-        const double limit = m2 * pl.n2;
-        for (int i = 0; i < 3; ++i) {
-            const double d = pl.n.dot(X[S[i]] - pl.a);   // |n| times the signed distance
-            side[i] = d * d >= limit ? (d > 0.0 ? 1 : 2) : 0;
-        }
-        for (int i = 0; i < 3; ++i) {
-            const int s0 = side[i], s1 = side[(i + 1) % 3];
-            if (s0 == 0 || s1 == 0 || s0 != s1) which |= 1 << (3 * k + i);
-        }
-    }
-    return which;
-}
-
-/// Triangles A, B (planes @a pa, @a pb) of the mesh, without a common vertex, cross each other
-/// (detail::trianglesCross below first drops the pairs with one). Pairs that share a vertex are
-/// never reported: the sector rule of step 2 (MeshBuilder::canAdd), which every
-/// triangle of the mesh passed and every triangle tested against it (the quality repair's
-/// candidates) passes, keeps them apart. At a shared vertex p the two triangles' sectors in p's
-/// tangent plane are disjoint (they may share a boundary ray, overlapping by at most
-/// kAngleEps), and each is narrower than pi, so each triangle's projection onto that plane lies
-/// in its own wedge from p; a common point x != p would project into both wedges, hence onto p
-/// itself or into their common ray, and a triangle whose sector is wider than kAngleEps meets
-/// the normal line through p only at p. What is left is two triangles touching along a sliver
-/// of kAngleEps at p, which no test in floating point resolves either. (A shared edge is the
-/// same argument at both of its ends.) Only the edges crossingCandidates leaves are tested (the
-/// others cannot hit).
-bool trianglesCross(const std::vector<Vec3d>& X, const Tri& A, const TrianglePlane& pa, const Tri& B,
-                    const TrianglePlane& pb)
-{
-    const int which = crossingCandidates(X, A, pa, B, pb);
-    if (which == 0) return false;
-    for (int k = 0; k < 2; ++k) {
-        const Tri& S = k ? B : A;
-        const Tri& T = k ? A : B;
-        for (int i = 0; i < 3; ++i) {
-            if (!(which & (1 << (3 * k + i)))) continue;
-            if (segmentHitsTriangle(X[S[i]], X[S[(i + 1) % 3]], X[T[0]], X[T[1]], X[T[2]])) return true;
-        }
-    }
-    return false;
-}
-
 } // namespace
-
-bool trianglesCross(const std::vector<Vec3d>& X, const Tri& a, const Tri& b)
-{
-    for (int i = 0; i < 3; ++i)
-        if (a[i] == b[0] || a[i] == b[1] || a[i] == b[2]) return false;
-    // The planes only for the pairs that get here (few in a mesh: most pairs near each other
-    // share a vertex).
-    return trianglesCross(X, a, TrianglePlane(X, a), b, TrianglePlane(X, b));
-}
-
-/// Through a uniform grid of triangle boxes (cell: four times the mean edge length). Parallel
-/// over buckets of cells; the sorted result is deterministic. The cell size changes only which
-/// cells a pair is met in, not which pairs are tested: every pair of overlapping boxes, once,
-/// except that a triangle whose box spans more than 10^6 cells of twice the mean edge length is
-/// left out (an absurd triangle).
-std::vector<std::pair<std::uint32_t, std::uint32_t>>
-crossingPairs(const std::vector<Vec3d>& X, const std::vector<Tri>& tris)
-{
-    using Pair = std::pair<std::uint32_t, std::uint32_t>;
-    std::vector<Pair> result;
-    if (tris.size() < 2) return result;
-    double sum = 0.0;
-    for (const Tri& t : tris) sum += (X[t[1]] - X[t[0]]).length();
-    const double mean = sum / double(tris.size());
-    // Cells of 4 mean edges: with the sweep below, fewer entries (each box in fewer cells) cost
-    // less than the longer sweeps; the span limit uses cells of 2 mean edges.
-    const double cell = 4.0 * mean, spanCell = 2.0 * mean;
-    if (!(cell > 0.0) || !(spanCell > 0.0)) return result;
-    auto key = [cell](double x) { return std::int64_t(std::floor(x / cell)); };
-    auto spanKey = [spanCell](double x) { return std::int64_t(std::floor(x / spanCell)); };
-    // Within a cell the entries run by the low x of their boxes (ties by triangle), so that the
-    // pairs of a cell are swept along x: the partners of a box are the entries after it up to
-    // its high x.
-    struct Entry
-    {
-        std::uint64_t cell;
-        double lox;   // box[tri].lo.x()
-        std::uint32_t tri;
-        std::uint8_t low;   // bit k: the cell is the box's low cell on axis k
-        bool operator<(const Entry& o) const
-        {
-            if (cell != o.cell) return cell < o.cell;
-            return lox != o.lox ? lox < o.lox : tri < o.tri;
-        }
-    };
-    struct Box
-    {
-        Vec3d lo, hi;
-    };
-    const std::size_t n = tris.size(), chunk = 4096, chunks = (n + chunk - 1) / chunk;
-    std::vector<Box> box(n);   // lo and hi side by side: read together below
-    std::vector<std::array<std::int64_t, 3>> clo(n), chi(n);   // cells of the box's corners
-    std::vector<char> entered(n);
-    std::vector<std::size_t> chunkStart(chunks + 1, 0);
-    // Boxes, cell ranges and the entries per chunk; then the entries at their offsets.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t b = r.begin(); b != r.end(); ++b) {
-            std::size_t count = 0;
-            for (std::size_t i = b * chunk; i < std::min(n, (b + 1) * chunk); ++i) {
-                Vec3d lo = X[tris[i][0]], hi = lo;
-                for (int k = 1; k < 3; ++k) {
-                    lo = openvdb::math::minComponent(lo, X[tris[i][k]]);
-                    hi = openvdb::math::maxComponent(hi, X[tris[i][k]]);
-                }
-                box[i] = {lo, hi};
-                clo[i] = {key(lo.x()), key(lo.y()), key(lo.z())};
-                chi[i] = {key(hi.x()), key(hi.y()), key(hi.z())};
-                // The cells of twice the mean edge are the halves of these (x / spanCell is
-                // exactly 2 x / cell), so k cells here are at most 2 k there: a box in at most
-                // 125000 cells here spans at most 10^6 there and needs no count.
-                const std::size_t cells = std::size_t(chi[i][0] - clo[i][0] + 1) *
-                                          std::size_t(chi[i][1] - clo[i][1] + 1) *
-                                          std::size_t(chi[i][2] - clo[i][2] + 1);
-                entered[i] = cells <= 125000 ||
-                             (spanKey(hi.x()) - spanKey(lo.x()) + 1) * (spanKey(hi.y()) - spanKey(lo.y()) + 1) *
-                                     (spanKey(hi.z()) - spanKey(lo.z()) + 1) <= 1000000;
-                if (entered[i]) count += cells;
-            }
-            chunkStart[b + 1] = count;
-        }
-    });
-    for (std::size_t b = 0; b < chunks; ++b) chunkStart[b + 1] += chunkStart[b];
-    std::vector<Entry> entries(chunkStart[chunks]);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t b = r.begin(); b != r.end(); ++b) {
-            std::size_t at = chunkStart[b];
-            for (std::size_t i = b * chunk; i < std::min(n, (b + 1) * chunk); ++i) {
-                if (!entered[i]) continue;
-                for (std::int64_t x = clo[i][0]; x <= chi[i][0]; ++x)
-                    for (std::int64_t y = clo[i][1]; y <= chi[i][1]; ++y)
-                        for (std::int64_t z = clo[i][2]; z <= chi[i][2]; ++z)
-                            entries[at++] = {hashCell(x, y, z), box[i].lo.x(), std::uint32_t(i),
-                                             std::uint8_t((x == clo[i][0]) | (y == clo[i][1]) << 1 |
-                                                          (z == clo[i][2]) << 2)};
-            }
-        }
-    });
-    // The entries by bucket (a hash of the cell; counting sort), each bucket then sorted by
-    // cell, low x and triangle and swept cell by cell: cheaper than one sort of all entries,
-    // and each pair is still met once, so the sorted result is the same.
-    const std::size_t m = entries.size();
-    std::size_t buckets = 1;
-    while (buckets * 32 < m) buckets <<= 1;
-    auto bucketOf = [buckets](std::uint64_t h) {
-        h ^= h >> 33;   // the finaliser of MurmurHash3: cells spread over the buckets
-        h *= 0xff51afd7ed558ccdULL;
-        h ^= h >> 33;
-        return std::size_t(h & (buckets - 1));
-    };
-    std::vector<std::size_t> bucketStart(buckets + 1, 0);
-    for (const Entry& e : entries) ++bucketStart[bucketOf(e.cell) + 1];
-    for (std::size_t k = 0; k < buckets; ++k) bucketStart[k + 1] += bucketStart[k];
-    std::vector<Entry> sorted(m);
-    {
-        std::vector<std::size_t> at(bucketStart.begin(), bucketStart.end() - 1);
-        for (const Entry& e : entries) sorted[at[bucketOf(e.cell)]++] = e;
-    }
-    // What the sweep reads of a cell's boxes, gathered in its order as arrays: no random
-    // access inside, and the test of a box against the boxes after it runs without branches
-    // (cheaper than a test per pair with early exits).
-    struct CellBoxes
-    {
-        std::vector<double> lx, hx, ly, hy, lz, hz;
-        std::vector<std::uint8_t> low;
-        std::vector<std::uint32_t> tri, hits;
-    };
-    std::vector<std::vector<Pair>> found(buckets);
-    tbb::enumerable_thread_specific<CellBoxes> scratch;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, buckets, 8),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-        CellBoxes& cb = scratch.local();
-        for (std::size_t bk = r.begin(); bk != r.end(); ++bk) {
-            Entry* const first = sorted.data() + bucketStart[bk];
-            Entry* const last = sorted.data() + bucketStart[bk + 1];
-            std::sort(first, last);
-            for (Entry* c0 = first; c0 != last;) {   // the cell [c0, c1)
-                Entry* c1 = c0 + 1;
-                while (c1 != last && c1->cell == c0->cell) ++c1;
-                const std::size_t count = std::size_t(c1 - c0);
-                for (auto* v : {&cb.lx, &cb.hx, &cb.ly, &cb.hy, &cb.lz, &cb.hz}) v->resize(count);
-                cb.low.resize(count);
-                cb.tri.resize(count);
-                cb.hits.resize(count);
-                for (std::size_t k = 0; k < count; ++k) {
-                    const Entry& e = c0[k];
-                    const Box& B = box[e.tri];
-                    cb.lx[k] = B.lo.x();
-                    cb.hx[k] = B.hi.x();
-                    cb.ly[k] = B.lo.y();
-                    cb.hy[k] = B.hi.y();
-                    cb.lz[k] = B.lo.z();
-                    cb.hz[k] = B.hi.z();
-                    cb.low[k] = e.low;
-                    cb.tri[k] = e.tri;
-                }
-                c0 = c1;
-                for (std::size_t i = 0; i < count; ++i) {
-                    // Boxes must overlap. Along x: the boxes after i start at or after its low
-                    // x (the order), so they overlap it there up to the first that starts
-                    // beyond its high x, and none after that one does.
-                    const double ahx = cb.hx[i];
-                    std::size_t end = i + 1;
-                    while (end < count && cb.lx[end] <= ahx) ++end;
-                    // Along y and z, and the pair's owner cell: it is tested only in the cell
-                    // holding the low corner of the overlap, so each pair once (floor is
-                    // monotone, so that cell is the larger of the two boxes' low cells on each
-                    // axis, which is this one, holding both boxes, where it is the low cell of
-                    // either box).
-                    const double aly = cb.ly[i], ahy = cb.hy[i], alz = cb.lz[i], ahz = cb.hz[i];
-                    const unsigned alow = cb.low[i];
-                    std::size_t nh = 0;
-                    for (std::size_t j = i + 1; j < end; ++j) {
-                        cb.hits[nh] = std::uint32_t(j);
-                        nh += unsigned(aly <= cb.hy[j]) & unsigned(cb.ly[j] <= ahy) &
-                              unsigned(alz <= cb.hz[j]) & unsigned(cb.lz[j] <= ahz) &
-                              unsigned((alow | cb.low[j]) == 7u);
-                    }
-                    for (std::size_t h = 0; h < nh; ++h) {
-                        const std::uint32_t ib = cb.tri[cb.hits[h]];
-                        const std::uint32_t a = std::min(cb.tri[i], ib), b = std::max(cb.tri[i], ib);
-                        if (trianglesCross(X, tris[a], tris[b])) found[bk].push_back({a, b});
-                    }
-                }
-            }
-        }
-    });
-    for (auto& f : found) result.insert(result.end(), f.begin(), f.end());
-    std::sort(result.begin(), result.end());
-    result.erase(std::unique(result.begin(), result.end()), result.end());
-    return result;
-}
 
 namespace {
 
@@ -485,7 +178,17 @@ private:
     }
 
     /// Removes both triangles of every crossing pair; the holes are closed in the next round.
-    /// Returns the number of pairs.
+    /// Returns the number of pairs. Pairs that share a vertex are not searched: the sector rule
+    /// of step 2 (MeshBuilder::canAdd), which every triangle of the mesh passed and every
+    /// triangle tested against it (the quality repair's candidates) passes, keeps them apart.
+    /// At a shared vertex p the two triangles' sectors in p's tangent plane are disjoint (they
+    /// may share a boundary ray, overlapping by at most kAngleEps), and each is narrower than
+    /// pi, so each triangle's projection onto that plane lies in its own wedge from p; a common
+    /// point x != p would project into both wedges, hence onto p itself or into their common
+    /// ray, and a triangle whose sector is wider than kAngleEps meets the normal line through p
+    /// only at p. What is left is two triangles touching along a sliver of kAngleEps at p,
+    /// which no test in floating point resolves either. (A shared edge is the same argument at
+    /// both of its ends.)
     std::size_t removeIntersections()
     {
         std::vector<Tri> live;
@@ -496,7 +199,9 @@ private:
                 live.push_back(tris[id]);
                 ids.push_back(id);
             }
-        const auto pairs = crossingPairs(mP.positions, live);
+        PairSearch search;
+        search.sharedVertices = false;   // the sector rule keeps those apart (trianglesIntersect)
+        const auto pairs = intersectingPairs(mP.positions, live, search);
         for (const auto& pr : pairs) {
             mMesh.remove(ids[pr.first]);
             mMesh.remove(ids[pr.second]);
@@ -666,7 +371,7 @@ private:
         const auto consider = [&](std::vector<Tri> fan) {
             double q = kPi;
             for (const Tri& t : fan)
-                q = std::min(q, minAngle(mP.positions[t[0]], mP.positions[t[1]], mP.positions[t[2]]));
+                q = std::min(q, smallestAngle(mP.positions[t[0]], mP.positions[t[1]], mP.positions[t[2]]));
             if (!(q > bestQ || (q == bestQ && fan < best))) return;
             if (!addAll(fan, /*checkFacing=*/true)) return;
             mMesh.removeLast(fan.size());
@@ -1062,7 +767,7 @@ private:
         const Vec3d& b = mP.positions[t[1]];
         const Vec3d& c = mP.positions[t[2]];
         if (!facesOutward(mP, t) || !mMesh.canAdd(t)) return -1.0;
-        return minAngle(a, b, c);
+        return smallestAngle(a, b, c);
     }
 
     const Particles& mP;
@@ -1169,7 +874,7 @@ public:
 private:
     double quality(const Tri& t) const
     {
-        return minAngle(mP.positions[t[0]], mP.positions[t[1]], mP.positions[t[2]]);
+        return smallestAngle(mP.positions[t[0]], mP.positions[t[1]], mP.positions[t[2]]);
     }
 
     /// Live triangles under @a below, worst first (ties by vertex ids): the work list of a
@@ -1180,7 +885,7 @@ private:
         std::vector<std::pair<double, Tri>> bad;
         const auto& tris = mMesh.triangles();
         // Most triangles are far above @a below: the sine of the smallest angle (twice the area
-        // over the two longest sides) decides them without the atan2 of minAngle. The
+        // over the two longest sides) decides them without the atan2 of smallestAngle. The
         // threshold sits 1e-6 (relative) above the cache's threshold, far beyond the rounding
         // of either computation, so a triangle that passes it has quality() >= that threshold.
         // The verdict is kept per triangle id (a triangle id names the same triangle until
@@ -1277,7 +982,7 @@ private:
         }
         for (std::int64_t i = c[0]; i <= c[3]; ++i)
             for (std::int64_t j = c[1]; j <= c[4]; ++j)
-                for (std::int64_t k = c[2]; k <= c[5]; ++k) mGrid[hashCell(i, j, k)].push_back(id);
+                for (std::int64_t k = c[2]; k <= c[5]; ++k) mGrid[gridCellKey(i, j, k)].push_back(id);
     }
 
     /// Adds @a t to the mesh and to the grid.
@@ -1303,14 +1008,15 @@ private:
             for (std::int64_t i = c[0]; i <= c[3]; ++i)
                 for (std::int64_t j = c[1]; j <= c[4]; ++j)
                     for (std::int64_t k = c[2]; k <= c[5]; ++k) {
-                        auto it = mGrid.find(hashCell(i, j, k));
+                        auto it = mGrid.find(gridCellKey(i, j, k));
                         if (it != mGrid.end()) mIds.insert(mIds.end(), it->second.begin(), it->second.end());
                     }
         }
         std::sort(mIds.begin(), mIds.end());
         mIds.erase(std::unique(mIds.begin(), mIds.end()), mIds.end());
         for (std::uint32_t id : mIds)
-            if (mMesh.alive(id) && detail::trianglesCross(mP.positions, t, mMesh.triangles()[id]))
+            if (mMesh.alive(id) && !shareVertex(t, mMesh.triangles()[id]) &&
+                detail::trianglesIntersect(mP.positions, t, mMesh.triangles()[id]))
                 return true;
         return false;
     }
