@@ -11,6 +11,7 @@ add_library(vdb_particle_iso_core STATIC
   field/vdb_file_check.cpp
   field/field.cpp
   field/seeding.cpp
+  field/sample_grids.cpp
   # particles: the particle system (paper, sections 3-6)
   particles/particle_settings.cpp
   particles/neighbor_web.cpp

@@ -7,6 +7,7 @@ set(VPI_TESTS
   test_vdb_file_check
   test_field
   test_seeding
+  test_sample_grids
   test_particle_settings
   test_neighbor_web
   test_repulsion

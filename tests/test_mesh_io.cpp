@@ -2,6 +2,7 @@
 // atomic replacement (no partial file, no clobbering), readers for the variants of each format.
 #include "vdb_particle_iso/atomic_file.h"
 #include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/mesh_io.h"
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -84,7 +86,7 @@ TriangleMesh testMesh(int rings = 7, int segs = 11)
     TriangleMesh m;
     const Vec3d c(0.123456789012, -3.3333333333, 1.0e3 / 7.0);
     const double r = 2.718281828459;
-    const double pi = std::acos(-1.0);
+    const double pi = vpi::kPi;
     m.vertices.push_back(c + Vec3d(0, 0, r));
     for (int i = 1; i <= rings; ++i) {
         const double th = pi * i / (rings + 1);
@@ -215,6 +217,74 @@ TEST(mesh_io, PlyRoundTripIsExactInFloat)
         }
     }
     EXPECT_EQ(r.triangles, m.triangles);
+}
+
+// Attributes follow the normals in each PLY vertex, a vector as NAMEx NAMEy NAMEz; the
+// reader, which skips properties it does not know, still reads the mesh.
+TEST(mesh_io, PlyCarriesVertexAttributes)
+{
+    TempDir dir;
+    TriangleMesh m = testMesh();
+    const std::size_t n = m.vertices.size();
+    vpi::VertexAttribute t{"temperature", 1, {}}, v{"v", 3, {}};
+    for (std::size_t i = 0; i < n; ++i) {
+        t.values.push_back(float(i) * 0.5f);
+        for (int c = 0; c < 3; ++c) v.values.push_back(float(i) + 0.25f * float(c));
+    }
+    m.attributes = {t, v};
+    const std::string path = dir.file("a.ply");
+    vpi::writeMesh(path, m);
+    const std::string data = slurp(path);
+    const std::string props = "property float nx\nproperty float ny\nproperty float nz\n"
+                              "property float temperature\nproperty float vx\nproperty float vy\n"
+                              "property float vz\nelement face";
+    ASSERT_TRUE(contains(data, props)) << data.substr(0, 400);
+    const std::size_t body = data.find("end_header\n") + 11;
+    ASSERT_EQ(data.size(), body + 40 * n + 13 * m.triangles.size());
+    for (std::size_t i : {std::size_t(0), n / 2, n - 1}) {
+        float rec[10];
+        std::memcpy(rec, data.data() + body + 40 * i, sizeof(rec));
+        EXPECT_EQ(rec[6], t.values[i]);
+        for (int c = 0; c < 3; ++c) EXPECT_EQ(rec[7 + c], v.values[3 * i + std::size_t(c)]);
+    }
+    const TriangleMesh r = vpi::readMesh(path);
+    EXPECT_EQ(r.vertices.size(), n);
+    EXPECT_EQ(r.triangles, m.triangles);
+
+    // Dropping unreferenced vertices keeps each attribute with its vertex.
+    TriangleMesh d = m;
+    d.vertices.insert(d.vertices.begin(), Vec3d(9, 9, 9));
+    d.normals.insert(d.normals.begin(), Vec3d(1, 0, 0));
+    for (auto& a : d.attributes) a.values.insert(a.values.begin(), std::size_t(a.components), -7.0f);
+    for (auto& tri : d.triangles)
+        for (auto& i : tri) ++i;
+    vpi::dropUnreferencedVertices(d);
+    EXPECT_EQ(d.attributes[0].values, t.values);
+    EXPECT_EQ(d.attributes[1].values, v.values);
+}
+
+// OBJ and STL cannot carry attributes: writing one there is refused, naming them and PLY, and
+// so are names PLY cannot hold and attributes of the wrong size.
+TEST(mesh_io, AttributesOutsidePlyAreRefused)
+{
+    TempDir dir;
+    TriangleMesh m = testMesh();
+    m.attributes = {{"vel", 3, std::vector<float>(3 * m.vertices.size(), 1.0f)}};
+    for (const char* name : {"m.obj", "m.stl"}) {
+        const Error e = expectError([&] { vpi::writeMesh(dir.file(name), m); });
+        EXPECT_EQ(e.kind(), Error::Kind::InvalidSetting);
+        EXPECT_TRUE(contains(e.what(), "vel") && contains(e.what(), "PLY")) << e.what();
+        EXPECT_FALSE(std::filesystem::exists(dir.file(name)));
+    }
+    TriangleMesh bad = m;
+    bad.attributes[0].name = "n";   // nx ny nz twice
+    EXPECT_EQ(expectError([&] { vpi::writeMesh(dir.file("b.ply"), bad); }).kind(), Error::Kind::InvalidSetting);
+    bad.attributes[0].name = "my vel";
+    EXPECT_EQ(expectError([&] { vpi::writeMesh(dir.file("b.ply"), bad); }).kind(), Error::Kind::InvalidSetting);
+    bad.attributes[0].name = "vel";
+    bad.attributes[0].values.pop_back();
+    EXPECT_EQ(expectError([&] { vpi::writeMesh(dir.file("b.ply"), bad); }).kind(), Error::Kind::Internal);
+    EXPECT_FALSE(std::filesystem::exists(dir.file("b.ply")));
 }
 
 TEST(mesh_io, StlRoundTripMergesVerticesAndRecoversTopology)

@@ -1,5 +1,6 @@
 // Tests for point_io.h: the PointDataGrid's attributes, values, order and file round trip.
 #include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/geometry.h"
 #include "vdb_particle_iso/point_io.h"
 
 #include "scratch_dir.h"
@@ -36,7 +37,7 @@ Particles sphereParticles(std::size_t n)
 {
     Particles p;
     const Vec3d c(0.3, -0.2, 0.1);
-    const double golden = std::acos(-1.0) * (3.0 - std::sqrt(5.0));
+    const double golden = vpi::kPi * (3.0 - std::sqrt(5.0));
     for (std::size_t i = 0; i < n; ++i) {
         const double z = 1.0 - (2.0 * double(i) + 1.0) / double(n);
         const double r = std::sqrt(1.0 - z * z);
@@ -299,4 +300,38 @@ TEST_F(PointIo, IdenticalParticlesGiveByteIdenticalFiles)
     const auto grid = readBack(a);
     ASSERT_TRUE(grid);
     expectSameParticles(readPoints(*grid), sphereParticles(400));
+}
+
+// Attributes become float and Vec3f point attributes of their names, each point keeping its
+// particle's values; a name already taken is refused.
+TEST_F(PointIo, AttributesAreWrittenWithTheirParticles)
+{
+    const Particles p = sphereParticles(300);
+    const auto fieldXform = openvdb::math::Transform::createLinearTransform(0.05);
+    vpi::VertexAttribute temp{"temperature", 1, {}}, vel{"v", 3, {}};
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        temp.values.push_back(float(p.positions[i].z()));
+        for (int c = 0; c < 3; ++c) vel.values.push_back(float(p.positions[i][c]) * 2.0f);
+    }
+    const auto grid = vpi::makePointDataGrid(p, *fieldXform, {temp, vel});
+    std::size_t seen = 0;
+    for (auto leaf = grid->tree().cbeginLeaf(); leaf; ++leaf) {
+        openvdb::points::AttributeHandle<openvdb::Vec3f> P(leaf->constAttributeArray("P"));
+        openvdb::points::AttributeHandle<float> T(leaf->constAttributeArray("temperature"));
+        openvdb::points::AttributeHandle<openvdb::Vec3f> V(leaf->constAttributeArray("v"));
+        for (auto idx = leaf->beginIndexOn(); idx; ++idx, ++seen) {
+            const Vec3d x = grid->transform().indexToWorld(idx.getCoord().asVec3d() + Vec3d(P.get(*idx)));
+            const std::size_t i = nearest(p, x);
+            EXPECT_EQ(T.get(*idx), temp.values[i]);
+            for (int c = 0; c < 3; ++c) EXPECT_EQ(V.get(*idx)[c], vel.values[3 * i + std::size_t(c)]);
+        }
+    }
+    EXPECT_EQ(seen, p.size());
+    vpi::VertexAttribute taken{"pscale", 1, std::vector<float>(p.size(), 0.0f)};
+    try {
+        vpi::makePointDataGrid(p, *fieldXform, {taken});
+        ADD_FAILURE() << "a second pscale accepted";
+    } catch (const vpi::Error& e) {
+        EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidSetting);
+    }
 }

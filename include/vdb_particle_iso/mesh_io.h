@@ -6,8 +6,10 @@
 //    index), faces `f a//a b//b c//c` (1-based), or `f a b c` without normals. Numbers are
 //    printed with %.9g (locale-independent), so float values round-trip exactly and doubles to
 //    about 1e-9 relative.
-//  - .ply: binary_little_endian 1.0; vertex x y z (float) [nx ny nz (float) when present];
-//    face `property list uchar int vertex_indices`.
+//  - .ply: binary_little_endian 1.0; vertex x y z (float) [nx ny nz (float) when present]
+//    [then each attribute: `NAME` (float) for a scalar, `NAMEx NAMEy NAMEz` for a vector, as
+//    nx ny nz are for the normal]; face `property list uchar int vertex_indices`.
+//    Only PLY carries TriangleMesh::attributes: OBJ and STL refuse a mesh that has some.
 //  - .stl: binary; 80-byte header starting "vdb_particle_iso", per-facet normal computed from
 //    the triangle (normalized cross product, (0,0,0) for degenerate triangles), float corners.
 //  All writers are deterministic (no timestamps): identical meshes give identical bytes. Files
@@ -33,7 +35,8 @@
 //  A file without faces reads as a mesh without triangles (not an error).
 //
 // Throws vpi::Error: Kind::InvalidSetting for an unknown extension when writing (the message names the
-// path and the known extensions), Kind::InvalidInput for unreadable or malformed files and for an
+// path and the known extensions), for attributes in OBJ or STL and for attribute names that are
+// not PLY property names or repeat one, Kind::InvalidInput for unreadable or malformed files and for an
 // unknown extension when reading (naming the path and the line or byte offset), Kind::IO for
 // write failures, Kind::Internal when the mesh to write is inconsistent (normals count != vertex
 // count, index out of range). Messages read "cannot read mesh 'PATH' (line N): what".

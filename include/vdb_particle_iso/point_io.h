@@ -21,7 +21,8 @@
 // particle id itself is not stored.
 //
 // Throws vpi::Error: Kind::Internal when the Particles arrays (positions, normals, radius,
-// curvature) differ in length or a position is not finite; Kind::IO (naming the path) when
+// curvature) or an attribute differ in length or a position is not finite; Kind::InvalidSetting
+// for an attribute name that is empty or taken; Kind::IO (naming the path) when
 // the file cannot be written. Files are written atomically (atomic_file.h); an empty particle
 // set gives a valid file with one empty grid.
 //
@@ -30,6 +31,7 @@
 // particles give byte-identical files.
 #pragma once
 
+#include "vdb_particle_iso/mesh.h"
 #include "vdb_particle_iso/particles.h"
 
 #include <openvdb/math/Transform.h>
@@ -37,23 +39,26 @@
 
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 namespace vpi {
 
-/// Build the PointDataGrid described above (grid name "particles").
+/// Build the PointDataGrid described above (grid name "particles"), with @a attributes (one
+/// value per particle; float or Vec3f point attributes of their names) after the four above.
 openvdb::points::PointDataGrid::Ptr makePointDataGrid(const Particles& particles,
-    const openvdb::math::Transform& fieldTransform);
+    const openvdb::math::Transform& fieldTransform, const std::vector<VertexAttribute>& attributes = {});
 
 /// The transform makePointDataGrid() uses for these particles (see the header comment).
 openvdb::math::Transform::Ptr pointGridTransform(const Particles& particles,
     const openvdb::math::Transform& fieldTransform);
 
-/// Write makePointDataGrid(particles, fieldTransform) to @a path as a .vdb file, atomically.
+/// Write makePointDataGrid(particles, fieldTransform, attributes) to @a path as a .vdb file,
+/// atomically.
 void writePoints(const std::string& path, const Particles& particles,
-    const openvdb::math::Transform& fieldTransform);
+    const openvdb::math::Transform& fieldTransform, const std::vector<VertexAttribute>& attributes = {});
 
 /// The same bytes to a stream (binary mode). Does not check the stream state.
 void writePoints(std::ostream& os, const Particles& particles,
-    const openvdb::math::Transform& fieldTransform);
+    const openvdb::math::Transform& fieldTransform, const std::vector<VertexAttribute>& attributes = {});
 
 } // namespace vpi

@@ -20,6 +20,7 @@
 #include "vdb_particle_iso/particles.h"
 #include "vdb_particle_iso/progress.h"
 #include "vdb_particle_iso/quality_report.h"
+#include "vdb_particle_iso/sample_grids.h"
 #include "vdb_particle_iso/seeding.h"
 #include "vdb_particle_iso/self_check.h"
 #include "vdb_particle_iso/setting_names.h"

@@ -1,6 +1,7 @@
 #include "field/vdb_file_check.h"
 
 #include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/volume.h"
 
 #include <openvdb/io/DelayedLoadMetadata.h>
 #include <openvdb/openvdb.h>
@@ -516,6 +517,44 @@ void checkVdbFile(const std::string& path)
                   std::uint64_t(endPos));
         in.seek(endPos, where);
     }
+}
+
+std::unique_ptr<openvdb::io::File> openCheckedVdbFile(const std::string& path, openvdb::GridPtrVec& metas)
+{
+    checkVdbFile(path);   // bounds what OpenVDB's reader may allocate
+    {
+        std::ifstream probe(path, std::ios::binary);
+        if (!probe) {
+            throw Error(Error::Kind::InvalidInput, "cannot open '" + path + "': " + std::strerror(errno));
+        }
+    }
+    auto file = std::make_unique<openvdb::io::File>(path);
+    try {
+        file->open(/*delayLoad=*/false);
+        metas = *file->readAllGridMetadata();
+    } catch (const std::exception& e) {
+        throw Error(Error::Kind::InvalidInput, "'" + path + "' is not a readable VDB file (" + e.what() + ")");
+    }
+    return file;
+}
+
+std::string valueTypeName(const openvdb::GridBase& grid)
+{
+    const std::string t = grid.valueType();
+    if (t == "ValueMask") return "mask";
+    return t;
+}
+
+std::string listGrids(const openvdb::GridPtrVec& grids, bool scalarOnly)
+{
+    std::ostringstream os;
+    int n = 0;
+    for (const auto& g : grids) {
+        if (scalarOnly && !isScalarGridType(g->type())) continue;
+        if (n++) os << ", ";
+        os << "'" << g->getName() << "' (" << valueTypeName(*g) << ")";
+    }
+    return n == 0 ? std::string("none") : os.str();
 }
 
 } // namespace vpi::detail

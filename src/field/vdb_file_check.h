@@ -15,6 +15,10 @@
 // any text quoted from the file is cut short and its unprintable bytes escaped.
 #pragma once
 
+#include <openvdb/Grid.h>
+#include <openvdb/io/File.h>
+
+#include <memory>
 #include <string>
 
 namespace vpi::detail {
@@ -22,5 +26,16 @@ namespace vpi::detail {
 /// Check the .vdb file @a path (see above). Call after openvdb::initialize().
 /// @throw vpi::Error (InvalidInput) when the file cannot be opened or its structure is corrupt.
 void checkVdbFile(const std::string& path);
+
+/// checkVdbFile(@a path), then the file opened by OpenVDB with its grids' metadata in @a metas.
+/// @throw vpi::Error (InvalidInput) naming the file when it cannot be opened or read.
+std::unique_ptr<openvdb::io::File> openCheckedVdbFile(const std::string& path, openvdb::GridPtrVec& metas);
+
+/// The short name of a grid's value type, as a user knows it ("float", "vec3s", "mask").
+std::string valueTypeName(const openvdb::GridBase& grid);
+
+/// "'density' (float), 'vel' (vec3s)": the grids (only the scalar ones with @a scalarOnly,
+/// volume.h), or "none".
+std::string listGrids(const openvdb::GridPtrVec& grids, bool scalarOnly = false);
 
 } // namespace vpi::detail

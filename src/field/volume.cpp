@@ -25,26 +25,6 @@ namespace {
 
 Error inputError(const std::string& msg) { return Error(Error::Kind::InvalidInput, msg); }
 
-/// The short name of a grid's value type, as a user knows it.
-std::string valueTypeName(const openvdb::GridBase& g)
-{
-    const std::string t = g.valueType();
-    if (t == "ValueMask") return "mask";
-    return t;
-}
-
-std::string listGrids(const openvdb::GridPtrVec& grids, bool scalarOnly = false)
-{
-    std::ostringstream os;
-    int n = 0;
-    for (const auto& g : grids) {
-        if (scalarOnly && !isScalarGridType(g->type())) continue;
-        if (n++) os << ", ";
-        os << "'" << g->getName() << "' (" << valueTypeName(*g) << ")";
-    }
-    return n == 0 ? std::string("none") : os.str();
-}
-
 /// @a src's values as floats, with its transform, name and class.
 template<typename SrcGrid>
 openvdb::FloatGrid::Ptr convertedValues(const SrcGrid& src)
@@ -248,22 +228,8 @@ Volume loadVolume(const std::string& path, const std::string& gridName,
                   const GridInterpretation& interpretation)
 {
     initialize();
-    detail::checkVdbFile(path);   // bounds what OpenVDB's reader may allocate (vdb_file_check.h)
-    {
-        std::ifstream probe(path, std::ios::binary);
-        if (!probe) {
-            throw inputError("cannot open '" + path + "': " + std::strerror(errno));
-        }
-    }
-
     openvdb::GridPtrVec metas;
-    openvdb::io::File file(path);
-    try {
-        file.open(/*delayLoad=*/false);
-        metas = *file.readAllGridMetadata();
-    } catch (const std::exception& e) {
-        throw inputError("'" + path + "' is not a readable VDB file (" + e.what() + ")");
-    }
+    const auto file = detail::openCheckedVdbFile(path, metas);
 
     openvdb::GridBase::Ptr chosen;
     if (gridName.empty()) {
@@ -272,7 +238,7 @@ Volume loadVolume(const std::string& path, const std::string& gridName,
         }
         if (!chosen) {
             throw inputError("'" + path + "' has no scalar grid (float, double, int32, int64, "
-                             "bool or mask); grids: " + listGrids(metas));
+                             "bool or mask); grids: " + detail::listGrids(metas));
         }
     } else {
         for (const auto& g : metas) {
@@ -280,20 +246,20 @@ Volume loadVolume(const std::string& path, const std::string& gridName,
         }
         if (!chosen) {
             throw inputError("'" + path + "' has no grid named '" + gridName +
-                             "'; grids: " + listGrids(metas));
+                             "'; grids: " + detail::listGrids(metas));
         }
         if (!isScalarGridType(chosen->type())) {
             throw inputError("grid '" + gridName + "' in '" + path + "' is a " +
-                             valueTypeName(*chosen) + " grid, not a scalar one; scalar grids: " +
-                             listGrids(metas, /*scalarOnly=*/true));
+                             detail::valueTypeName(*chosen) + " grid, not a scalar one; scalar grids: " +
+                             detail::listGrids(metas, /*scalarOnly=*/true));
         }
     }
 
     const std::string name = chosen->getName();
     openvdb::GridBase::Ptr base;
     try {
-        base = file.readGrid(name);
-        file.close();
+        base = file->readGrid(name);
+        file->close();
     } catch (const std::exception& e) {
         throw inputError("'" + path + "': cannot read grid '" + name + "' (" + e.what() +
                          "); the file may be truncated or corrupt");
@@ -302,7 +268,7 @@ Volume loadVolume(const std::string& path, const std::string& gridName,
     bool mask = false;
     openvdb::FloatGrid::Ptr grid = toFloatGrid(base, mask);
     if (!grid) {
-        throw inputError("grid '" + name + "' in '" + path + "' is a " + valueTypeName(*base) +
+        throw inputError("grid '" + name + "' in '" + path + "' is a " + detail::valueTypeName(*base) +
                          " grid, not a scalar one");
     }
     if (grid != base) {
@@ -315,7 +281,7 @@ Volume loadVolume(const std::string& path, const std::string& gridName,
     try {
         Volume vol = makeVolume(grid, name, interpretation);
         vol.file = path;
-        vol.valueType = valueTypeName(*base);
+        vol.valueType = detail::valueTypeName(*base);
         vol.mask = mask;
         return vol;
     } catch (const Error& e) {

@@ -49,6 +49,31 @@ void validateForWriting(const TriangleMesh& mesh)
         throw Error(Error::Kind::Internal, "mesh too large for OBJ/PLY/STL output");
     }
     const std::size_t n = mesh.vertices.size();
+    std::vector<std::string> names{"x", "y", "z", "nx", "ny", "nz"};
+    for (const VertexAttribute& a : mesh.attributes) {
+        if ((a.components != 1 && a.components != 3) || a.values.size() != n * std::size_t(a.components)) {
+            throw Error(Error::Kind::Internal, "vertex attribute '" + a.name + "' has " +
+                std::to_string(a.values.size()) + " values for " + std::to_string(n) +
+                " vertices of " + std::to_string(a.components) + " components");
+        }
+        const bool token = !a.name.empty() && std::all_of(a.name.begin(), a.name.end(), [](char c) {
+            return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+        });
+        if (!token) {
+            throw Error(Error::Kind::InvalidSetting, "vertex attribute name '" + a.name +
+                "' is not a PLY property name (letters, digits and _)");
+        }
+        const std::vector<std::string> own = a.components == 1
+            ? std::vector<std::string>{a.name}
+            : std::vector<std::string>{a.name + "x", a.name + "y", a.name + "z"};
+        for (const std::string& p : own) {
+            if (std::find(names.begin(), names.end(), p) != names.end()) {
+                throw Error(Error::Kind::InvalidSetting, "vertex attribute '" + a.name +
+                    "' gives the PLY property '" + p + "' twice");
+            }
+            names.push_back(p);
+        }
+    }
     for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
         for (auto v : mesh.triangles[f]) {
             if (v >= n) {
@@ -154,6 +179,13 @@ void writePly(std::ostream& os, const TriangleMesh& mesh)
     header += "element vertex " + std::to_string(mesh.vertices.size()) + "\n";
     header += "property float x\nproperty float y\nproperty float z\n";
     if (withNormals) header += "property float nx\nproperty float ny\nproperty float nz\n";
+    for (const VertexAttribute& a : mesh.attributes) {
+        if (a.components == 1) {
+            header += "property float " + a.name + "\n";
+        } else {
+            for (const char* axis : {"x", "y", "z"}) header += "property float " + a.name + axis + "\n";
+        }
+    }
     header += "element face " + std::to_string(mesh.triangles.size()) + "\n";
     header += "property list uchar int vertex_indices\nend_header\n";
     out.raw(header.data(), header.size());
@@ -164,6 +196,8 @@ void writePly(std::ostream& os, const TriangleMesh& mesh)
             const auto& n = mesh.normals[i];
             out.f32(n[0]); out.f32(n[1]); out.f32(n[2]);
         }
+        for (const VertexAttribute& a : mesh.attributes)
+            for (int c = 0; c < a.components; ++c) out.f32(a.values[i * std::size_t(a.components) + std::size_t(c)]);
         out.maybeFlush();
     }
     for (const auto& t : mesh.triangles) {
@@ -997,6 +1031,13 @@ MeshFormat meshFormatFromPath(const std::string& path)
 void writeMesh(std::ostream& os, const TriangleMesh& mesh, MeshFormat format)
 {
     validateForWriting(mesh);
+    if (!mesh.attributes.empty() && format != MeshFormat::Ply) {
+        std::string names;
+        for (const VertexAttribute& a : mesh.attributes) names += (names.empty() ? "" : ", ") + a.name;
+        const char* what = format == MeshFormat::Obj ? "OBJ" : format == MeshFormat::Stl ? "STL" : "OFF";
+        throw Error(Error::Kind::InvalidSetting,
+                    std::string(what) + " cannot carry vertex attributes (" + names + "); write PLY");
+    }
     switch (format) {
     case MeshFormat::Obj: writeObj(os, mesh); break;
     case MeshFormat::Ply: writePly(os, mesh); break;

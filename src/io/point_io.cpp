@@ -108,8 +108,26 @@ void stampContentUuid(std::string& bytes)
     }
 }
 
+/// Every attribute has a value per particle and a name of its own.
+void validate(const std::vector<VertexAttribute>& attributes, std::size_t n)
+{
+    std::vector<std::string> names{"P", "N", "pscale", "curvature"};
+    for (const VertexAttribute& a : attributes) {
+        if ((a.components != 1 && a.components != 3) || a.values.size() != n * std::size_t(a.components)) {
+            throw Error(Error::Kind::Internal, "point attribute '" + a.name + "' has " +
+                std::to_string(a.values.size()) + " values for " + std::to_string(n) +
+                " particles of " + std::to_string(a.components) + " components");
+        }
+        if (a.name.empty() || std::find(names.begin(), names.end(), a.name) != names.end()) {
+            throw Error(Error::Kind::InvalidSetting, "point attribute name '" + a.name +
+                "' is empty or already taken (P, N, pscale, curvature and the other attributes)");
+        }
+        names.push_back(a.name);
+    }
+}
+
 openvdb::points::PointDataGrid::Ptr buildGrid(const Particles& particles,
-    const openvdb::math::Transform& fieldTransform)
+    const openvdb::math::Transform& fieldTransform, const std::vector<VertexAttribute>& attributes)
 {
     using namespace openvdb;
     const math::Transform::Ptr xform = pointGridTransform(particles, fieldTransform);
@@ -137,6 +155,17 @@ openvdb::points::PointDataGrid::Ptr buildGrid(const Particles& particles,
     points::populateAttribute(tree, indexTree, "pscale", points::PointAttributeVector<float>(pscale));
     points::appendAttribute<float>(tree, "curvature");
     points::populateAttribute(tree, indexTree, "curvature", points::PointAttributeVector<float>(curvature));
+    for (const VertexAttribute& a : attributes) {
+        if (a.components == 1) {
+            points::appendAttribute<float>(tree, a.name);
+            points::populateAttribute(tree, indexTree, a.name, points::PointAttributeVector<float>(a.values));
+        } else {
+            std::vector<Vec3f> v(n);
+            for (std::size_t i = 0; i < n; ++i) v[i] = Vec3f(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2]);
+            points::appendAttribute<Vec3f>(tree, a.name);
+            points::populateAttribute(tree, indexTree, a.name, points::PointAttributeVector<Vec3f>(v));
+        }
+    }
     return grid;
 }
 
@@ -165,21 +194,22 @@ openvdb::math::Transform::Ptr pointGridTransform(const Particles& particles,
 }
 
 openvdb::points::PointDataGrid::Ptr makePointDataGrid(const Particles& particles,
-    const openvdb::math::Transform& fieldTransform)
+    const openvdb::math::Transform& fieldTransform, const std::vector<VertexAttribute>& attributes)
 {
     validate(particles);
+    validate(attributes, particles.size());
     openvdb::initialize();   // the attribute types must be registered; idempotent
     try {
-        return buildGrid(particles, fieldTransform);
+        return buildGrid(particles, fieldTransform, attributes);
     } catch (const openvdb::Exception& e) {
         throw Error(Error::Kind::Internal, std::string("cannot build the particles PointDataGrid: ") + e.what());
     }
 }
 
 void writePoints(std::ostream& os, const Particles& particles,
-    const openvdb::math::Transform& fieldTransform)
+    const openvdb::math::Transform& fieldTransform, const std::vector<VertexAttribute>& attributes)
 {
-    const openvdb::points::PointDataGrid::Ptr grid = makePointDataGrid(particles, fieldTransform);
+    const openvdb::points::PointDataGrid::Ptr grid = makePointDataGrid(particles, fieldTransform, attributes);
     std::ostringstream archive(std::ios::out | std::ios::binary);
     try {
         StreamArchive().writeTo(archive, openvdb::GridCPtrVec{grid});
@@ -192,11 +222,11 @@ void writePoints(std::ostream& os, const Particles& particles,
 }
 
 void writePoints(const std::string& path, const Particles& particles,
-    const openvdb::math::Transform& fieldTransform)
+    const openvdb::math::Transform& fieldTransform, const std::vector<VertexAttribute>& attributes)
 {
     // Build before touching the file system: a bad particle set leaves no file.
     std::ostringstream bytes(std::ios::out | std::ios::binary);
-    writePoints(bytes, particles, fieldTransform);
+    writePoints(bytes, particles, fieldTransform, attributes);
     const std::string content = std::move(bytes).str();
     writeFileAtomically(path, [&](std::ostream& os) {
         os.write(content.data(), static_cast<std::streamsize>(content.size()));
