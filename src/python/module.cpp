@@ -9,6 +9,7 @@
 
 #include <vdb_particle_iso/error.h>
 #include <vdb_particle_iso/extract.h>
+#include <vdb_particle_iso/sample_grids.h>
 #include <vdb_particle_iso/setting_names.h>
 
 #include <openvdb/tools/Dense.h>
@@ -244,6 +245,7 @@ struct PyResult
     py::array normals;     ///< (N, 3) float64, outward unit normals
     PyParticles particles;
     py::dict stats;
+    py::dict attributes;   ///< name: (N,) or (N, 3) float32, the sampled grids at the vertices
 };
 
 py::dict statsOf(const vpi::ExtractResult& r, double totalSeconds)
@@ -311,6 +313,12 @@ PyResult resultOf(const vpi::ExtractResult& r, double totalSeconds)
     out.particles.radii = py::array_t<double>(py::ssize_t(r.particles.radius.size()),
                                               r.particles.radius.data());
     out.stats = statsOf(r, totalSeconds);
+    for (const vpi::VertexAttribute& a : r.mesh.attributes) {
+        const py::ssize_t n = py::ssize_t(a.values.size()) / a.components;
+        py::array_t<float> values = a.components == 1 ? py::array_t<float>(n) : py::array_t<float>({n, py::ssize_t(3)});
+        if (!a.values.empty()) std::memcpy(values.mutable_data(), a.values.data(), a.values.size() * sizeof(float));
+        out.attributes[py::str(a.name)] = values;
+    }
     return out;
 }
 
@@ -318,7 +326,7 @@ PyResult extract(const py::object& source, const py::object& grid, const py::obj
                  const py::object& scale, const py::object& targetVerts,
                  const py::object& gridClass, bool invert, const py::object& boundary,
                  int threads, const py::object& targetTolerance, const py::object& voxelSize,
-                 const py::object& origin, const py::object& background)
+                 const py::object& origin, const py::object& background, const py::object& sample)
 {
     vpi::ExtractSettings settings;
     // Ranges are checked by the library (vpi::validate), whose messages name the keywords.
@@ -390,12 +398,37 @@ PyResult extract(const py::object& source, const py::object& grid, const py::obj
             if (!value->is_none()) refuse(keyword, "applies to an array source only", *value);
     }
 
+    // sample: "GRID[:NAME],..." or a list of such items, grids of the same .vdb file.
+    std::vector<vpi::SampleSpec> specs;
+    if (!sample.is_none()) {
+        if (!isPath) refuse("sample", "names grids of a .vdb file, which was not given", sample);
+        std::string list;
+        if (py::isinstance<py::str>(sample)) {
+            list = sample.cast<std::string>();
+        } else if (py::isinstance<py::sequence>(sample)) {
+            for (const py::handle item : sample) {
+                if (!py::isinstance<py::str>(item)) refuse("sample", "must hold grid names", sample);
+                list += (list.empty() ? "" : ",") + item.cast<std::string>();
+            }
+        } else {
+            refuse("sample", "must be a grid name, a list of them or None", sample);
+        }
+        try {
+            specs = vpi::parseSampleSpecs(list);
+        } catch (const vpi::Error& e) {
+            throwPython(gInvalidSettingError, std::string("sample: ") + e.what());
+        }
+    }
+
     SignalInterrupter interrupter;
     vpi::ExtractResult result;
     double seconds = 0.0;
     try {
         vpi::validate(settings);
         const py::gil_scoped_release nogil;
+        // The grids to sample are read first: a missing one fails before the long run.
+        const std::vector<openvdb::GridBase::Ptr> sampled =
+            specs.empty() ? std::vector<openvdb::GridBase::Ptr>() : vpi::loadSampleGrids(path, specs);
         const auto start = std::chrono::steady_clock::now();
         tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
         arena.execute([&] {
@@ -408,6 +441,7 @@ PyResult extract(const py::object& source, const py::object& grid, const py::obj
                     gridOfArray(array, arrayOptions, settings.interpretation.gridClass);
                 result = vpi::extractIsosurface(*g, settings, &interrupter);
             }
+            result.mesh.attributes = vpi::sampleGrids(sampled, specs, result.mesh.vertices);
         });
         seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     } catch (const vpi::Error& e) {
@@ -440,10 +474,13 @@ invert: swap inside and outside.
 boundary: "open" lets the surface end where the data ends, "closed" closes it there, "auto"
   opens it only at the faces of a dense fog volume.
 threads: worker threads, 0 for all cores.
+sample: grids of the same .vdb file sampled (trilinearly, in world space) at the vertices:
+  "vel,temperature", "vel:v" (the grid vel as the attribute v) or a list of such items;
+  float and double grids give (N,) arrays, vector grids (N, 3), in Result.attributes.
 
 Returns a Result: vertices (N, 3) float64, triangles (M, 3) uint32 (counter-clockwise seen from
 outside), normals (N, 3) float64, particles (positions (P, 3), normals (P, 3), radii (P,)),
-all in world units, and stats, a dict: vertex, triangle, particle and seed counts, isovalue,
+all in world units, attributes (a dict of the sampled grids), and stats, a dict: vertex, triangle, particle and seed counts, isovalue,
 grid_class, iterations, stop_reason, births, deaths, seconds per stage ("total": the whole
 call), the vertex budget's rounds and the chosen scale.
 
@@ -485,6 +522,8 @@ PYBIND11_MODULE(vdb_particle_iso, m)
         .def_readonly("normals", &PyResult::normals, "(N, 3) float64, outward unit normals")
         .def_readonly("particles", &PyResult::particles)
         .def_readonly("stats", &PyResult::stats)
+        .def_readonly("attributes", &PyResult::attributes,
+                      "dict: name -> (N,) or (N, 3) float32, the sampled grids at the vertices")
         .def("__repr__", [](const PyResult& r) {
             return "<vdb_particle_iso.Result " + std::to_string(py::len(r.vertices)) +
                    " vertices, " + std::to_string(py::len(r.triangles)) + " triangles>";
@@ -495,5 +534,6 @@ PYBIND11_MODULE(vdb_particle_iso, m)
           py::arg("target_verts") = py::none(), py::arg("grid_class") = py::none(),
           py::arg("invert") = false, py::arg("boundary") = "auto", py::arg("threads") = 0,
           py::arg("target_tolerance") = 0.05, py::arg("voxel_size") = py::none(),
-          py::arg("origin") = py::none(), py::arg("background") = py::none());
+          py::arg("origin") = py::none(), py::arg("background") = py::none(),
+          py::arg("sample") = py::none());
 }

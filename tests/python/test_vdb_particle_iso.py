@@ -282,3 +282,45 @@ def test_sigint_cancels_with_keyboard_interrupt():
         timer.join()
         signal.signal(signal.SIGINT, previous)
     assert ends == ["c_exception"]
+
+
+def test_sample_grids_at_the_vertices(tmp_path):
+    # A level-set ball beside a dense vector grid v = (x, 2, -z) and a scalar t = y, on another
+    # voxel size: trilinear sampling gives them exactly at every vertex.
+    ball = vdb.createLevelSetSphere(radius=10.0, center=(0.0, 0.0, 0.0), voxelSize=1.0,
+                                    halfWidth=3.0)
+    ball.name = "ball"
+    h, n = 0.5, 56
+    c = np.arange(n, dtype=np.float64) * h - 14.0
+    x, y, z = np.meshgrid(c, c, c, indexing="ij")
+    vel = vdb.Vec3SGrid()
+    vel.name = "vel"
+    vel.copyFromArray(np.ascontiguousarray(np.stack([x, np.full_like(x, 2.0), -z], axis=-1),
+                                           dtype=np.float32), ijk=(0, 0, 0))
+    temp = vdb.FloatGrid()
+    temp.name = "temperature"
+    temp.copyFromArray(np.ascontiguousarray(y, dtype=np.float32), ijk=(0, 0, 0))
+    for g in (vel, temp):
+        g.transform = vdb.createLinearTransform(voxelSize=h)
+        g.transform.translate((-14.0, -14.0, -14.0))
+    path = tmp_path / "sim.vdb"
+    vdb.write(str(path), grids=[ball, vel, temp])
+
+    r = vpi.extract(path, grid="ball", sample="vel:v,temperature")
+    assert set(r.attributes) == {"v", "temperature"}
+    v, t = r.attributes["v"], r.attributes["temperature"]
+    assert v.shape == r.vertices.shape and v.dtype == np.float32
+    assert t.shape == (len(r.vertices),)
+    p = r.vertices
+    assert np.allclose(v[:, 0], p[:, 0], atol=1e-4)
+    assert np.allclose(v[:, 1], 2.0, atol=1e-5)
+    assert np.allclose(v[:, 2], -p[:, 2], atol=1e-4)
+    assert np.allclose(t, p[:, 1], atol=1e-4)
+    assert vpi.extract(path, grid="ball", sample=["temperature"]).attributes.keys() == {"temperature"}
+
+    with pytest.raises(vpi.InvalidInputError, match="'density'.*sim.vdb|sim.vdb.*'density'"):
+        vpi.extract(path, grid="ball", sample="density")
+    with pytest.raises(vpi.InvalidSettingError, match="sample"):
+        vpi.extract(path, grid="ball", sample="vel:")
+    with pytest.raises(vpi.InvalidSettingError, match="sample"):
+        vpi.extract(np.zeros((4, 4, 4)), sample="vel")
