@@ -697,6 +697,54 @@ TEST(ExtractContract, OneVoxelGridIsTooSmallToMesh)
     }
 }
 
+// allowEmpty: each way a volume has nothing to mesh gives an empty mesh and the refusal's
+// message as its reason; a mesh that can be made is unchanged by it.
+TEST(ExtractContract, AllowEmptyGivesAnEmptyMeshWithTheReason)
+{
+    ExtractSettings s;
+    s.allowEmpty = true;
+    auto specks = openvdb::FloatGrid::create(3.f);
+    specks->setGridClass(openvdb::GRID_LEVEL_SET);
+    specks->tree().setValue(openvdb::Coord(4, 5, 6), -1.f);
+    auto empty = openvdb::FloatGrid::create(3.f);
+    empty->setGridClass(openvdb::GRID_LEVEL_SET);
+    GridInterpretation readEmpty;
+    readEmpty.allowEmpty = true;
+    auto sphere = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(6.f, openvdb::Vec3f(0.f), 0.5f);
+    ExtractSettings far = s;
+    far.isovalue = 40.0;
+    const struct
+    {
+        Volume volume;
+        const ExtractSettings& settings;
+        const char* reason;
+    } cases[] = {
+        {makeVolume(empty, "none", readEmpty), s, "grid 'none' is empty (no active voxels)"},
+        {makeVolume(specks, "dot"), s, "grid 'dot' is too small to mesh: its active voxels fit in "
+                                       "1 x 1 x 1 voxels (an isosurface needs 3 across)"},
+        {makeVolume(sphere, "ball"), far, "grid 'ball' has no isosurface at ExtractSettings::isovalue 40"},
+    };
+    for (const auto& c : cases) {
+        const ExtractResult r = extractIsosurface(c.volume, c.settings);
+        EXPECT_TRUE(r.mesh.triangles.empty()) << c.reason;
+        EXPECT_TRUE(r.mesh.vertices.empty()) << c.reason;
+        EXPECT_EQ(r.emptyReason.rfind(c.reason, 0), 0u) << r.emptyReason;
+        ExtractSettings strict = c.settings;
+        strict.allowEmpty = false;
+        try {
+            extractIsosurface(c.volume, strict);
+            ADD_FAILURE() << "no error without allowEmpty: " << c.reason;
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), Error::Kind::InvalidInput);
+            EXPECT_EQ(r.emptyReason, e.what());
+        }
+    }
+    const ExtractResult meshed = extractIsosurface(makeVolume(sphere, "ball"), s);
+    EXPECT_TRUE(meshed.emptyReason.empty());
+    EXPECT_EQ(meshed.mesh.vertices, extractIsosurface(makeVolume(sphere, "ball"), ExtractSettings()).mesh.vertices);
+    EXPECT_GT(meshed.mesh.triangles.size(), 100u);
+}
+
 namespace {
 
 /// Counts its polls and asks to stop at poll number @a stopAt (never when 0).

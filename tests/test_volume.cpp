@@ -166,6 +166,18 @@ TEST_F(VolumeTest, EmptyGrid)
     const std::string file = path("e.vdb");
     write(file, {g});
     expectError(file, "", {"e.vdb", "empty", "no active voxels"});
+    // Read when asked to (a frame of a sequence without a surface): its values the background.
+    vpi::GridInterpretation how;
+    how.allowEmpty = true;
+    auto ls = openvdb::FloatGrid::create(2.f);
+    ls->setName("empty");
+    ls->setGridClass(openvdb::GRID_LEVEL_SET);
+    write(file, {ls});
+    const vpi::Volume vol = vpi::loadVolume(file, "", how);
+    EXPECT_EQ(vol.grid->activeVoxelCount(), 0u);
+    EXPECT_TRUE(vol.levelSet);
+    EXPECT_EQ(vol.minValue, 2.f);
+    EXPECT_EQ(vol.maxValue, 2.f);
 }
 
 /// A ball of radius @a r voxels, @a inside on and active, the outside inactive.

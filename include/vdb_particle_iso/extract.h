@@ -12,7 +12,8 @@
 // particles moved along their normals by the surface fit (surface_fit.h: the triangles straddle
 // the isosurface instead of cutting under it; surfaceFit.iterations = 0 keeps them on it). It throws vpi::Error:
 // Kind::InvalidSetting for nonsense settings, Kind::InvalidInput when the volume has no isosurface at the
-// chosen isovalue (the message gives the data's value range), Kind::InvalidSetting also when the
+// chosen isovalue (the message gives the data's value range; ExtractSettings::allowEmpty returns an
+// empty mesh instead), Kind::InvalidSetting also when the
 // level of detail is so coarse that the particles make no triangle, Kind::Cancelled when the
 // progress callback asks to stop.
 #pragma once
@@ -64,6 +65,11 @@ struct ExtractSettings
     /// Memory bound in bytes (0: none). The run is refused up front, before the field and again
     /// before the seeds are made, when its estimated peak (estimatePeakBytes) exceeds it.
     std::size_t maxMemoryBytes = 0;
+    /// A volume with nothing to mesh (no active voxel, no crossing of the isovalue, or every
+    /// piece of the isosurface too small for any level of detail) gives a result without
+    /// triangles, ExtractResult::emptyReason saying why, instead of Error (InvalidInput): a
+    /// frame of a sequence where the surface is absent.
+    bool allowEmpty = false;
 };
 
 struct StageTime
@@ -91,6 +97,8 @@ struct ExtractResult
     /// The rounds of the vertex budget (one round, at particles.scale, without a budget).
     BudgetStats budget;
     std::vector<StageTime> times;
+    /// Why the mesh is empty when ExtractSettings::allowEmpty let it be; "" otherwise.
+    std::string emptyReason;
 };
 
 /// @throw vpi::Error (InvalidSetting) naming the option with a nonsense value.

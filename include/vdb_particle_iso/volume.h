@@ -4,7 +4,8 @@
 // used as they are (half-precision ones are read as float by OpenVDB); double, Int32 and Int64
 // grids are converted to float values; Bool and Mask grids become 1 where on and 0 elsewhere.
 // Integer, Bool and Mask grids are masks (label volumes, occupancy): fog volumes whose default
-// isovalue is 0.5. The grid must have active values and no NaN or Inf. The transform is kept
+// isovalue is 0.5. The grid must have active values (unless GridInterpretation::allowEmpty) and
+// no NaN or Inf. The transform is kept
 // as it is (non-uniform, mirrored and affine transforms included): everything downstream works
 // in world space through it.
 //
@@ -37,6 +38,8 @@ struct GridInterpretation
     std::optional<GridClass> gridClass;
     /// Inside is above the isovalue for a level set and below it for a fog volume.
     bool invert = false;
+    /// Read a grid without active voxels (its values all the background) instead of refusing it.
+    bool allowEmpty = false;
 };
 
 struct Volume

@@ -161,6 +161,19 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
                                   Field::rowBytesAtLeast(*volume.grid);
         if (bytes > settings.maxMemoryBytes) throw memoryError("its field alone", bytes);
     }
+    // allowEmpty: a volume with nothing to mesh gives an empty mesh, the refusal its reason.
+    const auto nothingToMesh = [&](const Error& refusal) {
+        if (!settings.allowEmpty) throw refusal;
+        result.mesh = TriangleMesh();
+        result.particleOfVertex.clear();
+        result.emptyReason = refusal.what();
+        result.meshed = true;
+        return std::move(result);
+    };
+    if (volume.grid->tree().activeVoxelCount() == 0) {
+        return nothingToMesh(Error(Error::Kind::InvalidInput,
+                                   "grid '" + volume.gridName + "' is empty (no active voxels)"));
+    }
     std::shared_ptr<const Field> field;
     {
         StageClock clock(result.times, "gradients", progress);
@@ -181,7 +194,7 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         seeds = seedParticles(*field, progress);
     }
     result.seedCount = seeds.positions.size();
-    if (seeds.positions.empty()) throw noIsosurface(volume, *field);
+    if (seeds.positions.empty()) return nothingToMesh(noIsosurface(volume, *field));
 
     // The volume's fault, not the settings': no level of detail meshes it.
     const auto tooSmall = [&](const std::string& why) {
@@ -193,7 +206,7 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         std::ostringstream os;
         os << "its active voxels fit in " << dim[0] << " x " << dim[1] << " x " << dim[2]
            << " voxels (an isosurface needs 3 across)";
-        throw tooSmall(os.str());
+        return nothingToMesh(tooSmall(os.str()));
     }
 
     if (settings.seedsOnly) {
@@ -246,7 +259,7 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
             os << "every piece of its isosurface is at most " << widest
                << " voxels wide (an isosurface needs " << kMinVoxelsAcross
                << " across in two directions)";
-            throw tooSmall(os.str());
+            return nothingToMesh(tooSmall(os.str()));
         }
         std::ostringstream os;
         if (settings.targetVertices) os << "ExtractSettings::targetVertices " << *settings.targetVertices;

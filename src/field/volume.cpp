@@ -208,7 +208,11 @@ Volume makeVolume(openvdb::FloatGrid::Ptr grid, const std::string& name,
     const std::string label = "grid '" + vol.gridName + "'";
 
     if (grid->tree().activeVoxelCount() == 0) {
-        throw inputError(label + " is empty (no active voxels)");
+        if (!interpretation.allowEmpty) throw inputError(label + " is empty (no active voxels)");
+        vol.minValue = vol.maxValue = vol.background;
+        readIsovalueMetadata(*grid, vol);
+        decideClass(vol, interpretation, label);
+        return vol;
     }
     {
         // OpenVDB's scale maps refuse scales under 1.4e-5 and the mesher builds transforms down
