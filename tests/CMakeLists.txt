@@ -43,12 +43,19 @@ add_dependencies(test_quality_report vdb_mesh_report)
 
 # The command, run as a user runs it.
 add_executable(test_cli test_cli.cpp)
-target_link_libraries(test_cli PRIVATE vdb_particle_iso::io vpi_internal GTest::gtest_main)
+target_link_libraries(test_cli PRIVATE vdb_particle_iso::io vpi_internal nlohmann_json::nlohmann_json
+                               GTest::gtest_main)
 target_compile_definitions(test_cli PRIVATE VPI_CLI_PATH="$<TARGET_FILE:vdb_particle_iso>"
                                            VPI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_cli vdb_particle_iso)
 vpi_set_warnings(test_cli)
 gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The command's frame patterns, frame lists and batch driver (tools/frame_sequence.h, frame_batch.h).
+add_executable(test_frame_sequence test_frame_sequence.cpp)
+target_link_libraries(test_frame_sequence PRIVATE vpi_frames GTest::gtest_main)
+vpi_set_warnings(test_frame_sequence)
+gtest_discover_tests(test_frame_sequence DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # The peers of vdb_iso_compare (tools/compare), only when CGAL was found for the tool.
 if(TARGET vpi_compare)

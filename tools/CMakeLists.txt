@@ -2,8 +2,13 @@
 add_executable(vdb_particle_iso_samples make_samples.cpp)
 target_link_libraries(vdb_particle_iso_samples PRIVATE vdb_particle_iso::io vpi_samples CLI11::CLI11)
 vpi_set_warnings(vdb_particle_iso_samples)
+# Frame patterns, frame lists and frames run a few at a time: the command's batches.
+add_library(vpi_frames STATIC frame_sequence.cpp frame_batch.cpp)
+target_include_directories(vpi_frames PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vpi_frames PUBLIC vdb_particle_iso_core)
+vpi_set_warnings(vpi_frames)
 add_executable(vdb_particle_iso vdb_particle_iso.cpp)
-target_link_libraries(vdb_particle_iso PRIVATE vdb_particle_iso::io vpi_report vpi_preview
+target_link_libraries(vdb_particle_iso PRIVATE vdb_particle_iso::io vpi_report vpi_preview vpi_frames
                                                CLI11::CLI11 nlohmann_json::nlohmann_json)
 vpi_set_warnings(vdb_particle_iso)
 # vdb_mesh_report MESH VOLUME.vdb: judges any mesh against the volume (quality_report.h).
