@@ -12,6 +12,7 @@
 #include "scratch_dir.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -427,7 +428,9 @@ TEST_F(CliTest, UnknownOptionGetsTheNearestNameWhenClose)
     expectMessage(sphere + " --target-vert=100" + pts,
                   "unknown option '--target-vert=100' (did you mean --target-verts?)");
     expectMessage(sphere + " --colour red" + pts, "unknown option '--colour' (see --help)");
-    expectMessage(sphere + pts + " " + sphere, "unexpected argument '" + sphere + "' (see --help)");
+    // A second input makes a batch, to which one --points file is refused.
+    expectMessage(sphere + pts + " " + sphere, "--points '" + path("p.vdb") + "': one file for 2 frames; "
+                  "give a pattern ($F4, ####, %04d) or a folder (ending in /)");
 }
 
 TEST_F(CliTest, DashWritesTheMeshOrTheStatsToStdout)
@@ -710,6 +713,255 @@ TEST_F(CliTest, EveryWrittenMeshPassedItsSelfCheck)
     for (const char* key :
          {"\"self_check\"", "\"ok\": true", "\"summary\": \"\"", "\"left_out\": []"})
         EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+}
+
+// ---- Sequences and batches ----------------------------------------------------------------
+
+class BatchTest : public CliTest
+{
+protected:
+    /// Frame @a f of a sequence: a sphere moved a quarter voxel along x per frame, written to
+    /// seq.FFFF.vdb (as %04d writes the frame).
+    std::string writeFrame(int f)
+    {
+        auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
+            6.f, openvdb::Vec3f(0.125f * float(f), 0.f, 0.f), 0.5f);
+        g->setName("surface");
+        const std::string file = frame(f);
+        write(file, {g});
+        return file;
+    }
+    std::string frame(int f, const std::string& stem = "seq", const std::string& ext = ".vdb") const
+    {
+        char digits[16];
+        std::snprintf(digits, sizeof(digits), "%04d", f);
+        return path(stem + "." + digits + ext);
+    }
+    /// The sorted file names in @a dir.
+    static std::vector<std::string> namesIn(const std::string& dir)
+    {
+        std::vector<std::string> names;
+        for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+        std::sort(names.begin(), names.end());
+        return names;
+    }
+    /// The lines of a .jsonl, each parsed.
+    static std::vector<nlohmann::json> records(const std::string& file)
+    {
+        std::vector<nlohmann::json> out;
+        for (const std::string& l : lines(slurp(file))) out.push_back(nlohmann::json::parse(l));
+        return out;
+    }
+};
+
+TEST_F(BatchTest, PatternsOfEachConventionNameTheInputsAndTheOutputs)
+{
+    for (int f = 1; f <= 3; ++f) writeFrame(f);
+    const std::string seq = path("seq.");
+    // Houdini's $F4 in, Nuke's #### out, the frames found on disk.
+    RunResult r = run("'" + seq + "$F4.vdb' -q -o '" + path("a.####.ply") + "'");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(r.err.empty()) << r.err;
+    for (int f = 1; f <= 3; ++f) EXPECT_GT(vpi::readMesh(frame(f, "a", ".ply")).triangles.size(), 100u) << f;
+    // printf's %04d with a step, into a folder made for it: the inputs' names.
+    r = run("'" + seq + "%04d.vdb' --frames 1-3x2 -q -o " + path("out/"));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(namesIn(path("out")), (std::vector<std::string>{"seq.0001.obj", "seq.0003.obj"}));
+    // A list, $F unpadded on the way out, --stats beside the meshes.
+    r = run("'" + seq + "####.vdb' --frames 2,3 -q -o '" + path("b.$F.stl") + "' --stats " + path("out/"));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(fs::exists(path("b.2.stl")) && fs::exists(path("b.3.stl")));
+    EXPECT_FALSE(fs::exists(path("b.1.stl")));
+    EXPECT_NE(slurp(path("out/seq.0002.stats.json")).find("\"input\": \"" + frame(2) + "\""), std::string::npos);
+    // Several files, as a shell's glob gives them: one job each, named by the input.
+    fs::remove_all(path("out"));
+    r = run(frame(1) + " " + frame(3) + " -q -o " + path("out/") + " --format ply");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(namesIn(path("out")), (std::vector<std::string>{"seq.0001.ply", "seq.0003.ply"}));
+    EXPECT_EQ(slurp(path("out/seq.0001.ply")), slurp(frame(1, "a", ".ply")));
+}
+
+TEST_F(BatchTest, OutputsThatCannotTakeEveryFrameAreRefusedNamingTheOption)
+{
+    for (int f = 1; f <= 2; ++f) writeFrame(f);
+    const std::string either = "give a pattern ($F4, ####, %04d) or a folder (ending in /)";
+    const std::string two = frame(1) + " " + frame(2), one = path("one.obj");
+    expectMessage(two + " -o " + one, "-o '" + one + "': one file for 2 frames; " + either);
+    expectMessage(two + " -o " + path("m/") + " --report " + path("r.json"),
+                  "--report '" + path("r.json") + "': one file for 2 frames; " + either);
+    expectMessage("'" + path("seq.####.vdb") + "' -o -", "-o '-': a batch writes a file per frame; " + either);
+    expectMessage(frame(1) + " --frames 1-2 -o " + path("m/"),
+                  "--frames needs an input with a frame token ($F4, ####, %04d); '" + frame(1) + "' has none");
+    expectMessage("'" + path("seq.####.vdb") + "' --frames 10-1 -o " + path("m/"),
+                  "--frames '10-1': '10-1' runs backwards (frame lists read 1-240, 1-240x2, 1,5,10-20)");
+    expectMessage("'" + path("seq.####.$F.vdb") + "' -o " + path("m/"),
+                  "input '" + path("seq.####.$F.vdb") + "': more than one frame token ('####' and '$F')");
+    expectMessage(sphere + " -o '" + path("m.####.obj") + "'",
+                  "-o '" + path("m.####.obj") + "': '" + sphere + "' has no frame number in its name; give a folder");
+    fs::create_directory(path("x"));
+    std::ofstream(path("x/seq.0001.vdb")) << "other";
+    expectMessage(frame(1) + " " + path("x/seq.0001.vdb") + " -o " + path("m/"),
+                  "-o '" + path("m/") + "': '" + frame(1) + "' and '" + path("x/seq.0001.vdb") +
+                  "' would both write '" + path("m/seq.0001.obj") + "'");
+    expectMessage(two + " --jobs 0 -o " + path("m/"), "--jobs must be a whole number from 1 to 2147483647 (got '0')");
+    EXPECT_FALSE(fs::exists(path("m")));
+}
+
+TEST_F(BatchTest, MissingFramesAreNamedBeforeAnyWorkOrSkipped)
+{
+    for (const int f : {1, 2, 5}) writeFrame(f);
+    const std::string in = "'" + path("seq.$F4.vdb") + "'", out = " -o " + path("m/");
+    const std::string message = "frames 3-4 missing: " + frame(3) + ", " + frame(4) +
+                                " (--missing skip goes on without them)";
+    expectMessage(in + " --frames 1-5" + out, message, 3);
+    expectMessage(in + out, message, 3);   // on disk: the gap between the first and the last
+    expectMessage(in + " --frames 2-7x5" + out,
+                  "frame 7 missing: " + frame(7) + " (--missing skip goes on without them)", 3);
+    expectMessage("'" + path("none.####.vdb") + "'" + out, "'" + path("none.####.vdb") + "': no file matches the pattern", 3);
+    const std::string log = path("l.jsonl");
+    const RunResult r = run(in + " --missing skip -q --log " + log + out);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(namesIn(path("m")), (std::vector<std::string>{"seq.0001.obj", "seq.0002.obj", "seq.0005.obj"}));
+    const std::vector<nlohmann::json> rec = records(log);
+    ASSERT_EQ(rec.size(), 5u);
+    for (int k = 0; k < 5; ++k) {
+        EXPECT_EQ(rec[k]["frame"], k + 1);
+        EXPECT_EQ(rec[k]["status"], k == 2 || k == 3 ? "skipped" : "ok") << rec[k];
+    }
+    EXPECT_EQ(rec[2]["reason"], "missing");
+    EXPECT_EQ(rec[3]["input"], frame(4));
+}
+
+TEST_F(BatchTest, SkipExistingLeavesFinishedFramesAsTheyAre)
+{
+    for (int f = 1; f <= 3; ++f) writeFrame(f);
+    fs::create_directory(path("m"));
+    // Frame 1 complete (mesh and stats), frame 2 half done (its mesh only).
+    std::ofstream(path("m/seq.0001.obj")) << "marker 1\n";
+    std::ofstream(path("m/seq.0001.stats.json")) << "marker 1\n";
+    std::ofstream(path("m/seq.0002.obj")) << "marker 2\n";
+    const std::string log = path("l.jsonl");
+    const RunResult r = run("'" + path("seq.####.vdb") + "' --skip-existing -o " + path("m/") +
+                            " --stats " + path("m/") + " --log " + log);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(slurp(path("m/seq.0001.obj")), "marker 1\n");
+    EXPECT_EQ(slurp(path("m/seq.0001.stats.json")), "marker 1\n");
+    EXPECT_NE(slurp(path("m/seq.0002.obj")), "marker 2\n");
+    EXPECT_GT(vpi::readMesh(path("m/seq.0003.obj")).triangles.size(), 100u);
+    const std::vector<nlohmann::json> rec = records(log);
+    ASSERT_EQ(rec.size(), 3u);
+    EXPECT_EQ(rec[0]["status"], "skipped");
+    EXPECT_EQ(rec[0]["reason"], "outputs exist");
+    EXPECT_EQ(rec[1]["status"], "ok");
+    EXPECT_EQ(lines(r.err).back().rfind("vdb_particle_iso: 3 frames: 2 ok, 1 skipped, 0 failed in ", 0), 0u) << r.err;
+}
+
+TEST_F(BatchTest, AFailedFrameIsReportedAndTheOthersGoOnUnlessFailFast)
+{
+    for (int f = 1; f <= 4; ++f) writeFrame(f);
+    std::ofstream(frame(2), std::ios::trunc) << "hello\n";   // not a VDB
+    const std::string in = "'" + path("seq.####.vdb") + "'", log = path("l.jsonl");
+    RunResult r = run(in + " -q -o " + path("m/") + " --log " + log);
+    EXPECT_EQ(r.status, 3) << r.err;
+    EXPECT_EQ(namesIn(path("m")), (std::vector<std::string>{"seq.0001.obj", "seq.0003.obj", "seq.0004.obj"}));
+    std::vector<std::string> err = lines(r.err);
+    ASSERT_EQ(err.size(), 2u) << r.err;
+    EXPECT_EQ(err[0].rfind("vdb_particle_iso: error: '" + frame(2) + "' is not a readable VDB file", 0), 0u) << err[0];
+    EXPECT_EQ(err[1].rfind("vdb_particle_iso: 4 frames: 3 ok, 0 skipped, 1 failed in ", 0), 0u) << err[1];
+    std::vector<nlohmann::json> rec = records(log);
+    ASSERT_EQ(rec.size(), 4u);
+    EXPECT_EQ(rec[1]["status"], "failed");
+    EXPECT_EQ(rec[1]["exit_status"], 3);
+    EXPECT_NE(rec[1]["error"].get<std::string>().find("not a readable VDB"), std::string::npos) << rec[1];
+    EXPECT_EQ(rec[3]["status"], "ok");
+
+    // --fail-fast, one frame at a time: nothing starts after frame 2.
+    fs::remove_all(path("m"));
+    r = run(in + " -q --fail-fast --jobs 1 -o " + path("m/") + " --log " + log);
+    EXPECT_EQ(r.status, 3) << r.err;
+    EXPECT_EQ(namesIn(path("m")), std::vector<std::string>{"seq.0001.obj"});
+    rec = records(log);
+    ASSERT_EQ(rec.size(), 4u);
+    EXPECT_EQ(rec[1]["status"], "failed");
+    for (int k : {2, 3}) {
+        EXPECT_EQ(rec[k]["status"], "skipped");
+        EXPECT_EQ(rec[k]["reason"], "not started: an earlier frame failed (--fail-fast)");
+    }
+}
+
+TEST_F(BatchTest, JobsAndThreadsGiveByteIdenticalMeshesAndLogs)
+{
+    for (int f = 1; f <= 4; ++f) writeFrame(f);
+    const std::string in = "'" + path("seq.$F4.vdb") + "' -q --format ply";
+    RunResult r = run(in + " --jobs 1 --threads 1 -o " + path("a/") + " --log " + path("a.jsonl"));
+    ASSERT_EQ(r.status, 0) << r.err;
+    r = run(in + " --jobs 2 --threads 2 -o " + path("b/") + " --log " + path("b.jsonl"));
+    ASSERT_EQ(r.status, 0) << r.err;
+    ASSERT_EQ(namesIn(path("a")), namesIn(path("b")));
+    ASSERT_EQ(namesIn(path("a")).size(), 4u);
+    for (const std::string& n : namesIn(path("a"))) {
+        EXPECT_TRUE(slurp(path("a/" + n)) == slurp(path("b/" + n))) << n << " depends on --jobs/--threads";
+    }
+    // One line per frame, in frame order, the same but for the seconds and the output's folder.
+    std::vector<nlohmann::json> a = records(path("a.jsonl")), b = records(path("b.jsonl"));
+    ASSERT_EQ(a.size(), 4u);
+    ASSERT_EQ(b.size(), 4u);
+    for (std::size_t k = 0; k < a.size(); ++k) {
+        for (const char* key : {"frame", "input", "output", "status", "reason", "vertices", "triangles",
+                                "particles", "seconds", "iterations", "self_check", "empty",
+                                "exit_status", "error"}) {
+            EXPECT_TRUE(a[k].contains(key)) << key;
+        }
+        EXPECT_EQ(a[k]["frame"], int(k) + 1);
+        EXPECT_EQ(a[k]["status"], "ok");
+        EXPECT_EQ(a[k]["self_check"]["ok"], true);
+        EXPECT_GT(a[k]["iterations"].get<int>(), 0);
+        EXPECT_EQ(a[k]["vertices"], vpi::readMesh(a[k]["output"].get<std::string>()).vertices.size());
+        for (auto* j : {&a[k], &b[k]}) {
+            EXPECT_GE((*j)["seconds"].get<double>(), 0.0);
+            j->erase("seconds");
+            j->erase("output");
+        }
+        EXPECT_EQ(a[k], b[k]);
+    }
+}
+
+TEST_F(BatchTest, AllowEmptyWritesAMeshWithoutTrianglesForAFrameWithoutSurface)
+{
+    writeFrame(1);
+    writeFrame(3);
+    auto g = openvdb::FloatGrid::create(3.f);   // frame 2: a level set with no active voxel
+    g->setName("surface");
+    g->setGridClass(openvdb::GRID_LEVEL_SET);
+    write(frame(2), {g});
+    const std::string in = "'" + path("seq.####.vdb") + "' -o '" + path("m.####.ply") + "'";
+    RunResult r = run(in + " -q");
+    EXPECT_EQ(r.status, 3) << r.err;
+    EXPECT_NE(r.err.find("grid 'surface' is empty (no active voxels)"), std::string::npos) << r.err;
+    r = run(in + " --allow-empty --log " + path("l.jsonl"));
+    ASSERT_EQ(r.status, 0) << r.err;
+    const std::string ply = slurp(frame(2, "m", ".ply"));
+    EXPECT_NE(ply.find("element vertex 0\n"), std::string::npos) << ply;
+    EXPECT_NE(ply.find("element face 0\n"), std::string::npos) << ply;
+    EXPECT_NE(r.err.find(frame(2) + ": warning: grid 'surface' is empty (no active voxels); the mesh is "
+                         "empty (--allow-empty)\n"), std::string::npos) << r.err;
+    const std::vector<nlohmann::json> rec = records(path("l.jsonl"));
+    ASSERT_EQ(rec.size(), 3u);
+    EXPECT_EQ(rec[1]["status"], "ok");
+    EXPECT_EQ(rec[1]["triangles"], 0);
+    EXPECT_TRUE(rec[1]["self_check"].is_null());
+    EXPECT_NE(rec[1]["empty"].get<std::string>().find("no active voxels"), std::string::npos);
+    EXPECT_TRUE(rec[0]["empty"].is_null());
+
+    // An isovalue the values never cross: the same, in each mesh format, the option named.
+    for (const char* ext : {".obj", ".ply", ".stl"}) {
+        const std::string mesh = path(std::string("e") + ext);
+        r = run(sphere + " --iso 40 --allow-empty -o " + mesh + " --stats " + path("e.json"));
+        ASSERT_EQ(r.status, 0) << r.err;
+        EXPECT_NE(r.err.find("has no isosurface at --iso 40"), std::string::npos) << r.err;
+        EXPECT_TRUE(vpi::readMesh(mesh).triangles.empty()) << ext;
+        EXPECT_NE(slurp(path("e.json")).find("\"empty\": \"grid 'surface'"), std::string::npos);
+    }
 }
 
 } // namespace

@@ -1,17 +1,23 @@
 // vdb_particle_iso — the command: a thin layer over the library.
 //
-//   vdb_particle_iso INPUT -o OUTPUT [--format obj|ply|stl] [--grid NAME] [--iso S] [--scale K]
+//   vdb_particle_iso INPUT... -o OUTPUT [--format obj|ply|stl] [--grid NAME] [--iso S] [--scale K]
 //                    [--target-verts N] [--points FILE.vdb]
 //                    [--stats FILE.json] [--report FILE.json] [--preview FILE.png [--view AZ EL]]
 //                    [--threads N] [--triangulation front|consensus] [--keep-failed]
+//                    [--frames LIST] [--missing error|skip] [--allow-empty] [--jobs N]
+//                    [--skip-existing] [--fail-fast] [--log FILE.jsonl]
 //                    [-q|-v] [--help] [--version]
 //
+// Several inputs, or a frame pattern (frame_sequence.h), make a batch: one run() per frame,
+// --jobs of them at once (frame_batch.h), each output option a pattern or a folder.
 // stdout carries only what is asked for it (-o -, --stats -, --report -); messages go to stderr,
 // each line naming the input file, progress only to a terminal or with -v. Every option and
 // output path is checked before any work, and the outputs are committed together at the end.
 // Every failure is one line on stderr and a non-zero exit status (2 usage or settings, 3 input,
-// 4 output, 5 internal, 7 the mesh fails its self-check).
+// 4 output, 5 internal, 7 the mesh fails its self-check); a batch's is its first failed frame's.
 #include "cli_common.h"
+#include "frame_batch.h"
+#include "frame_sequence.h"
 
 #include "vdb_particle_iso/atomic_file.h"
 #include "vdb_particle_iso/error.h"
@@ -29,19 +35,23 @@
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <iostream>
+#include <map>
+#include <mutex>
 #include <optional>
 #include <ostream>
+#include <thread>
 #include <vector>
-
-#include <unistd.h>
 
 #include <unistd.h>
 
@@ -52,7 +62,8 @@ constexpr const char* kStdout = "-";   // the output file name that means standa
 
 struct Options
 {
-    std::string input;
+    std::vector<std::string> inputs;   // as given: files or frame patterns
+    std::string input;                 // the one frame's file (run())
     std::string output;
     std::string format;   // empty: by the extension of output
     std::string grid;
@@ -74,6 +85,14 @@ struct Options
     bool keepFailed = false;
     bool quiet = false;
     bool verbose = false;
+    // Sequences and batches
+    std::string frames;            // a frame list; empty: the frames of the patterns on disk
+    std::string missing = "error";
+    bool allowEmpty = false;
+    int jobs = 1;
+    bool skipExisting = false;
+    bool failFast = false;
+    std::string log;               // the .jsonl of the frames
 };
 
 /// An output option and its file (empty: not given).
@@ -207,7 +226,7 @@ nlohmann::json statsJson(const Options& opt, const vpi::Volume& vol, const vpi::
                           {"topology_kept", b.topologyKept}, {"restarted", b.restarted},
                           {"seconds", b.seconds}});
     }
-    if (opt.targetVerts > 0) {
+    if (opt.targetVerts > 0 && !r.budget.rounds.empty()) {
         j["budget"] = {{"target_vertices", opt.targetVerts},
                        {"reached", r.budget.reached},
                        {"adjustments", r.budget.adjustments()},
@@ -355,6 +374,7 @@ vpi::ExtractSettings extractSettings(const Options& opt)
     vpi::ExtractSettings settings;
     settings.isovalue = opt.iso;
     settings.maxMemoryBytes = parseMemory(opt.maxMemory);
+    settings.allowEmpty = opt.allowEmpty;
     if (opt.boundary == "open") settings.boundary = vpi::Boundary::Open;
     if (opt.boundary == "closed") settings.boundary = vpi::Boundary::Closed;
     settings.particles.scale = opt.scale;
@@ -401,14 +421,28 @@ void logResult(const Log& log, const Options& opt, const vpi::ExtractResult& res
     }
 }
 
-int run(const Options& opt)
+/// What one frame's run tells the batch's log.
+struct FrameSummary
+{
+    std::size_t vertices = 0, triangles = 0, particles = 0;
+    int iterations = 0;
+    bool checked = false;   // the self-check ran (not on an empty mesh)
+    bool checkOk = false;
+    std::string checkSummary;
+    std::string empty;      // why the mesh is empty (--allow-empty)
+};
+
+/// One input to its outputs. @a frameThreads: the particle system's threads in a batch (its
+/// frame's arena); 0 for a single run, whose --threads bounds the whole process.
+int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 0)
 {
     std::optional<tbb::global_control> threads;
-    if (opt.threads > 0) {
+    if (opt.threads > 0 && frameThreads == 0) {
         threads.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(opt.threads));
     }
     // Refuse bad settings and output paths before any long computation.
-    const vpi::ExtractSettings settings = extractSettings(opt);
+    vpi::ExtractSettings settings = extractSettings(opt);
+    if (frameThreads > 0) settings.particles.threads = frameThreads;
     vpi::validate(settings);
     const vpi::PreviewSettings preview = previewSettings(opt);
     if (!opt.preview.empty()) vpi::validate(preview);
@@ -422,6 +456,7 @@ int run(const Options& opt)
     if (opt.gridClass == "levelset") how.gridClass = vpi::GridClass::LevelSet;
     if (opt.gridClass == "fog") how.gridClass = vpi::GridClass::Fog;
     how.invert = opt.invert;
+    how.allowEmpty = opt.allowEmpty;
     const vpi::Volume vol = vpi::loadVolume(opt.input, opt.grid, how);
     const double loadSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -439,12 +474,33 @@ int run(const Options& opt)
         const std::size_t n = std::min<std::size_t>(std::strtoul(drop, nullptr, 10), T.size());
         T.erase(T.begin(), T.begin() + std::ptrdiff_t(n));
     }
+    // An empty mesh (--allow-empty) has no contract to check, nor anything to judge or show.
+    const bool empty = !result.emptyReason.empty();
+    const std::string emptyReason = vpi::cli::inOptions(result.emptyReason);
+    if (empty) {
+        log.info("warning: " + emptyReason + "; the mesh is empty (--allow-empty)" +
+                 (opt.points.empty() && opt.report.empty() && opt.preview.empty()
+                      ? std::string()
+                      : "; no --points, --report or --preview for it"));
+    }
     const auto tc = std::chrono::steady_clock::now();
-    const vpi::SelfCheck check = vpi::checkOutputContract(result.mesh, *result.field);
+    vpi::SelfCheck check;
+    if (!empty) check = vpi::checkOutputContract(result.mesh, *result.field);
     const double checkSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - tc).count();
-    const bool write = check.ok || opt.keepFailed;   // the mesh, --points and --preview
+    const bool write = (check.ok || opt.keepFailed) && !empty;   // --points and --preview
+    const bool writeMesh = check.ok || opt.keepFailed || empty;
     if (check.ok && !check.summary.empty()) log.info("warning: " + check.summary);
+    if (summary) {
+        summary->vertices = result.mesh.vertices.size();
+        summary->triangles = result.mesh.triangles.size();
+        summary->particles = result.particles.size();
+        summary->iterations = result.particleStats.iterations;
+        summary->checked = !empty;
+        summary->checkOk = check.ok;
+        summary->checkSummary = check.summary;
+        summary->empty = emptyReason;
+    }
 
     // Every output goes to its temporary file (or memory) first; nothing is in place until all
     // of them were written.
@@ -466,17 +522,22 @@ int run(const Options& opt)
     }
     if (!opt.stats.empty()) {
         nlohmann::json stats = statsJson(opt, vol, result, loadSeconds);
-        stats["self_check"] = nlohmann::json::parse(vpi::selfCheckJson(check));
-        stats["self_check"]["seconds"] = checkSeconds;
+        if (empty) {
+            stats["empty"] = emptyReason;
+            stats["self_check"] = nullptr;
+        } else {
+            stats["self_check"] = nlohmann::json::parse(vpi::selfCheckJson(check));
+            stats["self_check"]["seconds"] = checkSeconds;
+        }
         const std::string text = stats.dump(2) + "\n";
         add(opt.stats, [&](std::ostream& os) { os << text; }, "stats");
     }
-    if (write && !opt.output.empty()) {
+    if (writeMesh && !opt.output.empty()) {
         add(opt.output, [&](std::ostream& os) { vpi::writeMesh(os, result.mesh, meshFormat(opt)); },
             formatted("%zu vertices, %zu triangles", result.mesh.vertices.size(),
                    result.mesh.triangles.size()));
     }
-    if (!opt.report.empty()) {
+    if (!opt.report.empty() && !empty) {
         const std::string text = vpi::reportJson(vpi::judgeMesh(result.mesh, *result.field)) + "\n";
         add(opt.report, [&](std::ostream& os) { os << text; }, "quality report");
     }
@@ -497,6 +558,316 @@ int run(const Options& opt)
     return 0;
 }
 
+
+// ---- Sequences and batches ----------------------------------------------------------------
+
+namespace frames = vpi::frames;
+
+/// One frame of a batch: its run's options with the frame's input and outputs in place.
+struct Job
+{
+    std::optional<int> frame;   // none: a file whose name holds no number
+    Options opt;
+    std::string skipped;        // why it is not run; empty: it is run
+};
+
+std::string gib(std::size_t bytes)
+{
+    return formatted("%.3g GiB", double(bytes) / double(1u << 30));
+}
+
+/// The frames of every input: a file is one frame; a pattern is the frames of --frames, or
+/// without it the frames on disk from the first to the last at their step. Missing frames are
+/// refused, all named, unless --missing skip.
+std::vector<Job> framesOfInputs(const Options& opt, bool& anyPattern)
+{
+    std::optional<std::vector<int>> listed;
+    if (!opt.frames.empty()) listed = frames::parseFrameList(opt.frames);
+    std::vector<Job> jobs;
+    std::vector<std::string> missingText;
+    anyPattern = false;
+    for (const std::string& input : opt.inputs) {
+        const frames::Pattern pattern(input, "input");
+        if (!pattern.hasToken()) {
+            if (listed) {
+                usageError("--frames needs an input with a frame token ($F4, ####, %04d); '" +
+                           input + "' has none");
+            }
+            jobs.push_back({frames::frameOfName(input), opt, ""});
+            jobs.back().opt.input = input;
+            continue;
+        }
+        anyPattern = true;
+        std::vector<int> all, missing;
+        if (listed) {
+            all = *listed;
+            for (const int f : all) {
+                std::error_code ec;
+                if (!std::filesystem::exists(pattern.name(f), ec)) missing.push_back(f);
+            }
+        } else {
+            all = pattern.framesOnDisk();
+            if (all.empty()) {
+                throw vpi::Error(vpi::Error::Kind::InvalidInput,
+                                 "'" + input + "': no file matches the pattern");
+            }
+            missing = frames::gaps(all);
+            all.insert(all.end(), missing.begin(), missing.end());
+            std::sort(all.begin(), all.end());
+        }
+        for (const int f : all) {
+            jobs.push_back({f, opt, ""});
+            jobs.back().opt.input = pattern.name(f);
+            if (std::binary_search(missing.begin(), missing.end(), f)) jobs.back().skipped = "missing";
+        }
+        if (!missing.empty()) {
+            std::string names;
+            for (std::size_t k = 0; k < missing.size() && k < 5; ++k) names += (k ? ", " : "") + pattern.name(missing[k]);
+            if (missing.size() > 5) names += formatted(" and %zu more", missing.size() - 5);
+            missingText.push_back(std::string(missing.size() == 1 ? "frame " : "frames ") +
+                                  frames::describeFrames(missing) + " missing: " + names);
+        }
+    }
+    if (!missingText.empty() && opt.missing != "skip") {
+        std::string text;
+        for (const std::string& m : missingText) text += (text.empty() ? "" : "; ") + m;
+        throw vpi::Error(vpi::Error::Kind::InvalidInput, text + " (--missing skip goes on without them)");
+    }
+    return jobs;
+}
+
+/// Every output option of every job to its file: a pattern names the frame's file, a folder
+/// takes the input's name with the option's suffix; a single file serves one job only.
+void placeOutputs(std::vector<Job>& jobs, const Options& opt, bool batch)
+{
+    const std::string meshSuffix = "." + (opt.format.empty() ? std::string("obj") : opt.format);
+    const struct
+    {
+        const char* option;
+        std::string Options::*member;
+        std::string suffix;
+    } slots[] = {{"-o", &Options::output, meshSuffix},
+                 {"--stats", &Options::stats, ".stats.json"},
+                 {"--report", &Options::report, ".report.json"},
+                 {"--points", &Options::points, ".points.vdb"},
+                 {"--preview", &Options::preview, ".png"}};
+    for (const auto& slot : slots) {
+        const std::string& value = opt.*slot.member;
+        if (value.empty()) continue;
+        const std::string quoted = std::string(slot.option) + " '" + value + "'";
+        const frames::Pattern pattern(value, slot.option);
+        const bool folder = !pattern.hasToken() && frames::isFolder(value);
+        const char* either = "give a pattern ($F4, ####, %04d) or a folder (ending in /)";
+        if (batch && value == kStdout) usageError(quoted + ": a batch writes a file per frame; " + either);
+        if (!pattern.hasToken() && !folder && jobs.size() > 1) {
+            usageError(quoted + formatted(": one file for %zu frames; ", jobs.size()) + either);
+        }
+        std::map<std::string, const Job*> taken;
+        for (Job& job : jobs) {
+            std::string& path = job.opt.*slot.member;
+            if (pattern.hasToken()) {
+                if (!job.frame) {
+                    usageError(quoted + ": '" + job.opt.input + "' has no frame number in its "
+                               "name; give a folder");
+                }
+                path = pattern.name(*job.frame);
+            } else if (folder) {
+                path = frames::inFolder(value, job.opt.input, slot.suffix);
+            }
+            const auto [it, fresh] = taken.emplace(path, &job);
+            if (!fresh) {
+                usageError(quoted + ": '" + it->second->opt.input + "' and '" + job.opt.input +
+                           "' would both write '" + path + "'");
+            }
+        }
+    }
+}
+
+/// The folders of the output options (ending in '/') that do not exist yet.
+void makeFolders(const Options& opt)
+{
+    for (const OutputOption& o : outputOptions(opt)) {
+        if (o.path.empty() || o.path.back() != '/' || frames::isFolder(o.path.substr(0, o.path.size() - 1))) continue;
+        std::error_code ec;
+        std::filesystem::create_directories(o.path, ec);
+        if (ec) throw vpi::Error(vpi::Error::Kind::IO, "cannot make the folder '" + o.path + "' of " + o.option + ": " + ec.message());
+    }
+}
+
+/// True when every file output of @a opt exists (and there is one).
+bool outputsExist(const Options& opt)
+{
+    bool any = false;
+    for (const OutputOption& o : outputOptions(opt)) {
+        if (o.path.empty() || o.path == kStdout) continue;
+        std::error_code ec;
+        if (!std::filesystem::exists(o.path, ec)) return false;
+        any = true;
+    }
+    return any;
+}
+
+/// The frames in flight and their share of the threads and of the memory bound.
+struct Shares
+{
+    int jobs = 1, threadsPerFrame = 1;
+    std::size_t memoryPerFrame = 0;   // 0: no bound
+};
+
+std::string describeShares(const Shares& s)
+{
+    return formatted("%d at a time, %d thread%s and %s each", s.jobs, s.threadsPerFrame,
+                     s.threadsPerFrame == 1 ? "" : "s",
+                     s.memoryPerFrame ? ("a memory bound of " + gib(s.memoryPerFrame)).c_str()
+                                      : "no memory bound");
+}
+
+int runBatch(const Options& opt, std::vector<Job>& jobs)
+{
+    // Everything that can be refused is refused before the first frame.
+    vpi::validate(extractSettings(opt));
+    if (!opt.preview.empty()) vpi::validate(previewSettings(opt));
+    std::size_t toRun = 0;
+    for (Job& job : jobs) {
+        if (!job.skipped.empty()) continue;
+        checkUsage(job.opt);
+        if (opt.skipExisting && outputsExist(job.opt)) {
+            job.skipped = "outputs exist";
+            continue;
+        }
+        ++toRun;
+    }
+    makeFolders(opt);
+    for (const Job& job : jobs) {
+        if (!job.skipped.empty()) continue;
+        for (const OutputOption& o : outputOptions(job.opt)) {
+            if (!o.path.empty()) vpi::checkWritable(o.path);
+        }
+    }
+    std::ofstream logFile;
+    if (!opt.log.empty()) {
+        vpi::checkWritable(opt.log);
+        logFile.open(opt.log, std::ios::out | std::ios::trunc);
+        if (!logFile) throw vpi::Error(vpi::Error::Kind::IO, "cannot write '" + opt.log + "' (--log)");
+    }
+
+    // Threads and memory divided between the frames in flight.
+    Shares shares;
+    const int threads = opt.threads > 0 ? opt.threads : tbb::this_task_arena::max_concurrency();
+    shares.jobs = int(std::max<std::size_t>(1, std::min<std::size_t>(std::size_t(opt.jobs), toRun)));
+    shares.threadsPerFrame = std::max(1, threads / shares.jobs);
+    const std::size_t bound = parseMemory(opt.maxMemory);
+    shares.memoryPerFrame = bound / std::size_t(shares.jobs);
+    std::optional<tbb::global_control> parallelism;
+    if (opt.threads > 0) {
+        parallelism.emplace(tbb::global_control::max_allowed_parallelism,
+                            std::size_t(std::max(threads, shares.jobs * shares.threadsPerFrame)));
+    }
+    if (opt.verbose) {
+        std::fprintf(stderr, "%s: %zu frames, %zu to run: %s%s\n", kName, jobs.size(), toRun,
+                     describeShares(shares).c_str(),
+                     bound ? (" (" + gib(bound) + " for the frames in flight together)").c_str() : "");
+    }
+
+    std::vector<nlohmann::ordered_json> records(jobs.size());
+    const auto record = [&](const Job& job, const char* status) {
+        nlohmann::ordered_json r;
+        r["frame"] = job.frame ? nlohmann::ordered_json(*job.frame) : nlohmann::ordered_json();
+        r["input"] = job.opt.input;
+        r["output"] = job.opt.output.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(job.opt.output);
+        r["status"] = status;
+        for (const char* key : {"reason", "vertices", "triangles", "particles", "iterations",
+                                "seconds", "self_check", "empty", "exit_status", "error"}) {
+            r[key] = nullptr;
+        }
+        return r;
+    };
+    const auto runOne = [&](std::size_t i) {
+        const Job& job = jobs[i];
+        if (!job.skipped.empty()) {
+            records[i] = record(job, "skipped");
+            records[i]["reason"] = job.skipped;
+            return 0;
+        }
+        Options frameOpt = job.opt;
+        if (shares.memoryPerFrame) frameOpt.maxMemory = std::to_string(shares.memoryPerFrame);
+        FrameSummary summary;
+        std::string error;
+        int status = 0;
+        const auto t0 = std::chrono::steady_clock::now();
+        try {
+            status = run(frameOpt, &summary, shares.threadsPerFrame);
+            if (status == 7) error = "the mesh fails its self-check: " + summary.checkSummary;
+        } catch (const vpi::Error& e) {
+            status = vpi::cli::exitCode(e.kind());
+            error = vpi::cli::inOptions(e.what());
+        } catch (const std::exception& e) {
+            status = 5;
+            error = std::string("internal error: ") + e.what();
+        }
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (status != 0 && status != 7) {   // run() reported the self-check's failure itself
+            const bool named = error.find(job.opt.input) != std::string::npos;
+            std::fprintf(stderr, "%s: error: %s\n", kName,
+                         vpi::cli::oneLine(named ? error : job.opt.input + ": " + error).c_str());
+        }
+        nlohmann::ordered_json r = record(job, status == 0 ? "ok" : "failed");
+        if (status == 0 || status == 7) {
+            r["vertices"] = summary.vertices;
+            r["triangles"] = summary.triangles;
+            r["particles"] = summary.particles;
+            r["iterations"] = summary.iterations;
+            if (summary.checked) r["self_check"] = {{"ok", summary.checkOk}, {"summary", summary.checkSummary}};
+            if (!summary.empty.empty()) r["empty"] = summary.empty;
+        }
+        r["seconds"] = seconds;
+        r["exit_status"] = status;
+        if (!error.empty()) r["error"] = error;
+        records[i] = std::move(r);
+        return status;
+    };
+    std::size_t ok = 0, skipped = 0, failed = 0;
+    const auto done = [&](std::size_t i, std::optional<int> status) {
+        if (!status) {
+            records[i] = record(jobs[i], "skipped");
+            records[i]["reason"] = jobs[i].skipped.empty()
+                                       ? "not started: an earlier frame failed (--fail-fast)"
+                                       : jobs[i].skipped;
+        }
+        const std::string kind = records[i]["status"];
+        (kind == "ok" ? ok : kind == "skipped" ? skipped : failed) += 1;
+        if (logFile.is_open()) logFile << records[i].dump() << "\n" << std::flush;
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    vpi::batch::Settings settings;
+    settings.jobs = shares.jobs;
+    settings.threadsPerFrame = shares.threadsPerFrame;
+    settings.failFast = opt.failFast;
+    const int status = vpi::batch::runFrames(jobs.size(), settings, runOne, done);
+    if (logFile.is_open() && !logFile) {
+        throw vpi::Error(vpi::Error::Kind::IO, "cannot write '" + opt.log + "' (--log)");
+    }
+    if (!opt.quiet || failed > 0) {
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::fprintf(stderr, "%s: %zu frames: %zu ok, %zu skipped, %zu failed in %.1f s (%s)\n", kName,
+                     jobs.size(), ok, skipped, failed, seconds, describeShares(shares).c_str());
+    }
+    return status;
+}
+
+/// The command: one input to its outputs as run() makes them, or a batch of frames.
+int runCommand(const Options& opt)
+{
+    bool anyPattern = false;
+    std::vector<Job> jobs = framesOfInputs(opt, anyPattern);
+    const bool batch = jobs.size() > 1 || anyPattern || !opt.log.empty() || opt.skipExisting;
+    placeOutputs(jobs, opt, batch);
+    if (batch) return runBatch(opt, jobs);
+    checkUsage(jobs[0].opt);
+    makeFolders(opt);
+    return run(jobs[0].opt);
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -506,9 +877,12 @@ int main(int argc, char** argv)
     CLI::App app{"Extract a curvature-adaptive isosurface mesh from an OpenVDB volume with a "
                  "particle system (Crossno & Angel 1997).",
                  kName};
-    app.add_option("input", opt.input, "Input .vdb file")->required();
+    app.add_option("input", opt.inputs,
+                   "Input .vdb files, or a frame pattern: name.$F4.vdb, name.####.vdb, name.%04d.vdb")
+        ->required();
     auto* output = app.add_option("-o,--output", opt.output,
-                                  "Output mesh: .obj, .ply or .stl (by extension or --format); - for stdout");
+                                  "Output mesh: .obj, .ply or .stl (by extension or --format); - for "
+                                  "stdout; for several frames a pattern or a folder (ending in /)");
     app.add_option("--format", opt.format, "Mesh format of -o (default: by its extension; obj for -o -)")
         ->check(cli::oneOf("--format", {"obj", "ply", "stl"}))
         ->needs(output);
@@ -554,20 +928,34 @@ int main(int argc, char** argv)
                  "(the exit status is still 7)");
     app.add_option("--threads", opt.threads, "Number of threads (default: all cores)")
         ->check(cli::positiveInteger<int>("--threads"));
+    app.add_option("--frames", opt.frames,
+                   "Frames of the input pattern: 1-240, 1-240x2, 1,5,10-20 (default: the files "
+                   "that exist, from the first to the last)");
+    app.add_option("--missing", opt.missing, "A missing frame is an error (default) or skipped")
+        ->check(cli::oneOf("--missing", {"error", "skip"}));
+    app.add_flag("--allow-empty", opt.allowEmpty,
+                 "A volume with no isosurface writes a mesh without triangles instead of failing");
+    app.add_option("--jobs", opt.jobs, "Frames in flight at once, sharing the threads and --max-memory")
+        ->check(cli::positiveInteger<int>("--jobs"));
+    app.add_flag("--skip-existing", opt.skipExisting, "Skip the frames whose outputs all exist");
+    app.add_flag("--fail-fast", opt.failFast, "Start no frame after one failed");
+    app.add_option("--log", opt.log, "Write one JSON line per frame, in frame order (.jsonl)");
     auto* quiet = app.add_flag("-q,--quiet", opt.quiet, "Print nothing but errors");
     app.add_flag("-v,--verbose", opt.verbose, "Print each stage and its time, and progress")->excludes(quiet);
+    app.footer("Exit status: 0 success, 2 usage or settings, 3 input, 4 output, 5 internal, 7 the mesh "
+               "fails its self-check; for several frames, that of the first frame that failed.");
     app.set_version_flag("--version", std::string(kName) + " 0.1.0 (OpenVDB " +
                                           OPENVDB_LIBRARY_VERSION_STRING + ")");
 
     if (const int status = cli::parse(app, argc, argv, kName); status >= 0) return status;
+    // A folder takes a file per frame, named by the input.
+    const std::string points = vpi::frames::isFolder(opt.points) ? "" : opt.points;
+    const std::string preview = vpi::frames::isFolder(opt.preview) ? "" : opt.preview;
     if (const int status = cli::checkExtensions(
-            kName, {{"--points", opt.points, ".vdb"}, {"--preview", opt.preview, ".png"}});
+            kName, {{"--points", points, ".vdb"}, {"--preview", preview, ".png"}});
         status >= 0)
         return status;
 
     vpi::removeTemporariesOnSignals();
-    return cli::guarded(kName, [&] {
-        checkUsage(opt);
-        return run(opt);
-    });
+    return cli::guarded(kName, [&] { return runCommand(opt); });
 }
