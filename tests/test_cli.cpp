@@ -887,6 +887,26 @@ TEST_F(BatchTest, AFailedFrameIsReportedAndTheOthersGoOnUnlessFailFast)
         EXPECT_EQ(rec[k]["status"], "skipped");
         EXPECT_EQ(rec[k]["reason"], "not started: an earlier frame failed (--fail-fast)");
     }
+
+    // Meshes that fail their self-check (the command's test hook breaks each): status 7, each
+    // named, the verdict in the log, no mesh written.
+    fs::remove_all(path("m"));
+    r = run("'" + path("seq.####.vdb") + "' --frames 3-4 -q -o " + path("m/") + " --log " + log,
+            "VPI_DEBUG_DROP_TRIANGLES=1");
+    EXPECT_EQ(r.status, 7) << r.err;
+    err = lines(r.err);
+    ASSERT_EQ(err.size(), 3u) << r.err;
+    for (int k : {0, 1}) {
+        EXPECT_EQ(err[std::size_t(k)], "vdb_particle_iso: error: " + frame(3 + k) + ": the mesh fails its "
+                  "self-check: 1 of 1 component open, 3 boundary edges");
+    }
+    EXPECT_FALSE(fs::exists(path("m/seq.0003.obj")));
+    rec = records(log);
+    ASSERT_EQ(rec.size(), 2u);
+    EXPECT_EQ(rec[0]["status"], "failed");
+    EXPECT_EQ(rec[0]["exit_status"], 7);
+    EXPECT_EQ(rec[0]["self_check"]["ok"], false);
+    EXPECT_EQ(rec[0]["error"], "the mesh fails its self-check: 1 of 1 component open, 3 boundary edges");
 }
 
 TEST_F(BatchTest, JobsAndThreadsGiveByteIdenticalMeshesAndLogs)
