@@ -958,8 +958,13 @@ TEST_F(BatchTest, AllowEmptyWritesAMeshWithoutTrianglesForAFrameWithoutSurface)
     RunResult r = run(in + " -q");
     EXPECT_EQ(r.status, 3) << r.err;
     EXPECT_NE(r.err.find("grid 'surface' is empty (no active voxels)"), std::string::npos) << r.err;
-    r = run(in + " --allow-empty --log " + path("l.jsonl"));
+    r = run(in + " --allow-empty --log " + path("l.jsonl") + " --points '" + path("p.####.vdb") +
+            "' --preview '" + path("p.####.png") + "'");
     ASSERT_EQ(r.status, 0) << r.err;
+    // Every output of every frame: no particles and a blank picture for the empty one.
+    for (int f = 1; f <= 3; ++f) {
+        EXPECT_TRUE(fs::exists(frame(f, "p", ".vdb")) && fs::exists(frame(f, "p", ".png"))) << f;
+    }
     const std::string ply = slurp(frame(2, "m", ".ply"));
     EXPECT_NE(ply.find("element vertex 0\n"), std::string::npos) << ply;
     EXPECT_NE(ply.find("element face 0\n"), std::string::npos) << ply;

@@ -474,22 +474,19 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
         const std::size_t n = std::min<std::size_t>(std::strtoul(drop, nullptr, 10), T.size());
         T.erase(T.begin(), T.begin() + std::ptrdiff_t(n));
     }
-    // An empty mesh (--allow-empty) has no contract to check, nor anything to judge or show.
+    // An empty mesh (--allow-empty) has no contract to check, nor anything to judge.
     const bool empty = !result.emptyReason.empty();
     const std::string emptyReason = vpi::cli::inOptions(result.emptyReason);
     if (empty) {
         log.info("warning: " + emptyReason + "; the mesh is empty (--allow-empty)" +
-                 (opt.points.empty() && opt.report.empty() && opt.preview.empty()
-                      ? std::string()
-                      : "; no --points, --report or --preview for it"));
+                 (opt.report.empty() ? "" : "; no --report for it"));
     }
     const auto tc = std::chrono::steady_clock::now();
     vpi::SelfCheck check;
     if (!empty) check = vpi::checkOutputContract(result.mesh, *result.field);
     const double checkSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - tc).count();
-    const bool write = (check.ok || opt.keepFailed) && !empty;   // --points and --preview
-    const bool writeMesh = check.ok || opt.keepFailed || empty;
+    const bool write = check.ok || opt.keepFailed;   // the mesh, --points and --preview
     if (check.ok && !check.summary.empty()) log.info("warning: " + check.summary);
     if (summary) {
         summary->vertices = result.mesh.vertices.size();
@@ -532,7 +529,7 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
         const std::string text = stats.dump(2) + "\n";
         add(opt.stats, [&](std::ostream& os) { os << text; }, "stats");
     }
-    if (writeMesh && !opt.output.empty()) {
+    if (write && !opt.output.empty()) {
         add(opt.output, [&](std::ostream& os) { vpi::writeMesh(os, result.mesh, meshFormat(opt)); },
             formatted("%zu vertices, %zu triangles", result.mesh.vertices.size(),
                    result.mesh.triangles.size()));
