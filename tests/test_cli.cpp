@@ -830,6 +830,18 @@ TEST_F(BatchTest, MissingFramesAreNamedBeforeAnyWorkOrSkipped)
     }
     EXPECT_EQ(rec[2]["reason"], "missing");
     EXPECT_EQ(rec[3]["input"], frame(4));
+
+    // A corrupt frame among them: it fails, the others are written, the log says which.
+    std::ofstream(frame(2), std::ios::trunc) << "hello\n";
+    fs::remove_all(path("m"));
+    const RunResult bad = run(in + " --missing skip -q --log " + log + out);
+    EXPECT_EQ(bad.status, 3) << bad.err;
+    EXPECT_EQ(namesIn(path("m")), (std::vector<std::string>{"seq.0001.obj", "seq.0005.obj"}));
+    std::vector<std::string> status;
+    for (const nlohmann::json& j : records(log)) status.push_back(j["status"]);
+    EXPECT_EQ(status, (std::vector<std::string>{"ok", "failed", "skipped", "skipped", "ok"}));
+    EXPECT_EQ(lines(bad.err).back().rfind("vdb_particle_iso: 5 frames: 2 ok, 2 skipped, 1 failed in ", 0), 0u)
+        << bad.err;
 }
 
 TEST_F(BatchTest, SkipExistingLeavesFinishedFramesAsTheyAre)
