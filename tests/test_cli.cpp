@@ -804,6 +804,8 @@ TEST_F(BatchTest, OutputsThatCannotTakeEveryFrameAreRefusedNamingTheOption)
                   "-o '" + path("m/") + "': '" + frame(1) + "' and '" + path("x/seq.0001.vdb") +
                   "' would both write '" + path("m/seq.0001.obj") + "'");
     expectMessage(two + " --jobs 0 -o " + path("m/"), "--jobs must be a whole number from 1 to 2147483647 (got '0')");
+    expectMessage(two + " -o " + path("m/") + " --log " + path("m/seq.0002.obj"),
+                  "--log '" + path("m/seq.0002.obj") + "': same file as -o '" + path("m/seq.0002.obj") + "'");
     EXPECT_FALSE(fs::exists(path("m")));
 }
 

@@ -734,6 +734,15 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
         }
         ++toRun;
     }
+    for (const Job& job : jobs) {
+        if (opt.log.empty()) break;
+        if (vpi::cli::sameFile(opt.log, job.opt.input)) usageError("--log '" + opt.log + "': same file as an input");
+        for (const OutputOption& o : outputOptions(job.opt)) {
+            if (!o.path.empty() && vpi::cli::sameFile(opt.log, o.path)) {
+                usageError("--log '" + opt.log + "': same file as " + o.option + " '" + o.path + "'");
+            }
+        }
+    }
     makeFolders(opt);
     for (const Job& job : jobs) {
         if (!job.skipped.empty()) continue;
