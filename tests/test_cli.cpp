@@ -779,6 +779,11 @@ TEST_F(BatchTest, PatternsOfEachConventionNameTheInputsAndTheOutputs)
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_EQ(namesIn(path("out")), (std::vector<std::string>{"seq.0001.ply", "seq.0003.ply"}));
     EXPECT_EQ(slurp(path("out/seq.0001.ply")), slurp(frame(1, "a", ".ply")));
+    // A file whose name holds a token is read as itself.
+    fs::copy_file(frame(1), path("take#2.vdb"));
+    r = run("'" + path("take#2.vdb") + "' -q -o " + path("take.ply"));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(slurp(path("take.ply")), slurp(frame(1, "a", ".ply")));
 }
 
 TEST_F(BatchTest, OutputsThatCannotTakeEveryFrameAreRefusedNamingTheOption)

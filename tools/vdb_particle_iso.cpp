@@ -585,7 +585,9 @@ std::vector<Job> framesOfInputs(const Options& opt, bool& anyPattern)
     anyPattern = false;
     for (const std::string& input : opt.inputs) {
         const frames::Pattern pattern(input, "input");
-        if (!pattern.hasToken()) {
+        std::error_code ec;
+        // A file whose own name holds a token ("take#2.vdb") is that file, unless --frames.
+        if (!pattern.hasToken() || (!listed && std::filesystem::is_regular_file(input, ec))) {
             if (listed) {
                 usageError("--frames needs an input with a frame token ($F4, ####, %04d); '" +
                            input + "' has none");
