@@ -601,7 +601,6 @@ std::vector<Job> framesOfInputs(const Options& opt, bool& anyPattern)
         if (listed) {
             all = *listed;
             for (const int f : all) {
-                std::error_code ec;
                 if (!std::filesystem::exists(pattern.name(f), ec)) missing.push_back(f);
             }
         } else {
