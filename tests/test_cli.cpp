@@ -6,6 +6,7 @@
 #include "vdb_particle_iso/volume.h"
 
 #include <openvdb/tools/LevelSetPlatonic.h>
+#include <openvdb/points/PointDataGrid.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
 #include "mask_fixtures.h"
@@ -17,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <csignal>
 #include <fstream>
@@ -661,6 +663,64 @@ TEST_F(CliTest, IntegerLabelsAreMeshedAndVectorGridsRefusedNamingTheScalarOnes)
     EXPECT_EQ(topo.components.size(), 1u);
     expectRefused(file + " --grid vel -o " + mesh + ".v.obj",
                   {"labels.vdb", "'vel'", "vec3s", "scalar grids: 'labels' (int32)"}, {mesh + ".v.obj"});
+}
+
+// --sample: a velocity grid on its own voxel size, v = (x, 2, -z) in world space, comes back
+// at every vertex of the PLY (vx vy vz after the normals) and as the point attribute v of
+// --points; OBJ, a missing grid and a malformed list are refused before any work, naming the
+// option or the grid, and nothing is written.
+TEST_F(CliTest, SampledGridsAreWrittenAtTheVerticesAndTheParticles)
+{
+    auto vel = openvdb::Vec3SGrid::create();
+    vel->setName("vel");
+    vel->setTransform(openvdb::math::Transform::createLinearTransform(0.3));
+    auto acc = vel->getAccessor();
+    for (int i = -30; i <= 30; ++i)
+        for (int j = -30; j <= 30; ++j)
+            for (int k = -30; k <= 30; ++k) {
+                const openvdb::Vec3d w = vel->transform().indexToWorld(openvdb::Coord(i, j, k));
+                acc.setValue(openvdb::Coord(i, j, k), openvdb::Vec3s(float(w.x()), 2.0f, float(-w.z())));
+            }
+    auto surface = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(6.f, openvdb::Vec3f(0.f), 0.5f);
+    surface->setName("surface");
+    const std::string file = path("sim.vdb"), mesh = path("m.ply"), points = path("p.vdb");
+    write(file, {surface, vel});
+    const RunResult r = run(file + " --sample vel:v -o " + mesh + " --points " + points);
+    ASSERT_EQ(r.status, 0) << r.err;
+
+    const std::string ply = slurp(mesh);
+    const std::string props = "property float nz\nproperty float vx\nproperty float vy\nproperty float vz\n";
+    ASSERT_NE(ply.find(props), std::string::npos) << ply.substr(0, 300);
+    const vpi::TriangleMesh m = vpi::readMesh(mesh);
+    ASSERT_GT(m.vertices.size(), 100u);
+    const std::size_t body = ply.find("end_header\n") + 11;
+    for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+        float rec[9];
+        std::memcpy(rec, ply.data() + body + 36 * i, sizeof(rec));
+        ASSERT_NEAR(rec[6], m.vertices[i].x(), 1e-4) << "vertex " << i;
+        ASSERT_NEAR(rec[7], 2.0, 1e-5);
+        ASSERT_NEAR(rec[8], -m.vertices[i].z(), 1e-4);
+    }
+    openvdb::io::File f(points);
+    f.open();
+    const auto grid = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(f.readGrid("particles"));
+    std::size_t seen = 0;
+    for (auto leaf = grid->tree().cbeginLeaf(); leaf; ++leaf) {
+        openvdb::points::AttributeHandle<openvdb::Vec3f> P(leaf->constAttributeArray("P"));
+        openvdb::points::AttributeHandle<openvdb::Vec3f> V(leaf->constAttributeArray("v"));
+        for (auto idx = leaf->beginIndexOn(); idx; ++idx, ++seen) {
+            const openvdb::Vec3d x = grid->transform().indexToWorld(idx.getCoord().asVec3d() + openvdb::Vec3d(P.get(*idx)));
+            EXPECT_NEAR(V.get(*idx)[0], x.x(), 1e-4);
+            EXPECT_NEAR(V.get(*idx)[2], -x.z(), 1e-4);
+        }
+    }
+    EXPECT_GT(seen, 100u);
+
+    expectRefused(file + " --sample vel -o " + path("m.obj"), {"--sample", "PLY"}, {path("m.obj")});
+    expectRefused(file + " --sample vel: -o " + path("b.ply"), {"--sample", "vel:"}, {path("b.ply")});
+    expectRefused(file + " --sample density -o " + path("b.ply"), {"sim.vdb", "'density'", "'vel' (vec3s)"},
+                  {path("b.ply")});
+    expectRefused(file + " --sample vel --report " + path("r.json"), {"--sample", "--points"}, {path("r.json")});
 }
 
 TEST_F(CliTest, MemoryBoundRefusesUpFront)

@@ -25,6 +25,7 @@
 #include "vdb_particle_iso/mesh_io.h"
 #include "vdb_particle_iso/point_io.h"
 #include "vdb_particle_iso/quality_report.h"
+#include "vdb_particle_iso/sample_grids.h"
 #include "vdb_particle_iso/self_check.h"
 #include "vdb_particle_iso/volume.h"
 
@@ -93,6 +94,7 @@ struct Options
     bool skipExisting = false;
     bool failFast = false;
     std::string log;               // the .jsonl of the frames
+    std::string sample;            // GRID[:NAME],... sampled at the vertices and particles
 };
 
 /// An output option and its file (empty: not given).
@@ -367,6 +369,20 @@ void checkUsage(const Options& opt)
         }
     }
     if (!opt.output.empty()) meshFormat(opt);
+    if (!opt.sample.empty()) {
+        try {
+            vpi::parseSampleSpecs(opt.sample);
+        } catch (const vpi::Error& e) {
+            usageError(std::string("--sample: ") + e.what());
+        }
+        if (!opt.output.empty() && meshFormat(opt) != vpi::MeshFormat::Ply) {
+            usageError("--sample: only PLY carries vertex attributes; write the mesh as .ply "
+                       "(or --format ply)");
+        }
+        if (opt.output.empty() && opt.points.empty()) {
+            usageError("--sample: nothing to carry the attributes; give -o NAME.ply or --points");
+        }
+    }
 }
 
 vpi::ExtractSettings extractSettings(const Options& opt)
@@ -461,6 +477,10 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
     const double loadSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     describeVolume(log, vol, opt, loadSeconds);
+    // The grids to sample are read before the long work, so that a missing one fails first.
+    const std::vector<vpi::SampleSpec> specs =
+        opt.sample.empty() ? std::vector<vpi::SampleSpec>() : vpi::parseSampleSpecs(opt.sample);
+    const std::vector<openvdb::GridBase::Ptr> sampled = vpi::loadSampleGrids(opt.input, specs);
 
     ProgressPrinter printer(log, !opt.quiet && (opt.verbose || ::isatty(STDERR_FILENO)));
     vpi::ExtractResult result = vpi::extractIsosurface(
@@ -499,6 +519,16 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
         summary->empty = emptyReason;
     }
 
+    result.mesh.attributes = vpi::sampleGrids(sampled, specs, result.mesh.vertices);
+    const std::vector<vpi::VertexAttribute> pointAttributes =
+        opt.points.empty() ? std::vector<vpi::VertexAttribute>()
+                           : vpi::sampleGrids(sampled, specs, result.particles.positions);
+    for (std::size_t k = 0; k < specs.size(); ++k) {
+        log.detail("sampled grid '" + specs[k].grid + "' (" + sampled[k]->valueType() +
+                    (sampled[k]->getGridClass() == openvdb::GRID_STAGGERED ? ", staggered" : "") +
+                    ") as '" + specs[k].name + "'");
+    }
+
     // Every output goes to its temporary file (or memory) first; nothing is in place until all
     // of them were written.
     vpi::AtomicFileSet files;
@@ -514,7 +544,7 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
     };
     if (write && !opt.points.empty()) {
         add(opt.points, [&](std::ostream& os) {
-            vpi::writePoints(os, result.particles, vol.grid->transform());
+            vpi::writePoints(os, result.particles, vol.grid->transform(), pointAttributes);
         }, formatted("%zu particles", result.particles.size()));
     }
     if (!opt.stats.empty()) {
@@ -947,6 +977,9 @@ int main(int argc, char** argv)
     app.add_flag("--skip-existing", opt.skipExisting, "Skip the frames whose outputs all exist");
     app.add_flag("--fail-fast", opt.failFast, "Start no frame after one failed");
     app.add_option("--log", opt.log, "Write one JSON line per frame, in frame order (.jsonl)");
+    app.add_option("--sample", opt.sample,
+                   "Sample grids of the input file at the vertices (PLY properties) and the "
+                   "particles (--points): GRID[:NAME],..., e.g. vel:v,temperature");
     auto* quiet = app.add_flag("-q,--quiet", opt.quiet, "Print nothing but errors");
     app.add_flag("-v,--verbose", opt.verbose, "Print each stage and its time, and progress")->excludes(quiet);
     app.footer("Exit status: 0 success, 2 usage or settings, 3 input, 4 output, 5 internal, 7 the mesh "
