@@ -44,7 +44,7 @@ CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const Vec3d& p, con
     const double start = std::max(epsilon, reach);
     // The probe that turned most per unit distance (tan theta / distance: the inverse of the
     // radius it gives), with its angle and distance; and the extreme directional curvatures.
-    double worst = 0.0, theta = 0.0, distance = start;
+    double worst = 0.0, worstCos = 1.0, distance = start;
     double kLow = std::numeric_limits<double>::infinity(), kHigh = -kLow;
     const double minLength = start > epsilon ? minGradient : 0.0;
     for (const Vec3d& d : dirs) {
@@ -65,9 +65,10 @@ CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const Vec3d& p, con
                 // past a fold), says nothing about the curvature over that distance: try half of
                 // it.
                 if (dot > 0.0) {
-                    const double t = std::acos(std::min(dot, 1.0));
-                    const double k = std::tan(t) / h;
-                    if (k > worst) { worst = k; theta = t; distance = h; }
+                    // tan of the turn, sin / cos, without the acos and tan of the angle.
+                    const double c = std::min(dot, 1.0);
+                    const double k = std::sqrt((1.0 - c) * (1.0 + c)) / (c * h);
+                    if (k > worst) { worst = k; worstCos = c; distance = h; }
                     kLow = std::min(kLow, tilt / h);
                     kHigh = std::max(kHigh, tilt / h);
                     break;
@@ -77,7 +78,7 @@ CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const Vec3d& p, con
         }
     }
     // n is the normalized gradient direction (either sign): compare with the same orientation.
-    CurvatureEstimate out = curvatureFromAngle(theta, distance, rMax);
+    CurvatureEstimate out = curvatureFromAngle(std::acos(worstCos), distance, rMax);
     if (kLow <= kHigh) {   // at least one usable probe
         out.kLow = kLow;
         out.kHigh = kHigh;
