@@ -723,6 +723,38 @@ TEST_F(CliTest, SampledGridsAreWrittenAtTheVerticesAndTheParticles)
     expectRefused(file + " --sample vel --report " + path("r.json"), {"--sample", "--points"}, {path("r.json")});
 }
 
+// Several --target-verts (or --scale) values: one file per level and output option,
+// NAME.lodK.EXT, each level within its budget and a closed genus-0 mesh; level 0 is the mesh a
+// run with that budget alone writes; the chain is refused with '-' or with both lists.
+TEST_F(CliTest, LevelOfDetailChainsWriteOneFilePerLevel)
+{
+    const std::string mesh = path("m.ply"), stats = path("s.json");
+    const RunResult r = run(sphere + " --target-verts 600,250,100 -o " + mesh + " --stats " + stats);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const std::size_t targets[3] = {600, 250, 100};
+    for (std::size_t k = 0; k < 3; ++k) {
+        const std::string level = path("m.lod" + std::to_string(k) + ".ply");
+        ASSERT_TRUE(fs::exists(level)) << level;
+        const vpi::TriangleMesh m = vpi::readMesh(level);
+        EXPECT_NEAR(double(m.vertices.size()), double(targets[k]), 0.05 * double(targets[k])) << level;
+        const auto topo = vpi::analyzeTopology(m);
+        EXPECT_TRUE(topo.closedManifold()) << level;
+        ASSERT_EQ(topo.components.size(), 1u) << level;
+        EXPECT_EQ(topo.components[0].genus, 0) << level;
+        const auto j = nlohmann::json::parse(slurp(path("s.lod" + std::to_string(k) + ".json")));
+        EXPECT_EQ(j["budget"]["target_vertices"].get<std::size_t>(), targets[k]);
+        EXPECT_EQ(j["counts"]["vertices"].get<std::size_t>(), m.vertices.size());
+    }
+    EXPECT_FALSE(fs::exists(mesh));
+    ASSERT_EQ(run(sphere + " --target-verts 600 -o " + path("single.ply")).status, 0);
+    EXPECT_EQ(slurp(path("single.ply")), slurp(path("m.lod0.ply")));
+
+    ASSERT_EQ(run(sphere + " --scale 1,2 -o " + path("c.obj")).status, 0);
+    EXPECT_GT(vpi::readMesh(path("c.lod0.obj")).vertices.size(), vpi::readMesh(path("c.lod1.obj")).vertices.size());
+    expectRefused(sphere + " --scale 1,2 -o -", {"-o", "lod0"});
+    expectRefused(sphere + " --scale 1,2 --target-verts 100,50 -o " + path("x.ply"), {"--scale", "--target-verts"});
+}
+
 TEST_F(CliTest, MemoryBoundRefusesUpFront)
 {
     // The sphere's field and seeds need more than a megabyte: refused before the particles run,

@@ -841,3 +841,63 @@ TEST(ExtractApi, FileInMeshOut)
         EXPECT_NE(std::string(e.what()).find("nothing"), std::string::npos) << e.what();
     }
 }
+
+// A level-of-detail chain: every level meets the output contract (one torus of genus 1) and its
+// budget within 5%, each level after the first starts from the previous level's particles
+// (its seeds are those particles), and the chain is the same at 1 and 2 threads.
+TEST(ExtractLevels, BudgetChainMeetsEveryBudgetFromThePreviousLevelsParticles)
+{
+    const Volume torus = makeVolume(samples::torus(12.0, 5.0), "torus");
+    std::vector<DetailLevel> levels(3);
+    levels[0].targetVertices = 1200;
+    levels[1].targetVertices = 500;
+    levels[2].targetVertices = 200;
+    std::vector<std::vector<TriangleMesh>> meshes;
+    for (int threads : {1, 2}) {
+        ExtractSettings s;
+        s.particles.threads = threads;
+        const std::vector<ExtractResult> chain = extractLevels(torus, s, levels);
+        ASSERT_EQ(chain.size(), 3u);
+        meshes.emplace_back();
+        for (std::size_t k = 0; k < chain.size(); ++k) {
+            const std::string name = "torus level " + std::to_string(k);
+            checkContract(name, chain[k], {{1}, {0}});
+            EXPECT_TRUE(chain[k].budget.reached) << name << ": " << chain[k].mesh.vertices.size();
+            EXPECT_NEAR(double(chain[k].mesh.vertices.size()), double(*levels[k].targetVertices),
+                        0.05 * double(*levels[k].targetVertices)) << name;
+            if (k > 0) {
+                EXPECT_EQ(chain[k].seedCount, chain[k - 1].particles.size()) << name;
+                EXPECT_EQ(chain[k].field, chain[0].field) << name;
+            }
+            meshes.back().push_back(chain[k].mesh);
+        }
+    }
+    for (std::size_t k = 0; k < 3; ++k) {
+        EXPECT_EQ(meshes[0][k].vertices, meshes[1][k].vertices) << "level " << k;
+        EXPECT_EQ(meshes[0][k].triangles, meshes[1][k].triangles) << "level " << k;
+    }
+}
+
+// A chain of scales: coarser levels have fewer vertices, each meets the contract, and a level's
+// particles started from the previous level's.
+TEST(ExtractLevels, ScaleChainCoarsensFromLevelToLevel)
+{
+    const Volume hydrogen = makeVolume(samples::hydrogen(), "hydrogen");
+    std::vector<DetailLevel> levels(3);
+    levels[0].scale = 1.0;
+    levels[1].scale = 2.0;
+    levels[2].scale = 4.0;
+    ExtractSettings s;
+    s.isovalue = samples::kHydrogenIso;
+    const std::vector<ExtractResult> chain = extractLevels(hydrogen, s, levels);
+    ASSERT_EQ(chain.size(), 3u);
+    for (std::size_t k = 0; k < 3; ++k) {
+        checkContract("hydrogen level " + std::to_string(k), chain[k], {{1, 0, 0}, {0, 0, 0}});
+        EXPECT_EQ(chain[k].budget.rounds.at(0).scale, levels[k].scale);
+        if (k > 0) {
+            EXPECT_LT(chain[k].mesh.vertices.size(), chain[k - 1].mesh.vertices.size());
+            EXPECT_EQ(chain[k].seedCount, chain[k - 1].particles.size());
+        }
+    }
+    EXPECT_THROW(extractLevels(hydrogen, s, {}), Error);
+}

@@ -75,6 +75,8 @@ struct Options
     std::string maxMemory;      // empty: kDefaultMemoryShare of the machine's memory
     double scale = 1.0;
     std::size_t targetVerts = 0;
+    std::vector<double> scaleList{1.0};            // --scale 1,2,4: a level-of-detail chain
+    std::vector<std::size_t> targetList;            // --target-verts 20000,5000,1000: the same
     std::string points;
     std::string stats;
     std::string preview;
@@ -369,6 +371,17 @@ void checkUsage(const Options& opt)
         }
     }
     if (!opt.output.empty()) meshFormat(opt);
+    if (opt.scaleList.size() > 1 && opt.targetList.size() > 1) {
+        usageError("give the levels of detail in --scale or in --target-verts, not both");
+    }
+    if (opt.scaleList.size() > 1 || opt.targetList.size() > 1) {
+        for (const OutputOption& a : outputs) {
+            if (a.path == kStdout) {
+                usageError(std::string(a.option) + " '-': several levels of detail write a file "
+                           "each (NAME.lod0.EXT, ...); give a file name");
+            }
+        }
+    }
     if (!opt.sample.empty()) {
         try {
             vpi::parseSampleSpecs(opt.sample);
@@ -450,6 +463,32 @@ struct FrameSummary
 
 /// One input to its outputs. @a frameThreads: the particle system's threads in a batch (its
 /// frame's arena); 0 for a single run, whose --threads bounds the whole process.
+/// The sampled grids of --sample, read before the long work.
+struct Sampled
+{
+    std::vector<vpi::SampleSpec> specs;
+    std::vector<openvdb::GridBase::Ptr> grids;
+};
+
+int finish(const Options& opt, const vpi::Volume& vol, vpi::ExtractResult& result, double loadSeconds,
+           const Sampled& sampledGrids, const vpi::PreviewSettings& preview, FrameSummary* summary);
+
+/// The options of level @a k of a level-of-detail chain: its scale or budget, and every output
+/// path with ".lodK" before its extension.
+Options levelOptions(const Options& opt, std::size_t k)
+{
+    Options o = opt;
+    if (opt.targetList.size() > 1) o.targetVerts = opt.targetList[k];
+    if (opt.scaleList.size() > 1) o.scale = opt.scaleList[k];
+    const std::string tag = ".lod" + std::to_string(k);
+    for (std::string* path : {&o.output, &o.points, &o.stats, &o.report, &o.preview}) {
+        if (path->empty()) continue;
+        const std::filesystem::path p(*path);
+        *path = (p.parent_path() / (p.stem().string() + tag + p.extension().string())).string();
+    }
+    return o;
+}
+
 int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 0)
 {
     std::optional<tbb::global_control> threads;
@@ -462,8 +501,14 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
     vpi::validate(settings);
     const vpi::PreviewSettings preview = previewSettings(opt);
     if (!opt.preview.empty()) vpi::validate(preview);
-    for (const OutputOption& o : outputOptions(opt)) {
-        if (!o.path.empty() && o.path != kStdout) vpi::checkWritable(o.path);
+    const std::size_t levels = std::max(opt.scaleList.size(), opt.targetList.size());
+    std::vector<Options> levelOpts;
+    if (levels > 1)
+        for (std::size_t k = 0; k < levels; ++k) levelOpts.push_back(levelOptions(opt, k));
+    for (const Options& o : levels > 1 ? levelOpts : std::vector<Options>{opt}) {
+        for (const OutputOption& out : outputOptions(o)) {
+            if (!out.path.empty() && out.path != kStdout) vpi::checkWritable(out.path);
+        }
     }
 
     const Log log(opt);
@@ -478,14 +523,41 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     describeVolume(log, vol, opt, loadSeconds);
     // The grids to sample are read before the long work, so that a missing one fails first.
-    const std::vector<vpi::SampleSpec> specs =
-        opt.sample.empty() ? std::vector<vpi::SampleSpec>() : vpi::parseSampleSpecs(opt.sample);
-    const std::vector<openvdb::GridBase::Ptr> sampled = vpi::loadSampleGrids(opt.input, specs);
+    Sampled sampled;
+    if (!opt.sample.empty()) sampled.specs = vpi::parseSampleSpecs(opt.sample);
+    sampled.grids = vpi::loadSampleGrids(opt.input, sampled.specs);
 
     ProgressPrinter printer(log, !opt.quiet && (opt.verbose || ::isatty(STDERR_FILENO)));
-    vpi::ExtractResult result = vpi::extractIsosurface(
-        vol, settings, [&](const char* stage, double f) { return printer(stage, f); });
+    const vpi::Progress progress = [&](const char* stage, double f) { return printer(stage, f); };
+    if (levels > 1) {
+        // One particle run for the chain: each level from the previous level's particles.
+        std::vector<vpi::DetailLevel> detail(levels);
+        for (std::size_t k = 0; k < levels; ++k) {
+            detail[k].scale = levelOpts[k].scale;
+            if (levelOpts[k].targetVerts > 0) detail[k].targetVertices = levelOpts[k].targetVerts;
+        }
+        std::vector<vpi::ExtractResult> chain = vpi::extractLevels(vol, settings, detail, progress);
+        int status = 0;
+        for (std::size_t k = 0; k < levels; ++k) {
+            Log(levelOpts[k]).detail("level " + std::to_string(k) + ":");
+            const int s = finish(levelOpts[k], vol, chain[k], loadSeconds, sampled, preview,
+                                 k == 0 ? summary : nullptr);
+            if (status == 0) status = s;
+        }
+        return status;
+    }
+    vpi::ExtractResult result = vpi::extractIsosurface(vol, settings, progress);
+    return finish(opt, vol, result, loadSeconds, sampled, preview, summary);
+}
+
+/// After the extraction: the self-check, the sampled grids, and every output written at once.
+int finish(const Options& opt, const vpi::Volume& vol, vpi::ExtractResult& result, double loadSeconds,
+           const Sampled& sampledGrids, const vpi::PreviewSettings& preview, FrameSummary* summary)
+{
+    const Log log(opt);
     logResult(log, opt, result);
+    const std::vector<vpi::SampleSpec>& specs = sampledGrids.specs;
+    const std::vector<openvdb::GridBase::Ptr>& sampled = sampledGrids.grids;
 
     // VPI_DEBUG_DROP_TRIANGLES=N is a test hook only: it drops the first N triangles so that the
     // tests can give the self-check a broken mesh.
@@ -725,6 +797,16 @@ void makeFolders(const Options& opt)
 /// True when every file output of @a opt exists (and there is one).
 bool outputsExist(const Options& opt)
 {
+    const std::size_t levels = std::max(opt.scaleList.size(), opt.targetList.size());
+    if (levels > 1) {   // every level's files
+        for (std::size_t k = 0; k < levels; ++k) {
+            Options o = levelOptions(opt, k);
+            o.scaleList = {o.scale};
+            o.targetList.clear();
+            if (!outputsExist(o)) return false;
+        }
+        return true;
+    }
     bool any = false;
     for (const OutputOption& o : outputOptions(opt)) {
         if (o.path.empty() || o.path == kStdout) continue;
@@ -940,11 +1022,16 @@ int main(int argc, char** argv)
     app.add_option("--max-memory", opt.maxMemory,
                    "Refuse up front a run whose estimated peak memory exceeds this size (8G, "
                    "512M, ... or none); default: 80% of this machine's memory");
-    app.add_option("--scale", opt.scale, "Level of detail: larger gives fewer, larger triangles")
-        ->capture_default_str()
+    app.add_option("--scale", opt.scaleList,
+                   "Level of detail: larger gives fewer, larger triangles; several (1,2,4) write "
+                   "one mesh per level, NAME.lod0.EXT, ..., each from the previous level's particles")
+        ->delimiter(',')
+        ->default_str("1")
         ->check(cli::positiveNumber("--scale"));
-    app.add_option("--target-verts", opt.targetVerts,
-                   "Vertex budget: adjust the scale (from --scale) until the mesh has N vertices +-5%")
+    app.add_option("--target-verts", opt.targetList,
+                   "Vertex budget: adjust the scale (from --scale) until the mesh has N vertices "
+                   "+-5%; several (20000,5000,1000) make a level-of-detail chain as --scale does")
+        ->delimiter(',')
         ->check(cli::positiveInteger<std::uint32_t>("--target-verts"));
     app.add_option("--points", opt.points, "Also write the particles as a VDB PointDataGrid (.vdb)");
     app.add_option("--stats", opt.stats, "Write counts and stage times as JSON; - for stdout");
@@ -988,6 +1075,8 @@ int main(int argc, char** argv)
                                           OPENVDB_LIBRARY_VERSION_STRING + ")");
 
     if (const int status = cli::parse(app, argc, argv, kName); status >= 0) return status;
+    opt.scale = opt.scaleList.empty() ? 1.0 : opt.scaleList[0];
+    opt.targetVerts = opt.targetList.empty() ? 0 : opt.targetList[0];
     // A folder takes a file per frame, named by the input.
     const std::string points = vpi::frames::isFolder(opt.points) ? "" : opt.points;
     const std::string preview = vpi::frames::isFolder(opt.preview) ? "" : opt.preview;

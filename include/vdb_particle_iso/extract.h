@@ -131,4 +131,23 @@ ExtractResult extractIsosurface(const std::string& path, const std::string& grid
 ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& settings,
                                 const Progress& progress = {});
 
+/// One level of a level-of-detail chain: its scale, or a vertex budget.
+struct DetailLevel
+{
+    double scale = 1.0;                           ///< ParticleSettings::scale of the level
+    std::optional<std::size_t> targetVertices;    ///< a vertex budget (then scale is not used)
+};
+
+/// A level-of-detail chain from one particle run (paper, section 8): level 0 as
+/// extractIsosurface makes it with the level's scale or budget, each next level starting from
+/// the previous level's particles (positions and radii) instead of the seeds, redistributed at
+/// its scale, or, for a budget, starting at the scale the previous level's count predicts
+/// (counts fall as 1 / scale^2). Each result is a whole one (mesh, stats, surface fit); all
+/// share one field. ExtractSettings::particles.scale and targetVertices are taken from the
+/// levels. A level after an empty one (allowEmpty) is empty too.
+/// @throw vpi::Error as extractIsosurface; (InvalidSetting) for no levels.
+std::vector<ExtractResult> extractLevels(const Volume& volume, const ExtractSettings& settings,
+                                         const std::vector<DetailLevel>& levels,
+                                         const Progress& progress = {});
+
 } // namespace vpi

@@ -74,7 +74,8 @@ struct RunLimits
 class ParticleSystem
 {
 public:
-    /// Seeds the system (the particles start with sigma = sigma-hat = initialRadius).
+    /// Seeds the system (the particles start with sigma = sigma-hat = the seed's radius, or
+    /// initialRadius).
     /// @throw vpi::Error (InvalidSetting) for bad settings (ParticleSettings::validate(field));
     ///        (Cancelled) when @a progress returns false.
     ParticleSystem(const Field& field, const Seeds& seeds, const ParticleSettings& settings = {},

@@ -12,6 +12,7 @@
 #pragma once
 
 #include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/particles.h"
 
 #include <vector>
 
@@ -21,7 +22,14 @@ struct Seeds
 {
     std::vector<openvdb::Vec3d> positions;   ///< world space, one per crossing edge
     std::vector<openvdb::Vec3d> normals;     ///< outward unit normals
+    /// Each seed's starting radius sigma (world units), or empty: ParticleSettings::initialRadius
+    /// for all. Particles of an earlier run keep their spacing this way (a level-of-detail chain
+    /// starts each level from the previous level's particles).
+    std::vector<double> radii;
 };
+
+/// The particles @a p as seeds, with their radii: the start of another run on the same field.
+Seeds seedsFromParticles(const Particles& p);
 
 /// Seed particles on every crossing edge of @a field. Returns an empty set when no edge crosses.
 /// @a progress is told the fraction done ("seeding"); @throw vpi::Error (Cancelled) when it

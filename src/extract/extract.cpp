@@ -139,8 +139,12 @@ void validate(const ExtractSettings& s)
     }
 }
 
-ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& settings,
-                                const Progress& progress)
+namespace {
+
+/// extractIsosurface, on @a sharedField when given (else the field is made) and from @a warm
+/// seeds when given (else one seed per crossing edge).
+ExtractResult extractFrom(const Volume& volume, const ExtractSettings& settings, const Progress& progress,
+                          std::shared_ptr<const Field> sharedField, const Seeds* warm)
 {
     validate(settings);
     ExtractResult result;
@@ -174,14 +178,16 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
         return nothingToMesh(Error(Error::Kind::InvalidInput,
                                    "grid '" + volume.gridName + "' is empty (no active voxels)"));
     }
-    std::shared_ptr<const Field> field;
-    {
+    std::shared_ptr<const Field> field = sharedField;
+    if (!field) {
         StageClock clock(result.times, "gradients", progress);
         field = std::make_shared<const Field>(volume, result.isovalue, settings.boundary, progress);
     }
     result.field = field;
     Seeds seeds;
-    {
+    if (warm) {
+        seeds = *warm;
+    } else {
         StageClock clock(result.times, "seeding", progress);
         if (settings.maxMemoryBytes > 0) {
             const std::size_t n = countSeeds(*field, progress);
@@ -279,6 +285,45 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
     }
     result.meshed = true;
     return result;
+}
+
+} // namespace
+
+ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& settings,
+                                const Progress& progress)
+{
+    return extractFrom(volume, settings, progress, nullptr, nullptr);
+}
+
+std::vector<ExtractResult> extractLevels(const Volume& volume, const ExtractSettings& settings,
+                                         const std::vector<DetailLevel>& levels, const Progress& progress)
+{
+    if (levels.empty()) throw Error(Error::Kind::InvalidSetting, "extractLevels: no DetailLevel given");
+    std::vector<ExtractResult> out;
+    for (std::size_t k = 0; k < levels.size(); ++k) {
+        ExtractSettings s = settings;
+        s.particles.scale = levels[k].scale;
+        s.targetVertices = levels[k].targetVertices;
+        if (k == 0) {
+            out.push_back(extractFrom(volume, s, progress, nullptr, nullptr));
+        } else {
+            const ExtractResult& prev = out.back();
+            if (!prev.emptyReason.empty()) {
+                out.push_back(prev);   // nothing to mesh at level 0: nothing at any level
+                continue;
+            }
+            // A budget starts at the scale the previous count predicts (count ~ 1 / scale^2).
+            if (s.targetVertices) {
+                const double prevScale = prev.budget.rounds[std::size_t(prev.budget.chosenRound)].scale;
+                s.particles.scale =
+                    prevScale * std::sqrt(double(prev.mesh.vertices.size()) / double(*s.targetVertices));
+            }
+            const Seeds seeds = seedsFromParticles(prev.particles);
+            ExtractResult r = extractFrom(volume, s, progress, prev.field, &seeds);
+            out.push_back(std::move(r));
+        }
+    }
+    return out;
 }
 
 namespace {

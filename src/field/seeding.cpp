@@ -113,4 +113,13 @@ Seeds seedParticles(const Field& field, const Progress& progress)
     return all;
 }
 
+Seeds seedsFromParticles(const Particles& p)
+{
+    Seeds s;
+    s.positions = p.positions;
+    s.normals = p.normals;
+    s.radii = p.radius;
+    return s;
+}
+
 } // namespace vpi

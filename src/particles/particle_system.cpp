@@ -258,7 +258,8 @@ void System::init(const Seeds& seeds, const Progress& progress)
         st.grad[n] = g;
         st.normal[n] = outwardNormal(g, mField.outsideSign());
         st.force[n] = Vec3d(0.0);
-        st.sigma[n] = st.sigmaHat[n] = sigma0;
+        const bool given = i < seeds.radii.size() && seeds.radii[i] > 0.0 && std::isfinite(seeds.radii[i]);
+        st.sigma[n] = st.sigmaHat[n] = given ? seeds.radii[i] : sigma0;
         st.curvatureC[n] = st.curvatureR[n] = st.curvatureReach[n] = 0.0;
         st.curvaturePos[n] = Vec3d(std::numeric_limits<double>::infinity());
         st.energy[n] = st.dEnergy[n] = st.speed[n] = 0.0;
