@@ -24,6 +24,7 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <tuple>
 
 #include <pty.h>
 #include <sys/stat.h>
@@ -1022,6 +1023,51 @@ TEST_F(BatchTest, JobsAndThreadsGiveByteIdenticalMeshesAndLogs)
             j->erase("output");
         }
         EXPECT_EQ(a[k], b[k]);
+    }
+}
+
+TEST_F(BatchTest, ChunksOfAFarmRunTheirOwnFramesAsTheWholeBatchWritesThem)
+{
+    for (int f = 1; f <= 5; ++f) writeFrame(f);
+    const std::string in = "'" + path("seq.####.vdb") + "' -q --format ply";
+    RunResult r = run(in + " -o " + path("all/"));
+    ASSERT_EQ(r.status, 0) << r.err;
+    // Chunk 0 of 2 by --chunk, chunk 1 as a Slurm array task: frames 1-3 and 4-5.
+    r = run(in + " --chunk 0 --chunks 2 -o " + path("farm/") + " --log " + path("logs/"), "SLURM_ARRAY_TASK_ID=1");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(namesIn(path("farm")), (std::vector<std::string>{"seq.0001.ply", "seq.0002.ply", "seq.0003.ply"}));
+    r = run("'" + path("seq.####.vdb") + "' --format ply --chunks 2 -o " + path("farm/") + " --log " + path("logs/"),
+            "SLURM_ARRAY_TASK_ID=1");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(lines(r.err).back().rfind("vdb_particle_iso: chunk 1 of 2: 2 frames: 2 ok, 0 skipped, 0 failed in ", 0), 0u)
+        << r.err;
+    ASSERT_EQ(namesIn(path("farm")), namesIn(path("all")));
+    for (const std::string& n : namesIn(path("all"))) {
+        EXPECT_TRUE(slurp(path("all/" + n)) == slurp(path("farm/" + n))) << n << " differs in its chunk";
+    }
+    EXPECT_EQ(namesIn(path("logs")), (std::vector<std::string>{"chunk.0.jsonl", "chunk.1.jsonl"}));
+    for (int k = 0; k < 2; ++k) {
+        const std::vector<nlohmann::json> rec = records(path("logs/chunk." + std::to_string(k) + ".jsonl"));
+        ASSERT_EQ(rec.size(), k == 0 ? 3u : 2u);
+        for (std::size_t i = 0; i < rec.size(); ++i) {
+            EXPECT_EQ(rec[i]["frame"], 3 * k + int(i) + 1);
+            EXPECT_EQ(rec[i]["chunk"], k);
+            EXPECT_EQ(rec[i]["status"], "ok");
+        }
+    }
+
+    // Refused before any work, naming the option or the variable.
+    for (const auto& [env, args, message] : std::vector<std::tuple<std::string, std::string, std::string>>{
+             {"", "--chunks 2", "--chunks 2 needs --chunk K (0 to 1) or SLURM_ARRAY_TASK_ID from a Slurm job array"},
+             {"", "--chunk 1", "--chunk needs --chunks N, the number of chunks"},
+             {"", "--chunk 2 --chunks 2", "--chunk 2: chunks are numbered 0 to 1 (--chunks 2)"},
+             {"", "--chunk 0 --chunks 6", "--chunks 6: more chunks than the 5 frames"},
+             {"SLURM_ARRAY_TASK_ID=2", "--chunks 2",
+              "SLURM_ARRAY_TASK_ID 2: chunks are numbered 0 to 1 (--chunks 2); submit with --array=0-1"}}) {
+        r = run(in + " " + args + " -o " + path("x/") + " --log " + path("xlogs/"), env);
+        EXPECT_EQ(r.status, 2) << args;
+        EXPECT_EQ(r.err, "vdb_particle_iso: error: " + message + "\n") << args;
+        EXPECT_FALSE(fs::exists(path("x")) || fs::exists(path("xlogs"))) << args;
     }
 }
 

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <fstream>
 #include <mutex>
@@ -120,6 +121,57 @@ TEST(FrameSequence, MalformedFrameListsAreRefusedNamingTheOption)
               "--frames '1-99999999999': '1-99999999999' is not a range of frame numbers" + forms);
     EXPECT_EQ(settingError([] { parseFrameList("1-2000000"); }),
               "--frames '1-2000000': more than 1000000 frames" + forms);
+}
+
+TEST(FrameSequence, ChunksAreRunsOfConsecutiveFramesAsEqualAsPossible)
+{
+    using vpi::frames::chunkSpan;
+    using Span = std::pair<std::size_t, std::size_t>;
+    // 12 in 4: three each; 10 in 4: 3, 3, 2, 2; each chunk starts where the last one ended.
+    for (int k = 0; k < 4; ++k) EXPECT_EQ(chunkSpan(12, k, 4), Span(3 * std::size_t(k), 3 * std::size_t(k) + 3)) << k;
+    EXPECT_EQ(chunkSpan(10, 0, 4), Span(0, 3));
+    EXPECT_EQ(chunkSpan(10, 1, 4), Span(3, 6));
+    EXPECT_EQ(chunkSpan(10, 2, 4), Span(6, 8));
+    EXPECT_EQ(chunkSpan(10, 3, 4), Span(8, 10));
+    EXPECT_EQ(chunkSpan(5, 0, 1), Span(0, 5));
+    EXPECT_EQ(chunkSpan(4, 3, 4), Span(3, 4));
+    // Every split covers every frame once, the lengths differing by at most one.
+    for (std::size_t count = 1; count <= 40; ++count) {
+        for (int n = 1; n <= int(count); ++n) {
+            std::size_t next = 0, shortest = count, longest = 0;
+            for (int k = 0; k < n; ++k) {
+                const Span s = chunkSpan(count, k, n);
+                EXPECT_EQ(s.first, next) << count << " in " << n << ", chunk " << k;
+                next = s.second;
+                shortest = std::min(shortest, s.second - s.first);
+                longest = std::max(longest, s.second - s.first);
+            }
+            EXPECT_EQ(next, count) << count << " in " << n;
+            EXPECT_LE(longest - shortest, 1u) << count << " in " << n;
+        }
+    }
+    EXPECT_EQ(settingError([] { chunkSpan(3, 0, 4); }), "--chunks 4: more chunks than the 3 frames");
+    EXPECT_EQ(settingError([] { chunkSpan(1, 1, 2); }), "--chunks 2: more chunks than the 1 frame");
+}
+
+TEST(FrameSequence, TheChunkComesFromTheOptionOrSlurmsArrayTaskId)
+{
+    using vpi::frames::chunkIndex;
+    EXPECT_EQ(chunkIndex(2, 4, nullptr), 2);
+    EXPECT_EQ(chunkIndex(0, 4, "3"), 0);   // --chunk wins over the environment
+    EXPECT_EQ(chunkIndex(std::nullopt, 4, "3"), 3);
+    EXPECT_EQ(chunkIndex(std::nullopt, 4, "0"), 0);
+    EXPECT_EQ(chunkIndex(std::nullopt, 0, "3"), 0);   // no --chunks: not a chunk
+    EXPECT_EQ(settingError([] { chunkIndex(1, 0, nullptr); }), "--chunk needs --chunks N, the number of chunks");
+    EXPECT_EQ(settingError([] { chunkIndex(4, 4, nullptr); }), "--chunk 4: chunks are numbered 0 to 3 (--chunks 4)");
+    EXPECT_EQ(settingError([] { chunkIndex(-1, 4, nullptr); }), "--chunk -1: chunks are numbered 0 to 3 (--chunks 4)");
+    EXPECT_EQ(settingError([] { chunkIndex(std::nullopt, 4, nullptr); }),
+              "--chunks 4 needs --chunk K (0 to 3) or SLURM_ARRAY_TASK_ID from a Slurm job array");
+    EXPECT_EQ(settingError([] { chunkIndex(std::nullopt, 4, "4"); }),
+              "SLURM_ARRAY_TASK_ID 4: chunks are numbered 0 to 3 (--chunks 4); submit with --array=0-3");
+    EXPECT_EQ(settingError([] { chunkIndex(std::nullopt, 4, "1x"); }),
+              "SLURM_ARRAY_TASK_ID '1x' is not a chunk number");
+    EXPECT_EQ(settingError([] { chunkIndex(std::nullopt, 4, ""); }), "SLURM_ARRAY_TASK_ID '' is not a chunk number");
 }
 
 TEST(FrameSequence, GapsAreTakenAtTheSequencesStep)

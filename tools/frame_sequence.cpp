@@ -262,5 +262,45 @@ std::optional<int> frameOfName(const std::string& path)
     return int(frame);
 }
 
+int chunkIndex(std::optional<int> chunk, int chunks, const char* taskId)
+{
+    if (chunks == 0) {
+        if (chunk) settingError("--chunk needs --chunks N, the number of chunks");
+        return 0;
+    }
+    const std::string range = "chunks are numbered 0 to " + std::to_string(chunks - 1) +
+                              " (--chunks " + std::to_string(chunks) + ")";
+    if (chunk) {
+        if (*chunk < 0 || *chunk >= chunks) settingError("--chunk " + std::to_string(*chunk) + ": " + range);
+        return *chunk;
+    }
+    if (!taskId) {
+        settingError("--chunks " + std::to_string(chunks) + " needs --chunk K (0 to " +
+                     std::to_string(chunks - 1) + ") or SLURM_ARRAY_TASK_ID from a Slurm job array");
+    }
+    long long id = 0;
+    if (!readInt(taskId, id)) settingError(std::string("SLURM_ARRAY_TASK_ID '") + taskId + "' is not a chunk number");
+    if (id < 0 || id >= chunks) {
+        settingError("SLURM_ARRAY_TASK_ID " + std::to_string(id) + ": " + range + "; submit with --array=0-" +
+                     std::to_string(chunks - 1));
+    }
+    return int(id);
+}
+
+std::pair<std::size_t, std::size_t> chunkSpan(std::size_t count, int chunk, int chunks)
+{
+    if (chunks < 1 || chunk < 0 || chunk >= chunks) {
+        throw Error(Error::Kind::Internal, "chunkSpan: chunk " + std::to_string(chunk) + " of " + std::to_string(chunks));
+    }
+    if (std::size_t(chunks) > count) {
+        settingError("--chunks " + std::to_string(chunks) + ": more chunks than the " + std::to_string(count) +
+                     (count == 1 ? " frame" : " frames"));
+    }
+    const std::size_t n = std::size_t(chunks), k = std::size_t(chunk);
+    const std::size_t small = count / n, longer = count % n;   // the first `longer` chunks hold one more
+    const std::size_t first = k * small + std::min(k, longer);
+    return {first, first + small + (k < longer ? 1 : 0)};
+}
+
 } // namespace frames
 } // namespace vpi

@@ -4,13 +4,16 @@
 // padding) and $F4 (${F}, ${F4}), Nuke's and Katana's #### (one # per digit), printf's %d and
 // %04d. A frame is written as printf's %0Nd writes it: a negative frame's sign counts in the
 // width ("-003" for -3 at 4). A frame list (--frames) is a comma-separated list of frames and
-// ranges, a range with an optional step: "1-240", "1-240x2", "1,5,10-20", "-10--1".
+// ranges, a range with an optional step: "1-240", "1-240x2", "1,5,10-20", "-10--1". A farm runs
+// a batch in chunks (--chunk K --chunks N): runs of consecutive frames, numbered from 0.
 //
 // Errors are vpi::Error (Kind::InvalidSetting) naming the option they came from.
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vpi {
@@ -64,6 +67,17 @@ std::string inFolder(const std::string& folder, const std::string& input, const 
 /// The frame number of a file name without a token: the last run of digits in its file name
 /// (a '-' just before it when that is not preceded by a letter or digit); none without digits.
 std::optional<int> frameOfName(const std::string& path);
+
+/// The chunk to run, from 0 to @a chunks - 1: @a chunk (--chunk) when given, else the value of
+/// the environment variable SLURM_ARRAY_TASK_ID, @a taskId (null when unset); @a chunks is 0
+/// when --chunks is not given. Throws Error (InvalidSetting) naming --chunk, --chunks or
+/// SLURM_ARRAY_TASK_ID for a chunk that is missing, out of range or not a number.
+int chunkIndex(std::optional<int> chunk, int chunks, const char* taskId);
+
+/// The indices [first, last) of chunk @a chunk when @a count frames split into @a chunks runs
+/// of consecutive frames, as equal as possible, the longer ones first (10 in 4: 3, 3, 2, 2).
+/// Throws Error (InvalidSetting) naming --chunks when there are more chunks than frames.
+std::pair<std::size_t, std::size_t> chunkSpan(std::size_t count, int chunk, int chunks);
 
 } // namespace frames
 } // namespace vpi

@@ -5,11 +5,13 @@
 //                    [--stats FILE.json] [--report FILE.json] [--preview FILE.png [--view AZ EL]]
 //                    [--threads N] [--triangulation front|consensus] [--keep-failed]
 //                    [--frames LIST] [--missing error|skip] [--allow-empty] [--jobs N]
-//                    [--skip-existing] [--fail-fast] [--log FILE.jsonl]
+//                    [--skip-existing] [--fail-fast] [--log FILE.jsonl] [--chunk K] [--chunks N]
 //                    [-q|-v] [--help] [--version]
 //
 // Several inputs, or a frame pattern (frame_sequence.h), make a batch: one run() per frame,
-// --jobs of them at once (frame_batch.h), each output option a pattern or a folder.
+// --jobs of them at once (frame_batch.h), each output option a pattern or a folder. On a farm
+// each task runs one chunk of the frames (--chunks N, the chunk from --chunk or Slurm's
+// SLURM_ARRAY_TASK_ID), its --log a file of its own.
 // stdout carries only what is asked for it (-o -, --stats -, --report -); messages go to stderr,
 // each line naming the input file, progress only to a terminal or with -v. Every option and
 // output path is checked before any work, and the outputs are committed together at the end.
@@ -94,6 +96,9 @@ struct Options
     bool skipExisting = false;
     bool failFast = false;
     std::string log;               // the .jsonl of the frames
+    std::optional<int> chunk;      // --chunk
+    int chunks = 0;                // --chunks; 0: the whole batch
+    std::optional<int> runChunk;   // the chunk this run is, from --chunk or SLURM_ARRAY_TASK_ID
     std::string sample;            // GRID[:NAME],... sampled at the vertices and particles
 };
 
@@ -775,6 +780,12 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
         }
     }
     makeFolders(opt);
+    if (opt.runChunk && !opt.log.empty()) {   // a --log folder (takeChunk)
+        const std::filesystem::path folder = std::filesystem::path(opt.log).parent_path();
+        std::error_code ec;
+        if (!folder.empty()) std::filesystem::create_directories(folder, ec);
+        if (ec) throw vpi::Error(vpi::Error::Kind::IO, "cannot make the folder '" + folder.string() + "' of --log: " + ec.message());
+    }
     for (const Job& job : jobs) {
         if (!job.skipped.empty()) continue;
         for (const OutputOption& o : outputOptions(job.opt)) {
@@ -810,6 +821,7 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
     const auto record = [&](const Job& job, const char* status) {
         nlohmann::ordered_json r;
         r["frame"] = job.frame ? nlohmann::ordered_json(*job.frame) : nlohmann::ordered_json();
+        if (opt.runChunk) r["chunk"] = *opt.runChunk;
         r["input"] = job.opt.input;
         r["output"] = job.opt.output.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(job.opt.output);
         r["status"] = status;
@@ -886,19 +898,36 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
     }
     if (!opt.quiet || failed > 0) {
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        std::fprintf(stderr, "%s: %zu frames: %zu ok, %zu skipped, %zu failed in %.1f s (%s)\n", kName,
-                     jobs.size(), ok, skipped, failed, seconds, describeShares(shares).c_str());
+        const std::string chunk = opt.runChunk ? formatted("chunk %d of %d: ", *opt.runChunk, opt.chunks) : "";
+        std::fprintf(stderr, "%s: %s%zu frames: %zu ok, %zu skipped, %zu failed in %.1f s (%s)\n", kName,
+                     chunk.c_str(), jobs.size(), ok, skipped, failed, seconds, describeShares(shares).c_str());
     }
     return status;
 }
 
-/// The command: one input to its outputs as run() makes them, or a batch of frames.
-int runCommand(const Options& opt)
+/// Chunk @a opt.runChunk of the batch: its run of consecutive jobs (frames::chunkSpan), and a
+/// --log folder to the chunk's file in it, chunk.K.jsonl (the folder is made with the outputs').
+void takeChunk(Options& opt, std::vector<Job>& jobs)
 {
+    const auto [first, last] = frames::chunkSpan(jobs.size(), *opt.runChunk, opt.chunks);
+    jobs.erase(jobs.begin() + std::ptrdiff_t(last), jobs.end());
+    jobs.erase(jobs.begin(), jobs.begin() + std::ptrdiff_t(first));
+    if (!opt.log.empty() && frames::isFolder(opt.log)) {
+        opt.log += (opt.log.back() == '/' ? "" : "/") + formatted("chunk.%d.jsonl", *opt.runChunk);
+    }
+}
+
+/// The command: one input to its outputs as run() makes them, or a batch of frames.
+int runCommand(Options opt)
+{
+    if (opt.chunk || opt.chunks) {
+        opt.runChunk = frames::chunkIndex(opt.chunk, opt.chunks, std::getenv("SLURM_ARRAY_TASK_ID"));
+    }
     bool anyPattern = false;
     std::vector<Job> jobs = framesOfInputs(opt, anyPattern);
-    const bool batch = jobs.size() > 1 || anyPattern || !opt.log.empty() || opt.skipExisting;
+    const bool batch = jobs.size() > 1 || anyPattern || !opt.log.empty() || opt.skipExisting || opt.runChunk;
     placeOutputs(jobs, opt, batch);
+    if (opt.runChunk) takeChunk(opt, jobs);
     if (batch) return runBatch(opt, jobs);
     checkUsage(jobs[0].opt);
     makeFolders(opt);
@@ -976,7 +1005,12 @@ int main(int argc, char** argv)
         ->check(cli::positiveInteger<int>("--jobs"));
     app.add_flag("--skip-existing", opt.skipExisting, "Skip the frames whose outputs all exist");
     app.add_flag("--fail-fast", opt.failFast, "Start no frame after one failed");
-    app.add_option("--log", opt.log, "Write one JSON line per frame, in frame order (.jsonl)");
+    app.add_option("--log", opt.log, "Write one JSON line per frame, in frame order (.jsonl); with "
+                   "--chunks a folder takes chunk.K.jsonl");
+    app.add_option("--chunk", opt.chunk, "Run chunk K (0 to N-1) of the frames split into --chunks N "
+                   "runs of consecutive frames (default: SLURM_ARRAY_TASK_ID)");
+    app.add_option("--chunks", opt.chunks, "Number of chunks of a farm's job array (see --chunk)")
+        ->check(cli::positiveInteger<int>("--chunks"));
     app.add_option("--sample", opt.sample,
                    "Sample grids of the input file at the vertices (PLY properties) and the "
                    "particles (--points): GRID[:NAME],..., e.g. vel:v,temperature");
