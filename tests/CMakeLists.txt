@@ -59,6 +59,14 @@ target_link_libraries(test_frame_sequence PRIVATE vpi_frames GTest::gtest_main)
 vpi_set_warnings(test_frame_sequence)
 gtest_discover_tests(test_frame_sequence DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# The farm on a real Slurm (tests/slurm/run_test.sh): a private single-node cluster from Debian's
+# slurm-wlm and munge, started and stopped by the script, 12 frames in 4 chunks compared byte for
+# byte with single-machine runs. When the cluster cannot start, the test fails saying why.
+add_test(NAME slurm_farm
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run_test.sh $<TARGET_FILE:vdb_particle_iso>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(slurm_farm PROPERTIES LABELS slurm TIMEOUT 900)
+
 # The peers of vdb_iso_compare (tools/compare), only when CGAL was found for the tool.
 if(TARGET vpi_compare)
   add_executable(test_peers test_peers.cpp)

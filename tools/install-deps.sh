@@ -13,6 +13,7 @@ packages=(
   libcgal-demo libcgal-dev libeigen3-dev                                     # the real model (CGAL data: Stanford bunny); CGAL for vdb_iso_compare
   pybind11-dev python3-dev python3-numpy python3-pytest                      # the Python module and its tests
   python3-openvdb libboost-python-dev                                        # pyopenvdb grids, taken without a copy
+  slurm-wlm munge                                                            # the farm's test: a private Slurm (tests/slurm)
 )
 
 missing=()
