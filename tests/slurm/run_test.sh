@@ -3,7 +3,8 @@
 # from Debian's munge and slurm-wlm, with their configuration, state, sockets, logs and ports in
 # a temporary folder), submits 12 frames in 4 chunks with tools/slurm/submit.sh, waits, checks
 # that every mesh is byte-identical to single-machine runs (the whole batch, and each chunk run
-# with --chunk K), runs tools/slurm/gather, and stops every daemon it started.
+# with --chunk K), runs tools/slurm/gather (and sees it fail: a chunk's log taken away, a corrupt
+# frame, a frame without a line among logs the tasks named), and stops every daemon it started.
 #
 #   tests/slurm/run_test.sh PATH/TO/vdb_particle_iso SOURCE_DIR
 #
@@ -203,6 +204,15 @@ fi
 if summary=$("$src/tools/slurm/gather" --frames 1-2 --chunks 1 "$tmp/badlogs"); then fail "gather passed a failed frame"; fi
 [[ "$summary" =~ ^"gather: 2 frames in 1 chunk: 1 ok, 0 skipped, 1 failed, 0 missing; " ]] &&
     grep -q "^failed: frame 1 (chunk 0, exit status 3): .*bad.0001.vdb" <<<"$summary" || fail "gather: $summary"
+
+# Tasks that each name their own log (a scheduler's frame range per task): gather reads every
+# .jsonl of the folder, and a frame without a line is missing.
+mkdir "$tmp/ranges"
+"$cli" "$tmp/bad.####.vdb" -q --frames 2 -o "$tmp/bad/" --log "$tmp/ranges/frames.2.jsonl" ||
+    fail "frame 2 of bad.####.vdb failed"
+if summary=$("$src/tools/slurm/gather" --frames 1-2 "$tmp/ranges"); then fail "gather passed without frame 1's line"; fi
+[ "$summary" = "$(printf 'gather: 2 frames: 1 ok, 0 skipped, 0 failed, 1 missing; %s\nmissing: frame 1 (no line in %s)' \
+    "$(sed -n '1s/.*missing; //p' <<<"$summary")" "$tmp/ranges/*.jsonl")" ] || fail "gather of own logs: $summary"
 
 printf 'slurm test: %d frames in %d chunks byte-identical to single-machine runs; farm wall time %.1f s\n' \
     "$frames" "$chunks" "$(python3 -c "print($end - $start)")"
