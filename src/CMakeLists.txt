@@ -12,6 +12,7 @@ add_library(vdb_particle_iso_core STATIC
   field/field.cpp
   field/seeding.cpp
   field/sample_grids.cpp
+  field/warm_start.cpp
   # particles: the particle system (paper, sections 3-6)
   particles/particle_settings.cpp
   particles/neighbor_web.cpp

@@ -8,6 +8,7 @@ set(VPI_TESTS
   test_field
   test_seeding
   test_sample_grids
+  test_warm_start
   test_particle_settings
   test_neighbor_web
   test_repulsion

@@ -1147,3 +1147,88 @@ TEST_F(BatchTest, AllowEmptyWritesAMeshWithoutTrianglesForAFrameWithoutSurface)
 }
 
 } // namespace
+
+namespace {
+
+/// RMS distance from each vertex of @a next, moved back by @a shift, to the nearest vertex of
+/// @a prev, over the mean edge length of @a prev: the vertex swim between two frames.
+double swim(const vpi::TriangleMesh& prev, const vpi::TriangleMesh& next, const openvdb::Vec3d& shift)
+{
+    double sum = 0.0;
+    for (const auto& v : next.vertices) {
+        double best = std::numeric_limits<double>::infinity();
+        for (const auto& u : prev.vertices) best = std::min(best, (v - shift - u).lengthSqr());
+        sum += best;
+    }
+    double edges = 0.0;
+    for (const auto& t : prev.triangles)
+        for (int i = 0; i < 3; ++i) edges += (prev.vertices[t[i]] - prev.vertices[t[(i + 1) % 3]]).length();
+    return std::sqrt(sum / double(next.vertices.size())) / (edges / double(3 * prev.triangles.size()));
+}
+
+} // namespace
+
+// --coherent: from the second frame on each frame starts from the one before (the log says
+// warm_start), in fewer iterations; with --advect the particles ride the velocity grid and the
+// vertices swim far less over the surface than cold starts' (a loose bound: the measured ratio
+// is in the note); the same bytes at 1 and 2 threads; combinations that cannot keep the
+// frames' dependence are refused.
+TEST_F(BatchTest, CoherentFramesFollowTheSurfaceInsteadOfSwimmingOverIt)
+{
+    const int frames = 6;
+    const float speed = 0.125f;   // voxels (world units) per frame, writeFrame's motion
+    for (int f = 1; f <= frames; ++f) {
+        auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
+            6.f, openvdb::Vec3f(speed * float(f), 0.f, 0.f), 0.5f);
+        g->setName("surface");
+        auto vel = openvdb::Vec3SGrid::create(openvdb::Vec3s(speed * 24.f, 0.f, 0.f));   // 24 fps
+        vel->setName("vel");
+        vel->denseFill(openvdb::CoordBBox(openvdb::Coord(-16), openvdb::Coord(16)),
+                       openvdb::Vec3s(speed * 24.f, 0.f, 0.f));
+        write(frame(f), {g, vel});
+    }
+    const std::string seq = "'" + path("seq.$F4.vdb") + "' --format ply -q";
+    struct Mode { std::string name, args; };
+    const Mode modes[] = {{"cold", " --threads 1"}, {"warm", " --threads 1 --coherent"},
+                          {"advect", " --threads 1 --coherent --advect vel"},
+                          {"advect2", " --threads 2 --coherent --advect vel"}};
+    std::map<std::string, double> swimOf;
+    std::map<std::string, int> iterationsOf;
+    for (const Mode& m : modes) {
+        const std::string out = path(m.name) + "/";
+        const RunResult r = run(seq + " -o " + out + " --log " + path(m.name + ".jsonl") + m.args);
+        ASSERT_EQ(r.status, 0) << m.name << ": " << r.err;
+        const auto log = records(path(m.name + ".jsonl"));
+        ASSERT_EQ(log.size(), std::size_t(frames));
+        double s = 0.0;
+        int iterations = 0;
+        for (int f = 1; f <= frames; ++f) {
+            const auto& rec = log[std::size_t(f - 1)];
+            EXPECT_EQ(rec["status"], "ok");
+            EXPECT_TRUE(rec["self_check"]["ok"].get<bool>()) << m.name << " frame " << f;
+            if (m.name != "cold") {
+                EXPECT_EQ(rec["warm_start"].get<bool>(), f > 1) << m.name << " frame " << f;
+            }
+            if (f == 1) continue;
+            iterations += rec["iterations"].get<int>();
+            s += swim(vpi::readMesh(out + "seq." + std::string(4 - std::to_string(f - 1).size(), '0') +
+                                    std::to_string(f - 1) + ".ply"),
+                      vpi::readMesh(out + "seq." + std::string(4 - std::to_string(f).size(), '0') +
+                                    std::to_string(f) + ".ply"),
+                      openvdb::Vec3d(speed, 0.0, 0.0));
+        }
+        swimOf[m.name] = s / (frames - 1);
+        iterationsOf[m.name] = iterations;
+    }
+    EXPECT_LT(iterationsOf["warm"], iterationsOf["cold"]);
+    EXPECT_LT(iterationsOf["advect"], iterationsOf["cold"]);
+    EXPECT_LT(swimOf["warm"], 0.5 * swimOf["cold"]) << swimOf["warm"] << " vs " << swimOf["cold"];
+    EXPECT_LT(swimOf["advect"], 0.5 * swimOf["cold"]) << swimOf["advect"] << " vs " << swimOf["cold"];
+    for (int f = 1; f <= frames; ++f) {
+        const std::string name = "seq." + std::string(4 - std::to_string(f).size(), '0') + std::to_string(f) + ".ply";
+        EXPECT_EQ(slurp(path("advect/" + name)), slurp(path("advect2/" + name))) << name;
+    }
+    expectRefused(seq + " -o " + path("x/") + " --advect vel", {"--advect", "--coherent"});
+    expectRefused(seq + " -o " + path("x/") + " --coherent --jobs 2", {"--coherent", "--jobs"});
+    expectRefused(seq + " -o " + path("x/") + " --coherent --skip-existing", {"--coherent", "--skip-existing"});
+}

@@ -102,6 +102,9 @@ struct Options
     int chunks = 0;                // --chunks; 0: the whole batch
     std::optional<int> runChunk;   // the chunk this run is, from --chunk or SLURM_ARRAY_TASK_ID
     std::string sample;            // GRID[:NAME],... sampled at the vertices and particles
+    bool coherent = false;         // each frame starts from the previous frame's particles
+    std::string advect;            // the velocity grid that moves them
+    double fps = 24.0;
 };
 
 /// An output option and its file (empty: not given).
@@ -376,6 +379,22 @@ void checkUsage(const Options& opt)
         }
     }
     if (!opt.output.empty()) meshFormat(opt);
+    if (!opt.coherent && (!opt.advect.empty() || opt.fps != 24.0)) {
+        usageError(std::string(opt.advect.empty() ? "--fps" : "--advect") + " moves the particles of "
+                   "one frame to the next: give --coherent");
+    }
+    if (opt.coherent && opt.jobs > 1) {
+        usageError("--coherent runs the frames of a batch one after another (each starts from the one "
+                   "before): no --jobs; a farm runs chunks in parallel (--chunk)");
+    }
+    if (opt.coherent && opt.skipExisting) {
+        usageError("--coherent frames depend on the frames before them, so --skip-existing cannot "
+                   "resume a batch; rerun its chunk");
+    }
+    if (opt.coherent && (opt.scaleList.size() > 1 || opt.targetList.size() > 1)) {
+        usageError("--coherent with several levels of detail is not supported; give one --scale or "
+                   "--target-verts");
+    }
     if (opt.scaleList.size() > 1 && opt.targetList.size() > 1) {
         usageError("give the levels of detail in --scale or in --target-verts, not both");
     }
@@ -466,8 +485,6 @@ struct FrameSummary
     std::string empty;      // why the mesh is empty (--allow-empty)
 };
 
-/// One input to its outputs. @a frameThreads: the particle system's threads in a batch (its
-/// frame's arena); 0 for a single run, whose --threads bounds the whole process.
 /// The sampled grids of --sample, read before the long work.
 struct Sampled
 {
@@ -494,7 +511,12 @@ Options levelOptions(const Options& opt, std::size_t k)
     return o;
 }
 
-int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 0)
+/// One input to its outputs. @a frameThreads: the particle system's threads in a batch (its
+/// frame's arena); 0 for a single run, whose --threads bounds the whole process. With @a start
+/// the particles start from it (--coherent: the previous frame's, moved); @a carry receives
+/// this frame's particles, moved by --advect's grid for the next frame.
+int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 0,
+        const vpi::Particles* start = nullptr, vpi::Particles* carry = nullptr)
 {
     std::optional<tbb::global_control> threads;
     if (opt.threads > 0 && frameThreads == 0) {
@@ -531,6 +553,9 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
     Sampled sampled;
     if (!opt.sample.empty()) sampled.specs = vpi::parseSampleSpecs(opt.sample);
     sampled.grids = vpi::loadSampleGrids(opt.input, sampled.specs);
+    const std::vector<openvdb::GridBase::Ptr> velocity =
+        carry && !opt.advect.empty() ? vpi::loadSampleGrids(opt.input, {{opt.advect, opt.advect}})
+                                     : std::vector<openvdb::GridBase::Ptr>();
 
     ProgressPrinter printer(log, !opt.quiet && (opt.verbose || ::isatty(STDERR_FILENO)));
     const vpi::Progress progress = [&](const char* stage, double f) { return printer(stage, f); };
@@ -551,7 +576,17 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
         }
         return status;
     }
-    vpi::ExtractResult result = vpi::extractIsosurface(vol, settings, progress);
+    vpi::ExtractResult result = start ? vpi::extractFromParticles(vol, settings, *start, progress)
+                                      : vpi::extractIsosurface(vol, settings, progress);
+    if (start) {
+        const vpi::WarmStartStats& w = result.warmStart;
+        log.detail(formatted("warm start: %zu particles of the previous frame kept, %zu dropped, "
+                             "%zu seeds added", w.kept, w.dropped, w.added));
+    }
+    if (carry) {
+        *carry = result.particles;
+        if (!velocity.empty()) vpi::advect(carry->positions, *velocity[0], 1.0 / opt.fps);
+    }
     return finish(opt, vol, result, loadSeconds, sampled, preview, summary);
 }
 
@@ -913,21 +948,32 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
         }
         return r;
     };
+    // --coherent: the particles the last frame left for the next one (none after a gap or a
+    // failure: that frame starts cold).
+    std::optional<vpi::Particles> carried;
     const auto runOne = [&](std::size_t i) {
         const Job& job = jobs[i];
         if (!job.skipped.empty()) {
             records[i] = record(job, "skipped");
             records[i]["reason"] = job.skipped;
+            carried.reset();
             return 0;
         }
+        const bool warm = opt.coherent && carried.has_value();
+        vpi::Particles next;
         Options frameOpt = job.opt;
         if (shares.memoryPerFrame) frameOpt.maxMemory = std::to_string(shares.memoryPerFrame);
+        // --advect moves the particles over the time to the next frame of the list (frames on
+        // twos: two frame intervals).
+        if (i + 1 < jobs.size() && job.frame && jobs[i + 1].frame && *jobs[i + 1].frame > *job.frame)
+            frameOpt.fps = opt.fps / double(*jobs[i + 1].frame - *job.frame);
         FrameSummary summary;
         std::string error;
         int status = 0;
         const auto t0 = std::chrono::steady_clock::now();
         try {
-            status = run(frameOpt, &summary, shares.threadsPerFrame);
+            status = run(frameOpt, &summary, shares.threadsPerFrame, warm ? &*carried : nullptr,
+                         opt.coherent ? &next : nullptr);
             if (status == 7) error = "the mesh fails its self-check: " + summary.checkSummary;
         } catch (const vpi::Error& e) {
             status = vpi::cli::exitCode(e.kind());
@@ -937,6 +983,10 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
             error = std::string("internal error: ") + e.what();
         }
         const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (opt.coherent) {
+            carried.reset();
+            if (status == 0) carried = std::move(next);
+        }
         if (status != 0 && status != 7) {   // run() reported the self-check's failure itself
             const bool named = error.find(job.opt.input) != std::string::npos;
             std::fprintf(stderr, "%s: error: %s\n", kName,
@@ -948,6 +998,7 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
             r["triangles"] = summary.triangles;
             r["particles"] = summary.particles;
             r["iterations"] = summary.iterations;
+            if (opt.coherent) r["warm_start"] = warm;
             if (summary.checked) r["self_check"] = {{"ok", summary.checkOk}, {"summary", summary.checkSummary}};
             if (!summary.empty.empty()) r["empty"] = summary.empty;
         }
@@ -1098,6 +1149,14 @@ int main(int argc, char** argv)
                    "runs of consecutive frames (default: SLURM_ARRAY_TASK_ID)");
     app.add_option("--chunks", opt.chunks, "Number of chunks of a farm's job array (see --chunk)")
         ->check(cli::positiveInteger<int>("--chunks"));
+    app.add_flag("--coherent", opt.coherent,
+                 "Each frame of a sequence starts from the previous frame's particles: meshes that "
+                 "follow the surface instead of swimming over it");
+    app.add_option("--advect", opt.advect,
+                   "With --coherent: the velocity grid (vel, v) that moves the particles to the next "
+                   "frame, one step of 1/--fps");
+    app.add_option("--fps", opt.fps, "Frames per second of the sequence, for --advect (default 24)")
+        ->check(cli::positiveNumber("--fps"));
     app.add_option("--sample", opt.sample,
                    "Sample grids of the input file at the vertices (PLY properties) and the "
                    "particles (--points): GRID[:NAME],..., e.g. vel:v,temperature");

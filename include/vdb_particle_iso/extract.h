@@ -28,6 +28,7 @@
 #include "vdb_particle_iso/triangulate.h"
 #include "vdb_particle_iso/vertex_budget.h"
 #include "vdb_particle_iso/volume.h"
+#include "vdb_particle_iso/warm_start.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/util/NullInterrupter.h>
@@ -99,6 +100,8 @@ struct ExtractResult
     std::vector<StageTime> times;
     /// Why the mesh is empty when ExtractSettings::allowEmpty let it be; "" otherwise.
     std::string emptyReason;
+    /// What extractFromParticles made of the previous frame's particles (zeros otherwise).
+    WarmStartStats warmStart;
 };
 
 /// @throw vpi::Error (InvalidSetting) naming the option with a nonsense value.
@@ -130,6 +133,12 @@ ExtractResult extractIsosurface(const std::string& path, const std::string& grid
 /// The same on a volume made by loadVolume() or makeVolume(), with a progress callback.
 ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& settings,
                                 const Progress& progress = {});
+
+/// The same, starting from @a previous, another frame's particles already moved for this one
+/// (warm_start.h: pulled onto this isosurface, uncovered surface seeded), instead of one seed
+/// per crossing edge: a frame of a temporally coherent sequence.
+ExtractResult extractFromParticles(const Volume& volume, const ExtractSettings& settings,
+                                   const Particles& previous, const Progress& progress = {});
 
 /// One level of a level-of-detail chain: its scale, or a vertex budget.
 struct DetailLevel

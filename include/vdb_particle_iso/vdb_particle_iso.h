@@ -29,3 +29,4 @@
 #include "vdb_particle_iso/version.h"
 #include "vdb_particle_iso/vertex_budget.h"
 #include "vdb_particle_iso/volume.h"
+#include "vdb_particle_iso/warm_start.h"

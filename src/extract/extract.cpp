@@ -1,4 +1,5 @@
 #include "vdb_particle_iso/extract.h"
+#include "vdb_particle_iso/warm_start.h"
 
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/field.h"
@@ -144,7 +145,8 @@ namespace {
 /// extractIsosurface, on @a sharedField when given (else the field is made) and from @a warm
 /// seeds when given (else one seed per crossing edge).
 ExtractResult extractFrom(const Volume& volume, const ExtractSettings& settings, const Progress& progress,
-                          std::shared_ptr<const Field> sharedField, const Seeds* warm)
+                          std::shared_ptr<const Field> sharedField, const Seeds* warm,
+                          const Particles* previous = nullptr)
 {
     validate(settings);
     ExtractResult result;
@@ -199,8 +201,12 @@ ExtractResult extractFrom(const Volume& volume, const ExtractSettings& settings,
         }
         seeds = seedParticles(*field, progress);
     }
-    result.seedCount = seeds.positions.size();
     if (seeds.positions.empty()) return nothingToMesh(noIsosurface(volume, *field));
+    if (previous) {
+        StageClock clock(result.times, "warm start", progress);
+        seeds = warmStartSeeds(*field, *previous, seeds, &result.warmStart);
+    }
+    result.seedCount = seeds.positions.size();
 
     // The volume's fault, not the settings': no level of detail meshes it.
     const auto tooSmall = [&](const std::string& why) {
@@ -293,6 +299,12 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
                                 const Progress& progress)
 {
     return extractFrom(volume, settings, progress, nullptr, nullptr);
+}
+
+ExtractResult extractFromParticles(const Volume& volume, const ExtractSettings& settings,
+                                   const Particles& previous, const Progress& progress)
+{
+    return extractFrom(volume, settings, progress, nullptr, nullptr, &previous);
 }
 
 std::vector<ExtractResult> extractLevels(const Volume& volume, const ExtractSettings& settings,

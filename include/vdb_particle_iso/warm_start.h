@@ -1,0 +1,47 @@
+// warm_start.h — a frame's starting particles from the previous frame's (temporally coherent
+// sequences; the paper's section 8 argument that particles near equilibrium need few
+// iterations to follow a change, applied from one frame to the next).
+//
+// The previous frame's particles, moved for this frame (advect(): by the volume's velocity
+// grid, one midpoint step of the frame interval), are pulled onto this frame's isosurface by
+// Newton steps along the gradient, x <- x - F grad F / |grad F|^2; a particle that leaves the
+// field's domain or does not reach the surface within its radius sigma is dropped (the surface
+// moved away from it). Then every seed of this frame's crossing edges (seeding.h) farther than
+// twice its sigma from every kept particle is added, so surface that no particle covers (a
+// part that grew or appeared) is seeded as a cold start would seed it. The particle system
+// then relaxes as usual: births and deaths settle the density.
+//
+// Deterministic: kept particles in their previous order, then the added seeds in seed order.
+#pragma once
+
+#include "vdb_particle_iso/field.h"
+#include "vdb_particle_iso/particles.h"
+#include "vdb_particle_iso/seeding.h"
+
+#include <openvdb/Grid.h>
+
+#include <cstddef>
+#include <vector>
+
+namespace vpi {
+
+struct WarmStartStats
+{
+    std::size_t kept = 0;      ///< previous particles pulled onto the surface
+    std::size_t dropped = 0;   ///< previous particles that could not reach it
+    std::size_t added = 0;     ///< crossing-edge seeds where no kept particle was near
+};
+
+/// The seeds of a frame on @a field: @a previous pulled onto its isosurface, then the seeds of
+/// @a crossing (seedParticles(field)) that no kept particle covers; kept particles keep their
+/// radii (Seeds::radii), added seeds get 0 (ParticleSettings::initialRadius).
+Seeds warmStartSeeds(const Field& field, const Particles& previous, const Seeds& crossing,
+                     WarmStartStats* stats = nullptr);
+
+/// Moves @a positions by the velocity grid @a velocity (a Vec3f or Vec3d grid, world units per
+/// second, sampled as sample_grids.h samples) over @a seconds: one midpoint (second-order
+/// Runge-Kutta) step. @throw vpi::Error (InvalidInput) for a grid that is not a vector grid.
+void advect(std::vector<openvdb::math::Vec3d>& positions, const openvdb::GridBase& velocity,
+            double seconds);
+
+} // namespace vpi

@@ -1,0 +1,122 @@
+// Tests of a frame's start from the previous frame's particles (warm_start.h) and of
+// extractFromParticles: particles pulled onto the moved surface, dropped when it left them,
+// uncovered surface seeded, advection by a velocity grid, fewer iterations than a cold start.
+#include "vdb_particle_iso/error.h"
+#include "vdb_particle_iso/extract.h"
+#include "vdb_particle_iso/self_check.h"
+#include "vdb_particle_iso/warm_start.h"
+
+#include <gtest/gtest.h>
+#include <openvdb/tools/Composite.h>
+#include <openvdb/tools/LevelSetSphere.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+
+using Vec3d = openvdb::math::Vec3d;
+
+namespace {
+
+vpi::Volume sphereVolume(float radius, const openvdb::Vec3f& centre)
+{
+    return vpi::makeVolume(openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(radius, centre, 1.0f));
+}
+
+/// The particles of a cold run on a sphere of radius 15 at the origin.
+vpi::Particles coldParticles()
+{
+    return vpi::extractIsosurface(sphereVolume(15.f, openvdb::Vec3f(0.f)), {}).particles;
+}
+
+} // namespace
+
+TEST(WarmStart, ParticlesFollowASurfaceThatMovedLessThanTheirRadius)
+{
+    const vpi::Particles previous = coldParticles();
+    ASSERT_GT(previous.size(), 100u);
+    const openvdb::Vec3f shift(0.4f, 0.f, 0.f);
+    const vpi::Volume moved = sphereVolume(15.f, shift);
+    const vpi::Field field(moved, 0.0);
+    vpi::WarmStartStats stats;
+    const vpi::Seeds seeds = vpi::warmStartSeeds(field, previous, vpi::seedParticles(field), &stats);
+    EXPECT_EQ(stats.kept, previous.size());
+    EXPECT_EQ(stats.dropped, 0u);
+    EXPECT_EQ(seeds.positions.size(), stats.kept + stats.added);
+    ASSERT_EQ(seeds.radii.size(), seeds.positions.size());
+    // Kept particles come first, in order, on the new sphere (radius 15 about the shift, to the
+    // level set's own accuracy), with their radii; added seeds have none.
+    for (std::size_t i = 0; i < stats.kept; ++i) {
+        EXPECT_NEAR((seeds.positions[i] - Vec3d(shift)).length(), 15.0, 0.05) << i;
+        EXPECT_EQ(seeds.radii[i], previous.radius[i]);
+        EXPECT_GT(seeds.normals[i].dot(seeds.positions[i] - Vec3d(shift)), 0.0) << "outward";
+    }
+    for (std::size_t i = stats.kept; i < seeds.positions.size(); ++i) EXPECT_EQ(seeds.radii[i], 0.0);
+    // The previous particles covered the sphere: few or no seeds needed adding.
+    EXPECT_LT(stats.added, previous.size() / 10);
+}
+
+TEST(WarmStart, ASurfaceThatLeftIsDroppedAndANewOneSeeded)
+{
+    const vpi::Particles previous = coldParticles();
+    // The first sphere shrank far inside the particles' reach, and a second sphere appeared.
+    auto a = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(8.f, openvdb::Vec3f(0.f), 1.0f);
+    auto b = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(6.f, openvdb::Vec3f(40.f, 0.f, 0.f), 1.0f);
+    openvdb::tools::csgUnion(*a, *b);
+    const vpi::Volume vol = vpi::makeVolume(a);
+    const vpi::Field field(vol, 0.0);
+    const vpi::Seeds crossing = vpi::seedParticles(field);
+    vpi::WarmStartStats stats;
+    const vpi::Seeds seeds = vpi::warmStartSeeds(field, previous, crossing, &stats);
+    EXPECT_EQ(stats.kept, 0u);
+    EXPECT_EQ(stats.dropped, previous.size());
+    EXPECT_EQ(stats.added, crossing.positions.size());   // nothing covered: every seed
+    EXPECT_EQ(seeds.positions, crossing.positions);
+}
+
+TEST(WarmStart, AdvectionMovesByTheVelocityOverTheInterval)
+{
+    auto vel = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.f));
+    vel->setTransform(openvdb::math::Transform::createLinearTransform(0.5));
+    // v = (2, 0, y): the midpoint step is exact for it (x moves by 2 dt, z by y dt).
+    auto acc = vel->getAccessor();
+    for (int i = -40; i <= 40; ++i)
+        for (int j = -40; j <= 40; ++j)
+            for (int k = -40; k <= 40; ++k) {
+                const Vec3d w = vel->transform().indexToWorld(openvdb::Coord(i, j, k));
+                acc.setValue(openvdb::Coord(i, j, k), openvdb::Vec3s(2.f, 0.f, float(w.y())));
+            }
+    std::vector<Vec3d> p{{0, 0, 0}, {1.2, -3.4, 5.6}, {-7.1, 2.2, 0.3}};
+    const std::vector<Vec3d> before = p;
+    vpi::advect(p, *vel, 0.25);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        EXPECT_NEAR(p[i].x(), before[i].x() + 0.5, 1e-5);
+        EXPECT_NEAR(p[i].y(), before[i].y(), 1e-6);
+        EXPECT_NEAR(p[i].z(), before[i].z() + 0.25 * before[i].y(), 1e-5);
+    }
+    auto scalar = openvdb::FloatGrid::create();
+    scalar->setName("density");
+    EXPECT_THROW(vpi::advect(p, *scalar, 0.25), vpi::Error);
+}
+
+// A warm start meets the output contract and needs fewer iterations than a cold start on the
+// same moved surface (iteration counts are deterministic), identically at 1 and 2 threads.
+TEST(WarmStart, ExtractFromParticlesMeetsTheContractInFewerIterations)
+{
+    const vpi::Particles previous = coldParticles();
+    const vpi::Volume moved = sphereVolume(15.f, openvdb::Vec3f(0.3f, 0.1f, 0.f));
+    const vpi::ExtractResult cold = vpi::extractIsosurface(moved, {});
+    std::vector<vpi::TriangleMesh> meshes;
+    for (int threads : {1, 2}) {
+        vpi::ExtractSettings s;
+        s.particles.threads = threads;
+        const vpi::ExtractResult warm = vpi::extractFromParticles(moved, s, previous);
+        const vpi::SelfCheck check = vpi::checkOutputContract(warm.mesh, *warm.field);
+        EXPECT_TRUE(check.ok) << check.summary;
+        EXPECT_EQ(warm.warmStart.kept, previous.size());
+        EXPECT_LT(2 * warm.particleStats.iterations, cold.particleStats.iterations)
+            << "warm " << warm.particleStats.iterations << ", cold " << cold.particleStats.iterations;
+        meshes.push_back(warm.mesh);
+    }
+    EXPECT_EQ(meshes[0].vertices, meshes[1].vertices);
+    EXPECT_EQ(meshes[0].triangles, meshes[1].triangles);
+}
