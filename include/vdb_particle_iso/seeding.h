@@ -26,9 +26,11 @@ struct Seeds
     /// for all. Particles of an earlier run keep their spacing this way (a level-of-detail chain
     /// starts each level from the previous level's particles).
     std::vector<double> radii;
+    /// Each seed's starting desired radius sigma-hat, or empty: its radius.
+    std::vector<double> desiredRadii;
 };
 
-/// The particles @a p as seeds, with their radii: the start of another run on the same field.
+/// The particles @a p as seeds, with their radii and desired radii: the start of another run.
 Seeds seedsFromParticles(const Particles& p);
 
 /// Seed particles on every crossing edge of @a field. Returns an empty set when no edge crosses.

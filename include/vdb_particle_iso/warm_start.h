@@ -34,7 +34,7 @@ struct WarmStartStats
 
 /// The seeds of a frame on @a field: @a previous pulled onto its isosurface, then the seeds of
 /// @a crossing (seedParticles(field)) that no kept particle covers; kept particles keep their
-/// radii (Seeds::radii), added seeds get 0 (ParticleSettings::initialRadius).
+/// radii and desired radii (Seeds::radii, desiredRadii), added seeds get 0 (the defaults).
 Seeds warmStartSeeds(const Field& field, const Particles& previous, const Seeds& crossing,
                      WarmStartStats* stats = nullptr);
 

@@ -119,6 +119,7 @@ Seeds seedsFromParticles(const Particles& p)
     s.positions = p.positions;
     s.normals = p.normals;
     s.radii = p.radius;
+    s.desiredRadii = p.desiredRadius;
     return s;
 }
 

@@ -76,6 +76,7 @@ Seeds warmStartSeeds(const Field& field, const Particles& previous, const Seeds&
         out.positions.push_back(pos[i]);
         out.normals.push_back(normal[i]);
         out.radii.push_back(i < previous.radius.size() ? previous.radius[i] : 0.0);
+        out.desiredRadii.push_back(i < previous.desiredRadius.size() ? previous.desiredRadius[i] : 0.0);
         sigmaSum += out.radii.back();
         ++st.kept;
     }
@@ -113,6 +114,7 @@ Seeds warmStartSeeds(const Field& field, const Particles& previous, const Seeds&
         out.positions.push_back(crossing.positions[s]);
         out.normals.push_back(s < crossing.normals.size() ? crossing.normals[s] : Vec3d(0.0));
         out.radii.push_back(0.0);
+        out.desiredRadii.push_back(0.0);
         ++st.added;
     }
     if (stats) *stats = st;

@@ -258,8 +258,11 @@ void System::init(const Seeds& seeds, const Progress& progress)
         st.grad[n] = g;
         st.normal[n] = outwardNormal(g, mField.outsideSign());
         st.force[n] = Vec3d(0.0);
-        const bool given = i < seeds.radii.size() && seeds.radii[i] > 0.0 && std::isfinite(seeds.radii[i]);
-        st.sigma[n] = st.sigmaHat[n] = given ? seeds.radii[i] : sigma0;
+        const auto given = [&](const std::vector<double>& r) {
+            return i < r.size() && r[i] > 0.0 && std::isfinite(r[i]);
+        };
+        st.sigma[n] = given(seeds.radii) ? seeds.radii[i] : sigma0;
+        st.sigmaHat[n] = given(seeds.desiredRadii) ? seeds.desiredRadii[i] : st.sigma[n];
         st.curvatureC[n] = st.curvatureR[n] = st.curvatureReach[n] = 0.0;
         st.curvaturePos[n] = Vec3d(std::numeric_limits<double>::infinity());
         st.energy[n] = st.dEnergy[n] = st.speed[n] = 0.0;
