@@ -1,0 +1,168 @@
+#!/usr/bin/env python3
+"""Three frame sequences with known motion, for measuring temporally coherent meshes.
+
+    make_sequences.py [--bunny MODEL.vdb] OUT_DIR
+
+Writes OUT_DIR/NAME/NAME.####.vdb, each frame with a level set `surface` and a Vec3s grid `vel`
+(world units per second at FPS frames per second, covering the surface's band), and
+OUT_DIR/NAME/motion.json, the motion that swim.py undoes:
+
+  sphere  a ball of radius 20 voxels moving +0.3 voxel a frame along x, frames 1-24
+  split   two balls (radius 10 to 14) whose centres move apart from 0 to 40 voxels, joined by a
+          smooth union: one blob early, two late; frames 1-48
+  bunny   the bunny level set moved by (0.25, 0.1, 0) voxels a frame through its transform (the
+          tree is kept, so the surface is exactly the same one moved); frames 1-24
+  bunny_raster  the bunny's polygons moved by the same steps and rasterized each frame on fixed
+          voxels, which do not move with the surface; frames 1-24
+
+motion.json holds "kind": "translation" with "translation" {frame: [x, y, z]} (world), or
+"kind": "spheres" with "spheres" {frame: [[cx, cy, cz, r], ...]}: a point moves with the sphere
+nearest to it, scaled about its centre by the change of radius.
+"""
+import argparse
+import json
+import os
+
+import numpy as np
+import pyopenvdb as vdb
+
+FPS = 24.0
+BAND = 3.0            # level-set half width, voxels
+VEL_MARGIN = 2        # voxels of velocity beyond the band
+DEFAULT_BUNNY = "/tmp/sc_in/samples/model_small.vdb"
+SEQUENCES = ["sphere", "split", "bunny", "bunny_raster"]
+
+
+def write_frame(folder, name, frame, surface, vel):
+    surface.name, vel.name = "surface", "vel"
+    vdb.write(os.path.join(folder, f"{name}.{frame:04d}.vdb"), grids=[surface, vel])
+
+
+def write_motion(folder, motion):
+    with open(os.path.join(folder, "motion.json"), "w") as f:
+        json.dump(motion, f, indent=1)
+
+
+def constant_velocity(surface, velocity):
+    """A Vec3s grid on the surface's transform, `velocity` over its active box grown by the margin."""
+    vel = vdb.Vec3SGrid()
+    vel.transform = surface.transform.deepCopy()
+    lo, hi = surface.evalActiveVoxelBoundingBox()
+    vel.fill(tuple(v - VEL_MARGIN for v in lo), tuple(v + VEL_MARGIN for v in hi),
+             tuple(float(v) for v in velocity), True)
+    return vel
+
+
+def sphere(folder, frames=24, radius=20.0, step=0.3):
+    translation = {}
+    for f in range(1, frames + 1):
+        t = (step * (f - 1), 0.0, 0.0)
+        surface = vdb.createLevelSetSphere(radius=radius, center=t, voxelSize=1.0, halfWidth=BAND)
+        write_frame(folder, "sphere", f, surface, constant_velocity(surface, (step * FPS, 0.0, 0.0)))
+        translation[str(f)] = list(t)
+    write_motion(folder, {"name": "sphere", "fps": FPS, "frames": [1, frames], "velocity_grid": "vel",
+                          "kind": "translation", "translation": translation})
+
+
+def smooth_union(a, b, k):
+    """Polynomial smooth minimum of two distances: a blend of width k where they are close."""
+    h = np.clip(0.5 + 0.5 * (b - a) / k, 0.0, 1.0)
+    return b * (1.0 - h) + a * h - k * h * (1.0 - h)
+
+
+def split(folder, frames=48, apart=40.0, r0=10.0, r1=14.0, blend=6.0):
+    def spheres_at(f):
+        s = (f - 1) / (frames - 1)
+        c, r = 0.5 * apart * s, r0 + (r1 - r0) * s
+        return [(-c, 0.0, 0.0, r), (c, 0.0, 0.0, r)]
+
+    # One dense block that holds every frame's band and velocity.
+    reach = int(np.ceil(0.5 * apart + r1 + BAND + VEL_MARGIN + 1))
+    side = int(np.ceil(r1 + BAND + VEL_MARGIN + 1))
+    lo = (-reach, -side, -side)
+    x, y, z = np.meshgrid(np.arange(-reach, reach + 1), np.arange(-side, side + 1),
+                          np.arange(-side, side + 1), indexing="ij")
+    p = np.stack([x, y, z], axis=-1).astype(np.float64)
+    right = x >= 0          # the nearer centre: the right one for x >= 0 (centres at -c and +c)
+    spheres = {}
+    for f in range(1, frames + 1):
+        now, nxt = spheres_at(f), spheres_at(f + 1)
+        d = [np.linalg.norm(p - np.array(s[:3]), axis=-1) - s[3] for s in now]
+        sdf = smooth_union(d[0], d[1], blend)
+        values = np.where(np.abs(sdf) < BAND, np.clip(sdf, -BAND, BAND), BAND).astype(np.float32)
+        surface = vdb.FloatGrid(BAND)
+        surface.copyFromArray(np.ascontiguousarray(values), ijk=lo, tolerance=0.0)
+        surface.signedFloodFill()
+        surface.gridClass = vdb.GridClass.LEVEL_SET
+        surface.transform = vdb.createLinearTransform(voxelSize=1.0)
+
+        # One frame's step of each sphere's map p -> c' + (p - c) r'/r, per second.
+        v = np.zeros(p.shape, np.float64)
+        for side_mask, a, b in ((~right, now[0], nxt[0]), (right, now[1], nxt[1])):
+            ca, cb = np.array(a[:3]), np.array(b[:3])
+            step = cb - ca + (p - ca) * (b[3] / a[3] - 1.0)
+            v[side_mask] = step[side_mask] * FPS
+        v[np.abs(sdf) >= BAND + VEL_MARGIN] = 0.0
+        vel = vdb.Vec3SGrid()
+        vel.copyFromArray(np.ascontiguousarray(v.astype(np.float32)), ijk=lo, tolerance=(0.0, 0.0, 0.0))
+        vel.transform = vdb.createLinearTransform(voxelSize=1.0)
+        write_frame(folder, "split", f, surface, vel)
+        spheres[str(f)] = [list(s) for s in now]
+    write_motion(folder, {"name": "split", "fps": FPS, "frames": [1, frames], "velocity_grid": "vel",
+                          "kind": "spheres", "spheres": spheres})
+
+
+def bunny(folder, model, frames=24, step=(0.25, 0.1, 0.0)):
+    grid_name = vdb.readAllGridMetadata(model)[0].name
+    base = vdb.read(model, grid_name)
+    h = base.transform.voxelSize()[0]
+    translation = {}
+    for f in range(1, frames + 1):
+        t = tuple(h * s * (f - 1) for s in step)
+        surface = base.copy()          # shares the tree; only the transform differs
+        surface.transform = base.transform.deepCopy()
+        surface.transform.translate(t)
+        vel = constant_velocity(surface, tuple(h * s * FPS for s in step))
+        write_frame(folder, "bunny", f, surface, vel)
+        translation[str(f)] = list(t)
+    write_motion(folder, {"name": "bunny", "fps": FPS, "frames": [1, frames], "velocity_grid": "vel",
+                          "kind": "translation", "translation": translation, "source": model})
+
+
+def bunny_raster(folder, model, frames=24, step=(0.25, 0.1, 0.0)):
+    """The bunny's polygon surface moved and rasterized again each frame on fixed voxels, so that the
+    voxels do not move with it (as in a simulation's output)."""
+    base = vdb.read(model, vdb.readAllGridMetadata(model)[0].name)
+    points, triangles, quads = base.convertToPolygons(0.0, 0.0)
+    h = base.transform.voxelSize()[0]
+    translation = {}
+    for f in range(1, frames + 1):
+        t = tuple(h * s * (f - 1) for s in step)
+        surface = vdb.FloatGrid.createLevelSetFromPolygons(points + np.array(t), triangles=triangles, quads=quads,
+                                                           transform=base.transform.deepCopy(), halfWidth=BAND)
+        vel = constant_velocity(surface, tuple(h * s * FPS for s in step))
+        write_frame(folder, "bunny_raster", f, surface, vel)
+        translation[str(f)] = list(t)
+    write_motion(folder, {"name": "bunny_raster", "fps": FPS, "frames": [1, frames], "velocity_grid": "vel",
+                          "kind": "translation", "translation": translation, "source": model})
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("out_dir")
+    parser.add_argument("--bunny", default=DEFAULT_BUNNY,
+                        help=f"the bunny level set (default {DEFAULT_BUNNY}, from vdb_particle_iso_samples)")
+    parser.add_argument("--only", choices=SEQUENCES, action="append",
+                        help="write only this sequence (repeatable)")
+    args = parser.parse_args()
+    writers = {"sphere": sphere, "split": split, "bunny": lambda folder: bunny(folder, args.bunny),
+               "bunny_raster": lambda folder: bunny_raster(folder, args.bunny)}
+    for name in args.only or SEQUENCES:
+        folder = os.path.join(args.out_dir, name)
+        os.makedirs(folder, exist_ok=True)
+        writers[name](folder)
+        print(f"{folder}: written")
+
+
+if __name__ == "__main__":
+    main()

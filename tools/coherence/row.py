@@ -1,0 +1,78 @@
+#!/usr/bin/env python3
+"""One row of measure.sh's table: a run's --log (iterations, seconds, self-checks) and its swim.
+
+    row.py SEQUENCE MODE LOG.jsonl MESH_DIR MOTION.json
+    row.py --header
+    row.py --failed SEQUENCE MODE WHY
+
+Frames: ok of logged; warm: frames started from the previous frame's particles (the log's
+"warm_start"). Iterations and seconds are means per frame over the frames that were meshed and
+over those after the first (the first frame of a coherent run is a cold start).
+"""
+import json
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import swim  # noqa: E402
+
+COLUMNS = "{:<12} {:<16} {:>6} {:>5} {:>10} {:>10} {:>9} {:>9} {:>7}  {}"
+
+
+def header():
+    return COLUMNS.format("sequence", "mode", "frames", "warm", "iter/frame", "iter(2..)", "s/frame", "s(2..)",
+                          "swim", "self-check")
+
+
+def read_log(path):
+    records = []
+    with open(path) as f:
+        for line in f:
+            try:
+                records.append(json.loads(line))
+            except json.JSONDecodeError:
+                pass
+    return sorted(records, key=lambda r: r["frame"])
+
+
+def row(sequence, mode, log, mesh_dir, motion_path):
+    records = read_log(log)
+    done = [r for r in records if r.get("status") == "ok"]
+    with open(motion_path) as f:
+        motion = json.load(f)
+    first = motion["frames"][0]
+
+    def mean(key, rs, digits):
+        values = [r[key] for r in rs if r.get(key) is not None]
+        return f"{np.mean(values):.{digits}f}" if values else "-"
+
+    later = [r for r in done if r["frame"] != first]
+    checks = [r for r in records if r.get("status") != "skipped"]
+    failed = [str(r["frame"]) for r in checks
+              if r.get("status") != "ok" or not (r.get("self_check") or {}).get("ok")]
+    verdict = "all ok" if checks and not failed else ("no frame" if not checks else
+                                                      "failed: frames " + ",".join(failed))
+    swims = [s for _, s, _ in swim.sequence_swim(mesh_dir, motion, {r["frame"] for r in done}) if s is not None]
+    warm = sum(1 for r in records if r.get("warm_start")) if any("warm_start" in r for r in records) else "-"
+    return COLUMNS.format(sequence, mode, f"{len(done)}/{len(records)}", warm, mean("iterations", done, 1),
+                          mean("iterations", later, 1), mean("seconds", done, 3), mean("seconds", later, 3),
+                          f"{np.mean(swims):.4f}" if swims else "-", verdict)
+
+
+def main(argv):
+    if argv[:1] == ["--header"]:
+        print(header())
+    elif argv[:1] == ["--failed"] and len(argv) == 4:
+        print(COLUMNS.format(argv[1], argv[2], "-", "-", "-", "-", "-", "-", "-", argv[3]))
+    elif len(argv) == 5:
+        print(row(*argv))
+    else:
+        print(__doc__, file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
