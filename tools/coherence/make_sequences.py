@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
-"""Three frame sequences with known motion, for measuring temporally coherent meshes.
+"""Frame sequences with known motion, for measuring temporally coherent meshes.
 
     make_sequences.py [--bunny MODEL.vdb] OUT_DIR
 
-Writes OUT_DIR/NAME/NAME.####.vdb, each frame with a level set `surface` and a Vec3s grid `vel`
-(world units per second at FPS frames per second, covering the surface's band), and
+Writes OUT_DIR/NAME/NAME.####.vdb, each frame with a level set `surface` and, where the motion is
+not nil, a Vec3s grid `vel` (world units per second at FPS frames per second, over the surface's
+band), and
 OUT_DIR/NAME/motion.json, the motion that swim.py undoes:
 
   sphere  a ball of radius 20 voxels moving +0.3 voxel a frame along x, frames 1-24
@@ -14,6 +15,8 @@ OUT_DIR/NAME/motion.json, the motion that swim.py undoes:
           tree is kept, so the surface is exactly the same one moved); frames 1-24
   bunny_raster  the bunny's polygons moved by the same steps and rasterized each frame on fixed
           voxels, which do not move with the surface; frames 1-24
+  still   a control: the bunny unmoved (no velocity grid), where a coherent mesh should not swim;
+          frames 1-8
 
 motion.json holds "kind": "translation" with "translation" {frame: [x, y, z]} (world), or
 "kind": "spheres" with "spheres" {frame: [[cx, cy, cz, r], ...]}: a point moves with the sphere
@@ -30,7 +33,7 @@ FPS = 24.0
 BAND = 3.0            # level-set half width, voxels
 VEL_MARGIN = 2        # voxels of velocity beyond the band
 DEFAULT_BUNNY = "/tmp/sc_in/samples/model_small.vdb"
-SEQUENCES = ["sphere", "split", "bunny", "bunny_raster"]
+SEQUENCES = ["sphere", "split", "bunny", "bunny_raster", "still"]
 
 
 def write_frame(folder, name, frame, surface, vel):
@@ -147,6 +150,17 @@ def bunny_raster(folder, model, frames=24, step=(0.25, 0.1, 0.0)):
                           "kind": "translation", "translation": translation, "source": model})
 
 
+def still(folder, model, frames=8):
+    """A control: the bunny unmoved, the same volume every frame."""
+    surface = vdb.read(model, vdb.readAllGridMetadata(model)[0].name)
+    surface.name = "surface"
+    for f in range(1, frames + 1):
+        vdb.write(os.path.join(folder, f"still.{f:04d}.vdb"), grids=[surface])
+    write_motion(folder, {"name": "still", "fps": FPS, "frames": [1, frames], "velocity_grid": None,
+                          "kind": "translation", "translation": {str(f): [0.0, 0.0, 0.0] for f in range(1, frames + 1)},
+                          "source": model})
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("out_dir")
@@ -156,7 +170,8 @@ def main():
                         help="write only this sequence (repeatable)")
     args = parser.parse_args()
     writers = {"sphere": sphere, "split": split, "bunny": lambda folder: bunny(folder, args.bunny),
-               "bunny_raster": lambda folder: bunny_raster(folder, args.bunny)}
+               "bunny_raster": lambda folder: bunny_raster(folder, args.bunny),
+               "still": lambda folder: still(folder, args.bunny)}
     for name in args.only or SEQUENCES:
         folder = os.path.join(args.out_dir, name)
         os.makedirs(folder, exist_ok=True)

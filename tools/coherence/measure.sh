@@ -5,8 +5,8 @@
 #   measure.sh BIN SEQ_DIR OUT_DIR [SEQUENCE...]
 #
 # Each sequence SEQ_DIR/NAME (with NAME.####.vdb and motion.json) runs cold, with --coherent and,
-# when motion.json names a velocity grid, with --coherent --advect GRID; --threads 1. Meshes and
-# logs go to OUT_DIR/NAME/MODE/, the command's messages to OUT_DIR/NAME/MODE/stderr. A run the
+# when motion.json names a velocity grid, with --coherent --advect GRID; --threads 1. Meshes, stats
+# and logs go to OUT_DIR/NAME/MODE/, the command's messages to OUT_DIR/NAME/MODE/stderr. A run the
 # binary refuses (an option it does not know) is a row saying so, and the others go on; the exit
 # status is then 1.
 set -u
@@ -46,7 +46,7 @@ for name in "${sequences[@]}"; do
         mkdir -p "$run"
         echo "measure.sh: $name $mode" >&2
         "$bin" "$seq_dir/$name/$name.\$F4.vdb" --grid surface -o "$run/" --format ply \
-            --log "$run/log.jsonl" --threads 1 "${extra[@]}" 2>"$run/stderr"
+            --log "$run/log.jsonl" --stats "$run/" --threads 1 "${extra[@]}" 2>"$run/stderr"
         status=$?
         if [ ! -s "$run/log.jsonl" ]; then
             why=$(grep -m1 . "$run/stderr")
