@@ -53,7 +53,7 @@ def row(sequence, mode, log, mesh_dir, motion_path):
     done = [r for r in records if r.get("status") == "ok"]
     with open(motion_path) as f:
         motion = json.load(f)
-    first = motion["frames"][0]
+    first = records[0]["frame"] if records else None     # a coherent run's cold start
 
     def mean(key, rs, digits):
         values = [r[key] for r in rs if r.get(key) is not None]
