@@ -1232,3 +1232,45 @@ TEST_F(BatchTest, CoherentFramesFollowTheSurfaceInsteadOfSwimmingOverIt)
     expectRefused(seq + " -o " + path("x/") + " --coherent --jobs 2", {"--coherent", "--jobs"});
     expectRefused(seq + " -o " + path("x/") + " --coherent --skip-existing", {"--coherent", "--skip-existing"});
 }
+
+// A batch killed (SIGTERM) once its second frame is written, then resumed with --skip-existing:
+// the frames that were complete are not written again (same inode and bytes), no temporary file
+// is left, and every frame ends up written. (If the batch finishes before the kill lands, every
+// frame is complete and the resume skips them all: the assertions hold either way.)
+TEST_F(BatchTest, SkipExistingAfterAKilledBatchRewritesNothingThatWasComplete)
+{
+    const int frames = 10;
+    for (int f = 1; f <= frames; ++f) {
+        auto g = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
+            14.f, openvdb::Vec3f(0.25f * float(f), 0.f, 0.f), 0.5f);
+        g->setName("surface");
+        write(frame(f), {g});
+    }
+    const std::string out = path("m") + "/";
+    const std::string cmd = std::string(VPI_CLI_PATH) + " '" + path("seq.$F4.vdb") + "' -q --threads 1 -o " + out;
+    const std::string script = "(" + cmd + " & pid=$!; while [ ! -e " + out + "seq.0002.obj ] && kill -0 $pid 2>/dev/null; do sleep 0.02; done; kill -TERM $pid 2>/dev/null; wait $pid) >/dev/null 2>&1";
+    std::system(script.c_str());
+    std::map<std::string, std::pair<ino_t, std::string>> complete;
+    for (const auto& e : fs::directory_iterator(out)) {
+        const std::string name = e.path().filename().string();
+        EXPECT_EQ(name.rfind(".", 0), std::string::npos) << "temporary file left: " << name;
+        struct stat st {};
+        ASSERT_EQ(::stat(e.path().c_str(), &st), 0);
+        complete[name] = {st.st_ino, slurp(e.path())};
+    }
+    ASSERT_GE(complete.size(), 2u);
+    const RunResult r = run("'" + path("seq.$F4.vdb") + "' -q --threads 1 --skip-existing -o " + out + " --log " + path("l.jsonl"));
+    ASSERT_EQ(r.status, 0) << r.err;
+    for (const auto& [name, before] : complete) {
+        struct stat st {};
+        ASSERT_EQ(::stat((out + name).c_str(), &st), 0);
+        EXPECT_EQ(st.st_ino, before.first) << name << " was written again";
+        EXPECT_EQ(slurp(out + name), before.second) << name;
+    }
+    const auto log = records(path("l.jsonl"));
+    ASSERT_EQ(log.size(), std::size_t(frames));
+    std::size_t skipped = 0;
+    for (const auto& rec : log) skipped += rec["status"] == "skipped";
+    EXPECT_EQ(skipped, complete.size());
+    for (int f = 1; f <= frames; ++f) EXPECT_GT(vpi::readMesh(frame(f, "m/seq", ".obj")).triangles.size(), 100u) << f;
+}

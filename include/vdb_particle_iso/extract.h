@@ -136,7 +136,10 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
 
 /// The same, starting from @a previous, another frame's particles already moved for this one
 /// (warm_start.h: pulled onto this isosurface, uncovered surface seeded), instead of one seed
-/// per crossing edge: a frame of a temporally coherent sequence.
+/// per crossing edge: a frame of a temporally coherent sequence. When under 1% of the particles
+/// were dropped or added (the surface is where they were), their count is kept (no births or
+/// deaths: RunLimits::fixedPopulation) so that a settled population does not churn; otherwise
+/// the system relaxes as a cold run does. With a vertex budget the rounds run as usual.
 ExtractResult extractFromParticles(const Volume& volume, const ExtractSettings& settings,
                                    const Particles& previous, const Progress& progress = {});
 

@@ -51,6 +51,9 @@ Particles particlesFromSeeds(const Seeds& seeds, double voxelLength)
     return p;
 }
 
+/// A warm start that dropped or added fewer than this share of its particles keeps their count.
+constexpr double kSettledShare = 0.01;
+
 /// Under this width, in voxels, a piece of isosurface is smaller than the particles can mesh
 /// at any level of detail (a blob 2.5 voxels across is meshed; one voxel of a level set gives a
 /// surface 0.5 across).
@@ -243,8 +246,17 @@ ExtractResult extractFrom(const Volume& volume, const ExtractSettings& settings,
     } else {
         {
             StageClock clock(result.times, "particles", progress);
-            result.particles = runParticleSystem(*field, seeds, settings.particles,
-                                                 &result.particleStats, progress);
+            // A warm start that found the surface where the particles were (under 1% of them
+            // dropped or added) keeps their count: births and deaths would only churn a settled
+            // population and make the vertices swim.
+            const WarmStartStats& w = result.warmStart;
+            const bool settled = previous && double(w.added + w.dropped) < kSettledShare * double(w.kept);
+            ParticleSystem system(*field, seeds, settings.particles, progress);
+            RunLimits limits;
+            limits.fixedPopulation = settled;
+            system.run(progress, limits);
+            result.particles = system.particles();
+            result.particleStats = system.stats();
         }
         {
             StageClock clock(result.times, "triangulation", progress);
