@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Frame sequences with known motion, for measuring temporally coherent meshes.
 
-    make_sequences.py [--bunny MODEL.vdb] OUT_DIR
+    make_sequences.py --bunny MODEL.vdb OUT_DIR
 
 Writes OUT_DIR/NAME/NAME.####.vdb, each frame with a level set `surface` and, where the motion is
 not nil, a Vec3s grid `vel` (world units per second at FPS frames per second, over the surface's
@@ -32,7 +32,6 @@ import pyopenvdb as vdb
 FPS = 24.0
 BAND = 3.0            # level-set half width, voxels
 VEL_MARGIN = 2        # voxels of velocity beyond the band
-DEFAULT_BUNNY = "/tmp/sc_in/samples/model_small.vdb"
 SEQUENCES = ["sphere", "split", "bunny", "bunny_raster", "still"]
 
 
@@ -164,8 +163,8 @@ def still(folder, model, frames=8):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("out_dir")
-    parser.add_argument("--bunny", default=DEFAULT_BUNNY,
-                        help=f"the bunny level set (default {DEFAULT_BUNNY}, from vdb_particle_iso_samples)")
+    parser.add_argument("--bunny", required=True,
+                        help="the bunny level set: model_small.vdb as vdb_particle_iso_samples writes it")
     parser.add_argument("--only", choices=SEQUENCES, action="append",
                         help="write only this sequence (repeatable)")
     args = parser.parse_args()
