@@ -28,6 +28,13 @@ vpi::Particles coldParticles()
     return vpi::extractIsosurface(sphereVolume(15.f, openvdb::Vec3f(0.f)), {}).particles;
 }
 
+/// That run as the frame before another.
+vpi::PreviousFrame coldFrame()
+{
+    const vpi::ExtractResult r = vpi::extractIsosurface(sphereVolume(15.f, openvdb::Vec3f(0.f)), {});
+    return {r.particles, r.crossingSeeds};
+}
+
 } // namespace
 
 TEST(WarmStart, ParticlesFollowASurfaceThatMovedLessThanTheirRadius)
@@ -102,7 +109,7 @@ TEST(WarmStart, AdvectionMovesByTheVelocityOverTheInterval)
 // same moved surface (iteration counts are deterministic), identically at 1 and 2 threads.
 TEST(WarmStart, ExtractFromParticlesMeetsTheContractInFewerIterations)
 {
-    const vpi::Particles previous = coldParticles();
+    const vpi::PreviousFrame previous = coldFrame();
     const vpi::Volume moved = sphereVolume(15.f, openvdb::Vec3f(0.3f, 0.1f, 0.f));
     const vpi::ExtractResult cold = vpi::extractIsosurface(moved, {});
     std::vector<vpi::TriangleMesh> meshes;
@@ -112,11 +119,29 @@ TEST(WarmStart, ExtractFromParticlesMeetsTheContractInFewerIterations)
         const vpi::ExtractResult warm = vpi::extractFromParticles(moved, s, previous);
         const vpi::SelfCheck check = vpi::checkOutputContract(warm.mesh, *warm.field);
         EXPECT_TRUE(check.ok) << check.summary;
-        EXPECT_EQ(warm.warmStart.kept, previous.size());
+        EXPECT_EQ(warm.warmStart.kept, previous.particles.size());
         EXPECT_LT(2 * warm.particleStats.iterations, cold.particleStats.iterations)
             << "warm " << warm.particleStats.iterations << ", cold " << cold.particleStats.iterations;
         meshes.push_back(warm.mesh);
     }
     EXPECT_EQ(meshes[0].vertices, meshes[1].vertices);
     EXPECT_EQ(meshes[0].triangles, meshes[1].triangles);
+}
+
+// Births and deaths are off only when the surface kept its place and its area. A sphere of
+// radius 15 regrown at 15.5: every particle finds it (none dropped or added), but its crossing
+// edges (its area) grew 7%, so the population is free; on the unchanged sphere it is fixed.
+// (Whether births then follow is the population's own rule: 3% wider spacing is inside its band.)
+TEST(WarmStart, BirthsAndDeathsAreOffOnlyWhereTheSurfaceKeptItsArea)
+{
+    const vpi::PreviousFrame previous = coldFrame();
+    const vpi::ExtractResult same = vpi::extractFromParticles(sphereVolume(15.f, openvdb::Vec3f(0.f)), {}, previous);
+    const vpi::ExtractResult grown = vpi::extractFromParticles(sphereVolume(15.5f, openvdb::Vec3f(0.f)), {}, previous);
+    EXPECT_EQ(grown.warmStart.dropped, 0u);
+    EXPECT_EQ(grown.warmStart.added, 0u);
+    EXPECT_GT(double(grown.crossingSeeds), 1.02 * double(previous.crossingSeeds));
+    EXPECT_EQ(same.crossingSeeds, previous.crossingSeeds);
+    EXPECT_TRUE(same.warmStart.countKept);
+    EXPECT_FALSE(grown.warmStart.countKept);
+    EXPECT_TRUE(vpi::checkOutputContract(grown.mesh, *grown.field).ok);
 }

@@ -516,7 +516,7 @@ Options levelOptions(const Options& opt, std::size_t k)
 /// the particles start from it (--coherent: the previous frame's, moved); @a carry receives
 /// this frame's particles, moved by --advect's grid for the next frame.
 int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 0,
-        const vpi::Particles* start = nullptr, vpi::Particles* carry = nullptr)
+        const vpi::PreviousFrame* start = nullptr, vpi::PreviousFrame* carry = nullptr)
 {
     std::optional<tbb::global_control> threads;
     if (opt.threads > 0 && frameThreads == 0) {
@@ -581,11 +581,13 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
     if (start) {
         const vpi::WarmStartStats& w = result.warmStart;
         log.detail(formatted("warm start: %zu particles of the previous frame kept, %zu dropped, "
-                             "%zu seeds added", w.kept, w.dropped, w.added));
+                             "%zu seeds added; %s", w.kept, w.dropped, w.added,
+                             w.countKept ? "their count kept" : "births and deaths on"));
     }
     if (carry) {
-        *carry = result.particles;
-        if (!velocity.empty()) vpi::advect(carry->positions, *velocity[0], 1.0 / opt.fps);
+        carry->particles = result.particles;
+        carry->crossingSeeds = result.crossingSeeds;
+        if (!velocity.empty()) vpi::advect(carry->particles.positions, *velocity[0], 1.0 / opt.fps);
     }
     return finish(opt, vol, result, loadSeconds, sampled, preview, summary);
 }
@@ -950,7 +952,7 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
     };
     // --coherent: the particles the last frame left for the next one (none after a gap or a
     // failure: that frame starts cold).
-    std::optional<vpi::Particles> carried;
+    std::optional<vpi::PreviousFrame> carried;
     const auto runOne = [&](std::size_t i) {
         const Job& job = jobs[i];
         if (!job.skipped.empty()) {
@@ -960,7 +962,7 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
             return 0;
         }
         const bool warm = opt.coherent && carried.has_value();
-        vpi::Particles next;
+        vpi::PreviousFrame next;
         Options frameOpt = job.opt;
         if (shares.memoryPerFrame) frameOpt.maxMemory = std::to_string(shares.memoryPerFrame);
         // --advect moves the particles over the time to the next frame of the list (frames on

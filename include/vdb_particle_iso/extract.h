@@ -102,6 +102,8 @@ struct ExtractResult
     std::string emptyReason;
     /// What extractFromParticles made of the previous frame's particles (zeros otherwise).
     WarmStartStats warmStart;
+    /// The number of crossing-edge seeds of the field (seeding.h), warm start or not.
+    std::size_t crossingSeeds = 0;
 };
 
 /// @throw vpi::Error (InvalidSetting) naming the option with a nonsense value.
@@ -136,12 +138,13 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
 
 /// The same, starting from @a previous, another frame's particles already moved for this one
 /// (warm_start.h: pulled onto this isosurface, uncovered surface seeded), instead of one seed
-/// per crossing edge: a frame of a temporally coherent sequence. When under 1% of the particles
-/// were dropped or added (the surface is where they were), their count is kept (no births or
-/// deaths: RunLimits::fixedPopulation) so that a settled population does not churn; otherwise
+/// per crossing edge: a frame of a temporally coherent sequence. When the surface is where the
+/// particles were and kept its area (under 1% of them dropped or added, and the count of
+/// crossing-edge seeds within 2% of the previous frame's), their count is kept (no births or
+/// deaths: RunLimits::fixedPopulation), so that a settled population does not churn; otherwise
 /// the system relaxes as a cold run does. With a vertex budget the rounds run as usual.
 ExtractResult extractFromParticles(const Volume& volume, const ExtractSettings& settings,
-                                   const Particles& previous, const Progress& progress = {});
+                                   const PreviousFrame& previous, const Progress& progress = {});
 
 /// One level of a level-of-detail chain: its scale, or a vertex budget.
 struct DetailLevel

@@ -25,11 +25,20 @@
 
 namespace vpi {
 
+/// What a frame leaves for the next: its particles (moved for the next frame by the caller,
+/// e.g. advect()) and its count of crossing-edge seeds, which follows the isosurface's area.
+struct PreviousFrame
+{
+    Particles particles;
+    std::size_t crossingSeeds = 0;
+};
+
 struct WarmStartStats
 {
     std::size_t kept = 0;      ///< previous particles pulled onto the surface
     std::size_t dropped = 0;   ///< previous particles that could not reach it
     std::size_t added = 0;     ///< crossing-edge seeds where no kept particle was near
+    bool countKept = false;    ///< births and deaths were off (extractFromParticles)
 };
 
 /// The seeds of a frame on @a field: @a previous pulled onto its isosurface, then the seeds of

@@ -53,6 +53,8 @@ Particles particlesFromSeeds(const Seeds& seeds, double voxelLength)
 
 /// A warm start that dropped or added fewer than this share of its particles keeps their count.
 constexpr double kSettledShare = 0.01;
+/// ... and whose crossing-edge count (its area) changed by at most this share.
+constexpr double kSameArea = 0.02;
 
 /// Under this width, in voxels, a piece of isosurface is smaller than the particles can mesh
 /// at any level of detail (a blob 2.5 voxels across is meshed; one voxel of a level set gives a
@@ -149,7 +151,7 @@ namespace {
 /// seeds when given (else one seed per crossing edge).
 ExtractResult extractFrom(const Volume& volume, const ExtractSettings& settings, const Progress& progress,
                           std::shared_ptr<const Field> sharedField, const Seeds* warm,
-                          const Particles* previous = nullptr)
+                          const PreviousFrame* previous = nullptr)
 {
     validate(settings);
     ExtractResult result;
@@ -205,9 +207,10 @@ ExtractResult extractFrom(const Volume& volume, const ExtractSettings& settings,
         seeds = seedParticles(*field, progress);
     }
     if (seeds.positions.empty()) return nothingToMesh(noIsosurface(volume, *field));
+    result.crossingSeeds = seeds.positions.size();
     if (previous) {
         StageClock clock(result.times, "warm start", progress);
-        seeds = warmStartSeeds(*field, *previous, seeds, &result.warmStart);
+        seeds = warmStartSeeds(*field, previous->particles, seeds, &result.warmStart);
     }
     result.seedCount = seeds.positions.size();
 
@@ -247,13 +250,17 @@ ExtractResult extractFrom(const Volume& volume, const ExtractSettings& settings,
         {
             StageClock clock(result.times, "particles", progress);
             // A warm start that found the surface where the particles were (under 1% of them
-            // dropped or added) keeps their count: births and deaths would only churn a settled
-            // population and make the vertices swim.
-            const WarmStartStats& w = result.warmStart;
-            const bool settled = previous && double(w.added + w.dropped) < kSettledShare * double(w.kept);
+            // dropped or added) and of the same area (its crossing edges within 2%) keeps their
+            // count: births and deaths would only churn a settled population and make the
+            // vertices swim.
+            WarmStartStats& w = result.warmStart;
+            const bool settled =
+                previous && double(w.added + w.dropped) < kSettledShare * double(w.kept) &&
+                std::abs(double(result.crossingSeeds) - double(previous->crossingSeeds)) <=
+                    kSameArea * double(previous->crossingSeeds);
             ParticleSystem system(*field, seeds, settings.particles, progress);
             RunLimits limits;
-            limits.fixedPopulation = settled;
+            limits.fixedPopulation = w.countKept = settled;
             system.run(progress, limits);
             result.particles = system.particles();
             result.particleStats = system.stats();
@@ -314,7 +321,7 @@ ExtractResult extractIsosurface(const Volume& volume, const ExtractSettings& set
 }
 
 ExtractResult extractFromParticles(const Volume& volume, const ExtractSettings& settings,
-                                   const Particles& previous, const Progress& progress)
+                                   const PreviousFrame& previous, const Progress& progress)
 {
     return extractFrom(volume, settings, progress, nullptr, nullptr, &previous);
 }
