@@ -347,6 +347,12 @@ vpi::MeshFormat meshFormat(const Options& opt)
     return vpi::meshFormatFromPath(opt.output);
 }
 
+/// The number of levels of detail: several --scale or --target-verts values make a chain.
+std::size_t levelCount(const Options& opt)
+{
+    return std::max(opt.scaleList.size(), opt.targetList.size());
+}
+
 /// Refuse combinations of options that cannot work, before reading anything: nothing to
 /// write, standard output twice, an output that is the input or another output, a mesh
 /// format that is not known.
@@ -391,14 +397,14 @@ void checkUsage(const Options& opt)
         usageError("--coherent frames depend on the frames before them, so --skip-existing cannot "
                    "resume a batch; rerun its chunk");
     }
-    if (opt.coherent && (opt.scaleList.size() > 1 || opt.targetList.size() > 1)) {
+    if (opt.coherent && levelCount(opt) > 1) {
         usageError("--coherent with several levels of detail is not supported; give one --scale or "
                    "--target-verts");
     }
     if (opt.scaleList.size() > 1 && opt.targetList.size() > 1) {
         usageError("give the levels of detail in --scale or in --target-verts, not both");
     }
-    if (opt.scaleList.size() > 1 || opt.targetList.size() > 1) {
+    if (levelCount(opt) > 1) {
         for (const OutputOption& a : outputs) {
             if (a.path == kStdout) {
                 usageError(std::string(a.option) + " '-': several levels of detail write a file "
@@ -511,6 +517,15 @@ Options levelOptions(const Options& opt, std::size_t k)
     return o;
 }
 
+/// The runs' options: @a opt alone, or one per level of a level-of-detail chain.
+std::vector<Options> levelRuns(const Options& opt)
+{
+    if (levelCount(opt) < 2) return {opt};
+    std::vector<Options> runs;
+    for (std::size_t k = 0; k < levelCount(opt); ++k) runs.push_back(levelOptions(opt, k));
+    return runs;
+}
+
 /// One input to its outputs. @a frameThreads: the particle system's threads in a batch (its
 /// frame's arena); 0 for a single run, whose --threads bounds the whole process. With @a start
 /// the particles start from it (--coherent: the previous frame's, moved); @a carry receives
@@ -528,11 +543,9 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
     vpi::validate(settings);
     const vpi::PreviewSettings preview = previewSettings(opt);
     if (!opt.preview.empty()) vpi::validate(preview);
-    const std::size_t levels = std::max(opt.scaleList.size(), opt.targetList.size());
-    std::vector<Options> levelOpts;
-    if (levels > 1)
-        for (std::size_t k = 0; k < levels; ++k) levelOpts.push_back(levelOptions(opt, k));
-    for (const Options& o : levels > 1 ? levelOpts : std::vector<Options>{opt}) {
+    const std::vector<Options> levelOpts = levelRuns(opt);
+    const std::size_t levels = levelOpts.size();
+    for (const Options& o : levelOpts) {
         for (const OutputOption& out : outputOptions(o)) {
             if (!out.path.empty() && out.path != kStdout) vpi::checkWritable(out.path);
         }
@@ -550,12 +563,18 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     describeVolume(log, vol, opt, loadSeconds);
     // The grids to sample are read before the long work, so that a missing one fails first.
+    // So is --advect's velocity grid, in the same reading of the file (the last one read).
     Sampled sampled;
     if (!opt.sample.empty()) sampled.specs = vpi::parseSampleSpecs(opt.sample);
-    sampled.grids = vpi::loadSampleGrids(opt.input, sampled.specs);
-    const std::vector<openvdb::GridBase::Ptr> velocity =
-        carry && !opt.advect.empty() ? vpi::loadSampleGrids(opt.input, {{opt.advect, opt.advect}})
-                                     : std::vector<openvdb::GridBase::Ptr>();
+    const bool advect = carry && !opt.advect.empty();
+    std::vector<vpi::SampleSpec> toRead = sampled.specs;
+    if (advect) toRead.push_back({opt.advect, opt.advect});
+    sampled.grids = vpi::loadSampleGrids(opt.input, toRead);
+    openvdb::GridBase::Ptr velocity;
+    if (advect) {
+        velocity = sampled.grids.back();
+        sampled.grids.pop_back();
+    }
 
     ProgressPrinter printer(log, !opt.quiet && (opt.verbose || ::isatty(STDERR_FILENO)));
     const vpi::Progress progress = [&](const char* stage, double f) { return printer(stage, f); };
@@ -587,7 +606,7 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
     if (carry) {
         carry->particles = result.particles;
         carry->crossingSeeds = result.crossingSeeds;
-        if (!velocity.empty()) vpi::advect(carry->particles.positions, *velocity[0], 1.0 / opt.fps);
+        if (velocity) vpi::advect(carry->particles.positions, *velocity, 1.0 / opt.fps);
     }
     return finish(opt, vol, result, loadSeconds, sampled, preview, summary);
 }
@@ -839,22 +858,14 @@ void makeFolders(const Options& opt)
 /// True when every file output of @a opt exists (and there is one).
 bool outputsExist(const Options& opt)
 {
-    const std::size_t levels = std::max(opt.scaleList.size(), opt.targetList.size());
-    if (levels > 1) {   // every level's files
-        for (std::size_t k = 0; k < levels; ++k) {
-            Options o = levelOptions(opt, k);
-            o.scaleList = {o.scale};
-            o.targetList.clear();
-            if (!outputsExist(o)) return false;
-        }
-        return true;
-    }
     bool any = false;
-    for (const OutputOption& o : outputOptions(opt)) {
-        if (o.path.empty() || o.path == kStdout) continue;
-        std::error_code ec;
-        if (!std::filesystem::exists(o.path, ec)) return false;
-        any = true;
+    for (const Options& level : levelRuns(opt)) {   // every level's files of a chain
+        for (const OutputOption& o : outputOptions(level)) {
+            if (o.path.empty() || o.path == kStdout) continue;
+            std::error_code ec;
+            if (!std::filesystem::exists(o.path, ec)) return false;
+            any = true;
+        }
     }
     return any;
 }
@@ -907,8 +918,10 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
     }
     for (const Job& job : jobs) {
         if (!job.skipped.empty()) continue;
-        for (const OutputOption& o : outputOptions(job.opt)) {
-            if (!o.path.empty()) vpi::checkWritable(o.path);
+        for (const Options& level : levelRuns(job.opt)) {
+            for (const OutputOption& o : outputOptions(level)) {
+                if (!o.path.empty()) vpi::checkWritable(o.path);
+            }
         }
     }
     std::ofstream logFile;

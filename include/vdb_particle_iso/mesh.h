@@ -8,6 +8,7 @@
 #include <openvdb/math/Vec3.h>
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -21,7 +22,23 @@ struct VertexAttribute
     std::string name;            ///< PLY property name (vectors: name + x, y, z), point attribute name
     int components = 1;          ///< 1 or 3
     std::vector<float> values;   ///< #V * components, vertex after vertex
+
+    /// One or three components, and a value of each for @a n vertices.
+    bool fits(std::size_t n) const
+    {
+        return (components == 1 || components == 3) && values.size() == n * std::size_t(components);
+    }
 };
+
+/// A name a PLY property and a point attribute can carry: letters, digits and _, not empty.
+inline bool isAttributeName(const std::string& name)
+{
+    if (name.empty()) return false;
+    for (const char c : name)
+        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_'))
+            return false;
+    return true;
+}
 
 struct TriangleMesh
 {

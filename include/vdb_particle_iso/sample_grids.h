@@ -42,7 +42,7 @@ VertexAttribute sampleGrid(const openvdb::GridBase& grid, const std::vector<open
                            const std::string& name);
 
 /// The grids of @a specs read from the .vdb file @a path (checked as loadVolume checks it),
-/// in the order of the specs.
+/// in the order of the specs; none, and the file not opened, for no specs.
 std::vector<openvdb::GridBase::Ptr> loadSampleGrids(const std::string& path,
                                                     const std::vector<SampleSpec>& specs);
 

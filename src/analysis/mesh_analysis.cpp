@@ -66,15 +66,11 @@ void validate(const TriangleMesh& mesh)
 
 inline bool indexDegenerate(const Tri& t) { return t[0] == t[1] || t[1] == t[2] || t[0] == t[2]; }
 
-inline bool finite(const Vec3d& v)
-{
-    return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
-}
 
 /// Collinear within kZeroAreaTolerance (relative to the longest edge), or not finite.
 inline bool zeroArea(const Vec3d& a, const Vec3d& b, const Vec3d& c)
 {
-    if (!finite(a) || !finite(b) || !finite(c)) return true;
+    if (!a.isFinite() || !b.isFinite() || !c.isFinite()) return true;
     const Vec3d e0 = b - a, e1 = c - a, e2 = c - b;
     const double longest2 = std::max({e0.lengthSqr(), e1.lengthSqr(), e2.lengthSqr()});
     const double cross = e0.cross(e1).length();

@@ -29,17 +29,13 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 constexpr int kMaxSubdivision = 64;
 
-inline bool finite(const Vec3d& v)
-{
-    return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
-}
 
 inline bool indexDegenerate(const Tri& t) { return t[0] == t[1] || t[1] == t[2] || t[0] == t[2]; }
 
 /// |F| / |grad F| in voxels at @a p; NaN when the field cannot be evaluated there.
 double pointError(Field::Sampler& s, const Vec3d& p, double invVoxel)
 {
-    if (!finite(p)) return kNaN;
+    if (!p.isFinite()) return kNaN;
     double F = 0.0;
     Vec3d g(0.0);
     if (!s.sample(p, F, g)) return kNaN;
@@ -193,7 +189,7 @@ NearestTriangle::NearestTriangle(const TriangleMesh& mesh, double voxelLength)
         const Tri& tri = mesh.triangles[t];
         if (indexDegenerate(tri)) continue;
         const Vec3d &a = V[tri[0]], &b = V[tri[1]], &c = V[tri[2]];
-        if (!finite(a) || !finite(b) || !finite(c)) continue;
+        if (!a.isFinite() || !b.isFinite() || !c.isFinite()) continue;
         const double longest = std::max({(b - a).length(), (c - b).length(), (a - c).length()});
         if (!((b - a).cross(c - a).length() > 1e-12 * longest * longest)) continue; // zero area
         mTris.push_back(t);
@@ -251,7 +247,7 @@ NearestTriangle::NearestTriangle(const TriangleMesh& mesh, double voxelLength)
 
 double NearestTriangle::distance(const Vec3d& p, std::uint32_t* triangle) const
 {
-    if (mTris.empty() || !finite(p)) return kInf;
+    if (mTris.empty() || !p.isFinite()) return kInf;
     std::array<std::int64_t, 3> c;
     std::int64_t r0 = 0, rMax = 0;
     double margin = mH; // distance from p to the faces of its cell

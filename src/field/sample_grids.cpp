@@ -11,18 +11,10 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <cctype>
 
 namespace vpi {
 
 namespace {
-
-bool validName(const std::string& s)
-{
-    return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
-        return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
-    });
-}
 
 /// Samples @a grid's values at @a points with the sampler @a Sampler into @a out.
 template<typename Sampler, typename GridT>
@@ -76,7 +68,7 @@ std::vector<SampleSpec> parseSampleSpecs(const std::string& list)
         SampleSpec s;
         s.grid = item.substr(0, colon);
         s.name = colon == std::string::npos ? s.grid : item.substr(colon + 1);
-        if (s.grid.empty() || !validName(s.name)) {
+        if (s.grid.empty() || !isAttributeName(s.name)) {
             throw Error(Error::Kind::InvalidSetting, "sample spec '" + item + "' in '" + list +
                         "': want GRID or GRID:NAME, NAME of letters, digits and _");
         }
@@ -111,6 +103,7 @@ VertexAttribute sampleGrid(const openvdb::GridBase& grid, const std::vector<open
 
 std::vector<openvdb::GridBase::Ptr> loadSampleGrids(const std::string& path, const std::vector<SampleSpec>& specs)
 {
+    if (specs.empty()) return {};   // nothing to read: the file is not opened
     initialize();
     openvdb::GridPtrVec metas;
     const auto file = detail::openCheckedVdbFile(path, metas);

@@ -3,6 +3,8 @@
 #include "vdb_particle_iso/error.h"
 #include "vdb_particle_iso/sample_grids.h"
 
+#include "geometry/grid_key.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -19,13 +21,6 @@ namespace {
 using Vec3d = openvdb::math::Vec3d;
 
 constexpr int kNewtonSteps = 12;
-
-/// Key of grid cell (i, j, k); distinct cells may share one, which only merges their lists.
-std::uint64_t cellKey(std::int64_t i, std::int64_t j, std::int64_t k)
-{
-    auto c = [](std::int64_t x) { return std::uint64_t(x + (1 << 20)) & 0x1fffff; };
-    return (c(i) << 42) | (c(j) << 21) | c(k);
-}
 
 std::int64_t cellOf(double x, double h) { return std::int64_t(std::floor(x / h)); }
 
@@ -91,14 +86,14 @@ Seeds warmStartSeeds(const Field& field, const Particles& previous, const Seeds&
         for (std::int64_t x = cellOf(lo.x(), h); x <= cellOf(hi.x(), h); ++x)
             for (std::int64_t y = cellOf(lo.y(), h); y <= cellOf(hi.y(), h); ++y)
                 for (std::int64_t z = cellOf(lo.z(), h); z <= cellOf(hi.z(), h); ++z)
-                    cells[cellKey(x, y, z)].push_back(std::uint32_t(i));
+                    cells[detail::gridCellKey(x, y, z)].push_back(std::uint32_t(i));
     }
     const std::size_t m = crossing.positions.size();
     std::vector<char> covered(m, 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t s = r.begin(); s != r.end(); ++s) {
             const Vec3d& p = crossing.positions[s];
-            const auto it = cells.find(cellKey(cellOf(p.x(), h), cellOf(p.y(), h), cellOf(p.z(), h)));
+            const auto it = cells.find(detail::gridCellKey(cellOf(p.x(), h), cellOf(p.y(), h), cellOf(p.z(), h)));
             if (it == cells.end()) continue;
             for (std::uint32_t i : it->second) {
                 const double cover = 2.0 * out.radii[i];

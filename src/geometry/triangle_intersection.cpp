@@ -203,10 +203,6 @@ bool trianglesIntersect(const std::vector<Vec3d>& X, const Tri& a, const Tri& b)
 
 namespace {
 
-inline bool finite(const Vec3d& v)
-{
-    return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
-}
 
 /// Keeps the first @a maxPairs pairs of @a pairs in lexicographic order once it holds twice as
 /// many (the search's memory stays bounded however many pairs a broken mesh has).
@@ -244,7 +240,7 @@ std::vector<Pair> intersectingPairs(const std::vector<Vec3d>& X, const std::vect
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
             if (search.skip && (*search.skip)[i]) continue;
             const Vec3d &a = X[tris[i][0]], &b = X[tris[i][1]], &c = X[tris[i][2]];
-            if (!finite(a) || !finite(b) || !finite(c)) continue;
+            if (!a.isFinite() || !b.isFinite() || !c.isFinite()) continue;
             const double L = std::sqrt(std::max({(b - a).lengthSqr(), (c - a).lengthSqr(), (c - b).lengthSqr()}));
             const Vec3d pad(kIntersectionTolerance * L);
             box[i] = {openvdb::math::minComponent(openvdb::math::minComponent(a, b), c) - pad,

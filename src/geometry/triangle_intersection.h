@@ -4,6 +4,8 @@
 // report.
 #pragma once
 
+#include "geometry/grid_key.h"
+
 #include <openvdb/math/Vec3.h>
 
 #include <array>
@@ -32,14 +34,6 @@ inline bool shareVertex(const std::array<std::uint32_t, 3>& a, const std::array<
     for (int i = 0; i < 3; ++i)
         if (a[i] == b[0] || a[i] == b[1] || a[i] == b[2]) return true;
     return false;
-}
-
-/// Key of grid cell (i, j, k) of the intersection searches, for |i|, |j|, |k| < 2^20; distinct
-/// cells may share a key, which only merges their lists.
-inline std::uint64_t gridCellKey(std::int64_t i, std::int64_t j, std::int64_t k)
-{
-    return (std::uint64_t(i + (1 << 20)) << 42) ^ (std::uint64_t(j + (1 << 20)) << 21) ^
-           std::uint64_t(k + (1 << 20));
 }
 
 /// Which pairs intersectingPairs tests.

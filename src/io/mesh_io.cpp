@@ -51,15 +51,12 @@ void validateForWriting(const TriangleMesh& mesh)
     const std::size_t n = mesh.vertices.size();
     std::vector<std::string> names{"x", "y", "z", "nx", "ny", "nz"};
     for (const VertexAttribute& a : mesh.attributes) {
-        if ((a.components != 1 && a.components != 3) || a.values.size() != n * std::size_t(a.components)) {
+        if (!a.fits(n)) {
             throw Error(Error::Kind::Internal, "vertex attribute '" + a.name + "' has " +
                 std::to_string(a.values.size()) + " values for " + std::to_string(n) +
                 " vertices of " + std::to_string(a.components) + " components");
         }
-        const bool token = !a.name.empty() && std::all_of(a.name.begin(), a.name.end(), [](char c) {
-            return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
-        });
-        if (!token) {
+        if (!isAttributeName(a.name)) {
             throw Error(Error::Kind::InvalidSetting, "vertex attribute name '" + a.name +
                 "' is not a PLY property name (letters, digits and _)");
         }

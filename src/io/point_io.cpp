@@ -113,7 +113,7 @@ void validate(const std::vector<VertexAttribute>& attributes, std::size_t n)
 {
     std::vector<std::string> names{"P", "N", "pscale", "curvature"};
     for (const VertexAttribute& a : attributes) {
-        if ((a.components != 1 && a.components != 3) || a.values.size() != n * std::size_t(a.components)) {
+        if (!a.fits(n)) {
             throw Error(Error::Kind::Internal, "point attribute '" + a.name + "' has " +
                 std::to_string(a.values.size()) + " values for " + std::to_string(n) +
                 " particles of " + std::to_string(a.components) + " components");

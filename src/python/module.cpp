@@ -427,8 +427,7 @@ PyResult extract(const py::object& source, const py::object& grid, const py::obj
         vpi::validate(settings);
         const py::gil_scoped_release nogil;
         // The grids to sample are read first: a missing one fails before the long run.
-        const std::vector<openvdb::GridBase::Ptr> sampled =
-            specs.empty() ? std::vector<openvdb::GridBase::Ptr>() : vpi::loadSampleGrids(path, specs);
+        const std::vector<openvdb::GridBase::Ptr> sampled = vpi::loadSampleGrids(path, specs);
         const auto start = std::chrono::steady_clock::now();
         tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
         arena.execute([&] {
