@@ -187,6 +187,45 @@ TEST(ParticleSystem, DoublingTheScaleQuartersTheCount)
     EXPECT_LT(ratio, 6.0);
 }
 
+// ParticleSystem::predictCount: the current count at the current scale, falling with the scale;
+// a quarter of it at twice the scale on a sphere (one curvature everywhere, no bound reached);
+// close to the count a run at a coarser scale settles at on the hydrogen atom, whose curvature
+// goes from the ring's hole to the flat lobes (the count does not follow scale^-2 there).
+TEST(ParticleSystem, PredictedCountFollowsTheScale)
+{
+    vpi::initialize();
+    struct Case { openvdb::FloatGrid::Ptr grid; double iso; };
+    for (const Case& c : {Case{vpi::samples::sphere(24.0), 0.0},
+                          Case{vpi::samples::hydrogen(), vpi::samples::kHydrogenIso}}) {
+        const vpi::Volume vol = vpi::makeVolume(c.grid, "test");
+        const vpi::Field field(vol, c.iso);
+        const vpi::Seeds seeds = vpi::seedParticles(field);
+        vpi::ParticleSystem system(field, seeds);
+        system.run();
+        const double n = double(system.size());
+        EXPECT_DOUBLE_EQ(system.predictCount(1.0), n);
+        double last = n;
+        for (double scale = 1.25; scale < 20.0; scale *= 1.25) {
+            const double p = system.predictCount(scale);
+            EXPECT_LE(p, last) << "scale " << scale;
+            last = p;
+        }
+        EXPECT_GT(system.predictCount(0.5), n);
+        EXPECT_THROW(system.predictCount(0.0), vpi::Error);
+        if (c.iso == 0.0) {
+            EXPECT_NEAR(system.predictCount(2.0), 0.25 * n, 1e-6 * n);
+            continue;
+        }
+        vpi::ParticleSettings coarse;
+        coarse.scale = 1.5;
+        const double settled = double(vpi::runParticleSystem(field, seeds, coarse).size());
+        const double predicted = system.predictCount(coarse.scale);
+        std::cout << "  hydrogen: " << n << " particles at scale 1; at 1.5 predicted " << predicted
+                  << " (square law " << n / 2.25 << "), a run settles at " << settled << "\n";
+        EXPECT_NEAR(predicted / settled, 1.0, 0.15);
+    }
+}
+
 // Two spheres 0.3 voxel apart: by the gap the curvature probes read the other sphere's field and
 // the estimate falls far under the minimum radius at every scale (a kink), while scale * c grows
 // away from it. Before the estimate was clamped to the minimum, the harmonic smoothing

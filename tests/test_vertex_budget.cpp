@@ -276,6 +276,39 @@ TEST(VertexBudget, FineTuningReachesTheBudgetsTheStaircaseMissed)
     }
 }
 
+/// The scale search's first step is the particles' prediction (ParticleSystem::predictCount):
+/// one redistribution at the predicted scale, and one fine-tuning of the population where that
+/// missed, reach the budget, coarser and finer, on a torus, a sphere and the hydrogen atom (whose ring the
+/// feature bound holds).
+TEST(VertexBudget, OneRedistributionAndOneFineTuningReachTheBudget)
+{
+    struct Case { const char* name; openvdb::FloatGrid::Ptr grid; std::optional<double> iso; std::size_t target; };
+    const Case cases[] = {{"torus", vpi::samples::torus(), {}, 450},
+                          {"torus", vpi::samples::torus(), {}, 2500},
+                          {"sphere", vpi::samples::sphere(12.0), {}, 200},
+                          {"hydrogen", vpi::samples::hydrogen(), vpi::samples::kHydrogenIso, 1000}};
+    for (const Case& c : cases) {
+        const vpi::ExtractResult r = extractToBudget(c.grid, c.name, c.target, c.iso);
+        const std::string what = std::string(c.name) + " at " + std::to_string(c.target);
+        vpi::VertexBudget b;
+        b.target = c.target;
+        ASSERT_GE(r.budget.rounds.size(), 2u) << what;
+        const vpi::BudgetRound& redistributed = r.budget.rounds[1];
+        EXPECT_EQ(redistributed.populationChange, 0) << what;
+        EXPECT_FALSE(redistributed.restarted) << what;
+        EXPECT_TRUE(redistributed.topologyKept) << what;
+        if (!vpi::withinBudget(redistributed.vertices, b)) {
+            ASSERT_GE(r.budget.rounds.size(), 3u) << what;
+            const vpi::BudgetRound& tuned = r.budget.rounds[2];
+            EXPECT_NE(tuned.populationChange, 0) << what;
+            EXPECT_EQ(tuned.scale, redistributed.scale) << what;
+            EXPECT_TRUE(tuned.topologyKept) << what;
+            EXPECT_TRUE(vpi::withinBudget(tuned.vertices, b)) << what << ": " << tuned.vertices;
+        }
+        EXPECT_TRUE(r.budget.reached) << what;
+    }
+}
+
 /// Below the count that the feature bound keeps at every scale (hydrogen: about 600 vertices
 /// from scale 3 on; ParticleSettings::featureCap): the scale search alone went on to scale 59
 /// and missed the budget. Once a coarser scale no longer lowers the count

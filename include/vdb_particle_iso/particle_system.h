@@ -109,6 +109,12 @@ public:
     long adjustPopulation(long change);
 
     std::size_t size() const;
+    /// The population the current particles predict for @a scale once they have redistributed:
+    /// the sum over the particles of (desired radius at the current scale / at @a scale)^2,
+    /// each target from the particle's current curvature estimate (featureCap and
+    /// minDesiredRadius included, the smoothing left out). Equals size() at the current scale.
+    /// @throw vpi::Error (InvalidSetting) when @a scale is not a positive finite number.
+    double predictCount(double scale) const;
     const ParticleStats& stats() const;
     /// The current particles with their web recomputed at the current positions.
     Particles particles();

@@ -8,10 +8,15 @@
 //     redistribute (ParticleSystem::setScale + run: births and deaths, paper section 8), for at
 //     most roundIterations iterations; where that fails (the mesh lost the first round's
 //     topology or leaves particles out, VertexBudget::restartLeftOut) the round starts again
-//     from the seeds at that scale. The next scale comes from nextScale():
-//     until a round with too many and one with too few vertices bracket the target, a power law
-//     through the last two rounds (k = 2 after the first, each change at most a factor of 4 in
-//     count); then log-log interpolation inside the bracket, which shrinks every round;
+//     from the seeds at that scale. The first new scale is the particles' own prediction
+//     (ParticleSystem::predictCount: each particle's area over its desired radius at the new
+//     scale, feature bound included; at most a factor of 4 in scale, and no nearer than 1.25
+//     times the count's predicted floor), and the round there fine-tunes however far it landed
+//     (it restarts only for a lost topology: the fine-tuning relaxes the left-out particles);
+//     a later one comes from nextScale(): until a round with too many and one with too few
+//     vertices bracket the target, a power law through the last two rounds (k = 2 after the
+//     first, each change at most a factor of 4 in count); then log-log interpolation inside
+//     the bracket, which shrinks every round;
 //   - close to it, fine-tunes: the population is moved by (target - vertices) with deterministic
 //     births at the sparsest particles or deaths at the most crowded ones (largest / smallest
 //     sigma / sigma-hat, ParticleSystem::adjustPopulation), in steps of at most fineTuneStep of

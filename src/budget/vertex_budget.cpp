@@ -100,6 +100,29 @@ long fineTune(ParticleSystem& system, long change, const VertexBudget& b, const 
     return made;
 }
 
+/// The scale at which @a system's particles predict @a target vertices once redistributed
+/// (ParticleSystem::predictCount, calibrated by the round's @a vertices against its particles),
+/// by bisection in log(scale). The prediction falls with the scale down to a floor (the
+/// feature bound), where it no longer tells scales apart: a target under 1.25 times that floor
+/// aims at 1.25 times it (a finer scale at which the population still follows the scale; the
+/// fine-tuning goes the rest of the way). At most a factor of @a maxStep from @a scale either way.
+double predictedScale(const ParticleSystem& system, double scale, std::size_t vertices,
+                      std::size_t target, double maxStep)
+{
+    const double perParticle = double(vertices) / double(std::max<std::size_t>(system.size(), 1));
+    auto count = [&](double logScale) { return perParticle * system.predictCount(std::exp(logScale)); };
+    double lo = std::log(scale / maxStep), hi = std::log(scale * maxStep);
+    const double floorCount = perParticle * system.predictCount(scale * 1e3);
+    const double goal = std::max(double(target), 1.25 * floorCount);
+    if (count(lo) <= goal) return std::exp(lo);
+    if (count(hi) > goal) return std::exp(hi);
+    for (int k = 0; k < 30; ++k) {   // count(lo) > goal >= count(hi)
+        const double mid = 0.5 * (lo + hi);
+        (count(mid) > goal ? lo : hi) = mid;
+    }
+    return std::exp(hi);
+}
+
 /// Per component (closed, genus, boundary loops), sorted: what a coarser round must keep.
 std::vector<std::tuple<bool, int, std::size_t>> topologySignature(const TriangleMesh& mesh)
 {
@@ -135,6 +158,9 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
     // topology started from: a natural round that repeats it would only repeat the loss.
     struct Start { double scale; std::size_t vertices; bool restarted; };
     std::optional<Start> tunedFrom, lostFrom;
+    // The scale search's first step is the particles' own prediction (predictedScale); the
+    // round at that scale fine-tunes however far it landed.
+    bool predicted = false, atPrediction = false;
     for (int round = 0;; ++round) {
         const auto t0 = std::chrono::steady_clock::now();
         long made = 0;
@@ -164,10 +190,12 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
         };
         bool kept = mesh();
         BudgetRound r;
-        // A redistribution that went wrong starts again from the seeds (see restartLeftOut).
+        // A redistribution that went wrong starts again from the seeds (see restartLeftOut). At
+        // the predicted scale only for a lost topology: the fine-tuning that follows relaxes
+        // the positions again and sets the count from the mesh's vertices.
         const double leftOut = double(current.particles.size() - current.mesh.vertices.size());
-        if (round > 0 && change == 0 &&
-            (!kept || leftOut > budget.restartLeftOut * double(current.particles.size()))) {
+        const bool holes = !atPrediction && leftOut > budget.restartLeftOut * double(current.particles.size());
+        if (round > 0 && change == 0 && (!kept || holes)) {
             system.restart(seeds, scale, progress);
             system.run(progress);
             kept = mesh();
@@ -225,7 +253,10 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
             change = long(budget.target) - long(r.vertices);
             tunedFrom = Start{r.scale, r.vertices, r.restarted};
         };
-        if (!empty && (floor || miss(r.vertices) <= budget.fineTuneRange * double(budget.target))) {
+        const bool fromPrediction = atPrediction && made == 0;
+        atPrediction = false;
+        if (!empty && (floor || (fromPrediction && r.topologyKept) ||
+                       miss(r.vertices) <= budget.fineTuneRange * double(budget.target))) {
             // Close: set the count directly instead of searching the staircase of the scale.
             fineTuneFromHere();
             continue;
@@ -245,6 +276,15 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
                 countExponent(a, b) < budget.floorExponent) {
                 floor = true;   // from now on every round fine-tunes from the last
                 fineTuneFromHere();
+                continue;
+            }
+        }
+        if (!predicted && !empty) {
+            predicted = true;
+            const double next = predictedScale(system, r.scale, r.vertices, budget.target, 4.0);
+            if (std::abs(next / scale - 1.0) >= 1e-3) {
+                atPrediction = true;
+                scale = next;
                 continue;
             }
         }

@@ -130,17 +130,39 @@ public:
     void setScale(double scale);
     /// Target of sigma-hat (voxels) from an unscaled estimate: scale * c (paper, section 4), at
     /// most featureCap * r (particle_settings.h).
-    double desiredFromCurvature(double c, double r) const;
-    /// True when featureCap * r, not scale * c, is that target (the feature bound holds it down).
-    bool featureBounded(double c, double r) const
+    double desiredFromCurvature(double c, double r) const { return desiredFromCurvature(c, r, mS.scale); }
+    double desiredFromCurvature(double c, double r, double scale) const
     {
-        return mS.featureCap > 0.0 && mS.scale * c > mS.featureCap * r;
+        return featureBounded(c, r, scale) ? mS.featureCap * r : scale * c;
     }
+    /// True when featureCap * r, not scale * c, is that target (the feature bound holds it down).
+    bool featureBounded(double c, double r, double scale) const
+    {
+        return mS.featureCap > 0.0 && scale * c > mS.featureCap * r;
+    }
+    bool featureBounded(double c, double r) const { return featureBounded(c, r, mS.scale); }
     long adjustPopulation(long change);
+    double predictCount(double scale) const;
     std::size_t size() const { return mState.size(); }
     Particles output();
 
 private:
+    /// The targets of sigma-hat at @a scale smoothed over the web, 0 where no estimate is yet
+    /// (@a inv and @a next: work buffers).
+    void smoothTargets(double scale, std::vector<double>& target, std::vector<double>& inv,
+                       std::vector<double>& next) const;
+    /// Particle @a i's target of sigma-hat at @a scale: the smoothed one (@a smoothed, when
+    /// targetSmoothing is on and it has one) or its own, held to featureCap at a saddle.
+    double particleTarget(std::size_t i, const std::vector<double>& smoothed, double scale) const
+    {
+        const State& st = mState;
+        double target = mS.targetSmoothing > 0 && smoothed[i] > 0.0
+                            ? smoothed[i]
+                            : desiredFromCurvature(st.curvatureC[i], st.curvatureR[i], scale);
+        if (mS.featureCap > 0.0 && st.saddle[i])
+            target = std::min(target, mS.featureCap * st.curvatureR[i]);
+        return target;
+    }
     template<typename Body> void forEachLeaf(const Body& body) const;
     /// body(i) for every slot, in parallel (for bodies that write slot i only).
     template<typename Body> void forEachSlot(const Body& body) const
@@ -393,6 +415,43 @@ void System::webAndForces(bool forcesToo)
     mStats.secondsWebForces += since(t0);
 }
 
+void System::smoothTargets(double scale, std::vector<double>& target, std::vector<double>& inv,
+                           std::vector<double>& next) const
+{
+    // The curvature radius, smoothed over the web (harmonic mean of the particle's and its
+    // neighbours' radii, settings.targetSmoothing passes). Each pass reads the previous pass
+    // only: deterministic at any thread count. A radius under the minimum enters as the minimum
+    // (sigma-hat never goes below it either). Where the probes' normals turn by nearly 90
+    // degrees (a gap under a voxel wide, a neck, the tip of a lobe) the estimate falls far below
+    // a voxel; unclamped, its inverse outweighs a dozen neighbours' and drags the means of
+    // everything within the smoothing's reach down by ragged amounts, and the particles there
+    // keep splitting and dying up to the iteration cap.
+    const State& st = mState;
+    inv.resize(st.size());
+    next.resize(st.size());
+    target.resize(st.size());
+    const double minimum = mS.minDesiredRadius;
+    forEachSlot([&](std::size_t i) {
+        const double c = desiredFromCurvature(st.curvatureC[i], st.curvatureR[i], scale);
+        inv[i] = c > 0.0 ? 1.0 / std::max(c, minimum) : 0.0;
+    });
+    for (int pass = 0; pass < mS.targetSmoothing; ++pass) {
+        forEachSlot([&](std::size_t i) {
+            if (!(inv[i] > 0.0)) { next[i] = inv[i]; return; }
+            double sum = inv[i];
+            int c = 1;
+            const std::uint32_t* list = st.web.list(i);
+            for (int k = 0; k < st.web.count[i]; ++k) {
+                const double v = inv[list[k]];
+                if (v > 0.0) { sum += v; ++c; }
+            }
+            next[i] = sum / c;
+        });
+        inv.swap(next);
+    }
+    forEachSlot([&](std::size_t i) { target[i] = inv[i] > 0.0 ? 1.0 / inv[i] : 0.0; });
+}
+
 void System::motion(bool keepEstimates)
 {
     const auto t0 = Clock::now();
@@ -400,42 +459,7 @@ void System::motion(bool keepEstimates)
     const double vox = mVoxel;
     const double stepLimit = std::min(mS.maxStep, mS.stability / std::max(mPhi, 1e-12));
     const double outside = mField.outsideSign();
-    // Target of sigma-hat: the curvature radius, smoothed over the web (harmonic mean of the
-    // particle's and its neighbours' radii, settings.targetSmoothing passes). Each pass reads
-    // the previous pass only: deterministic at any thread count. A radius under the minimum
-    // enters as the minimum (sigma-hat never goes below it either). Where the probes' normals turn by nearly 90 degrees
-    // (a gap under a voxel wide, a neck, the tip of a lobe) the estimate falls far below a
-    // voxel; unclamped, its inverse outweighs a dozen neighbours' and drags the means of
-    // everything within the smoothing's reach down by ragged amounts, and the particles there
-    // keep splitting and dying up to the iteration cap.
-    const bool targeted = mS.targetSmoothing > 0;
-    if (targeted) {
-        std::vector<double>& inv = mSmoothA;   // reused buffers: this runs every iteration
-        std::vector<double>& next = mSmoothB;
-        inv.resize(st.size());
-        next.resize(st.size());
-        mTarget.resize(st.size());
-        const double minimum = mS.minDesiredRadius;
-        forEachSlot([&](std::size_t i) {
-            const double c = desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
-            inv[i] = c > 0.0 ? 1.0 / std::max(c, minimum) : 0.0;
-        });
-        for (int pass = 0; pass < mS.targetSmoothing; ++pass) {
-            forEachSlot([&](std::size_t i) {
-                if (!(inv[i] > 0.0)) { next[i] = inv[i]; return; }
-                double sum = inv[i];
-                int c = 1;
-                const std::uint32_t* list = st.web.list(i);
-                for (int k = 0; k < st.web.count[i]; ++k) {
-                    const double v = inv[list[k]];
-                    if (v > 0.0) { sum += v; ++c; }
-                }
-                next[i] = sum / c;
-            });
-            inv.swap(next);
-        }
-        forEachSlot([&](std::size_t i) { mTarget[i] = inv[i] > 0.0 ? 1.0 / inv[i] : 0.0; });
-    }
+    if (mS.targetSmoothing > 0) smoothTargets(mS.scale, mTarget, mSmoothA, mSmoothB);
     // Every particle reads and writes only its own state here: forces were all computed before.
     forEachLeaf([&](std::uint32_t i, Field::Sampler& sampler, WebScratch&) {
         // Adjust the repulsion radius (W&H eq. 10, in voxel units), at most maxRadiusRatio times
@@ -511,11 +535,7 @@ void System::motion(bool keepEstimates)
         // them, which changes no topology (a small closed component has the same bound all
         // round, so its mean is the bound), while bounding caps too would keep many more
         // vertices than coarse scales ask for.
-        double target = targeted && mTarget[i] > 0.0
-                            ? mTarget[i]
-                            : desiredFromCurvature(st.curvatureC[i], st.curvatureR[i]);
-        if (mS.featureCap > 0.0 && st.saddle[i])
-            target = std::min(target, mS.featureCap * st.curvatureR[i]);
+        const double target = particleTarget(i, mTarget, mS.scale);
         const double h1 = relaxDesiredRadius(h0, target * vox, mS.minDesiredRadius * vox,
                                              mS.radiusStep);
         st.sigmaHat[i] = h1;
@@ -794,9 +814,26 @@ void System::run(const Progress& progress, const RunLimits& limits)
     poll(progress, "particles", 1.0);
 }
 
-double System::desiredFromCurvature(double c, double r) const
+double System::predictCount(double scale) const
 {
-    return featureBounded(c, r) ? mS.featureCap * r : mS.scale * c;
+    // Each particle covers an area about proportional to its desired radius squared: at the new
+    // scale its share holds (target now / target then)^2 particles. Both targets as the next
+    // iteration would set them (particleTarget, at least minDesiredRadius), from the current
+    // curvature estimates: those that longer probes would give at a coarser scale are not
+    // foreseen. Summed in slot order: deterministic.
+    std::vector<double> now, then, inv, next;
+    if (mS.targetSmoothing > 0) {
+        smoothTargets(mS.scale, now, inv, next);
+        smoothTargets(scale, then, inv, next);
+    }
+    const double minimum = mS.minDesiredRadius;
+    double sum = 0.0;
+    for (std::size_t i = 0; i < mState.size(); ++i) {
+        const double ratio = std::max(particleTarget(i, now, mS.scale), minimum) /
+                             std::max(particleTarget(i, then, scale), minimum);
+        sum += ratio * ratio;
+    }
+    return sum;
 }
 
 void System::setScale(double scale)
@@ -922,6 +959,15 @@ long ParticleSystem::adjustPopulation(long change)
 }
 
 std::size_t ParticleSystem::size() const { return mImpl->system->size(); }
+
+double ParticleSystem::predictCount(double scale) const
+{
+    if (!(scale > 0.0 && std::isfinite(scale)))
+        throw Error(Error::Kind::InvalidSetting, "ParticleSystem::predictCount: the scale must be a positive finite number");
+    double count = 0.0;
+    mImpl->arena.execute([&] { count = mImpl->system->predictCount(scale); });
+    return count;
+}
 
 const ParticleStats& ParticleSystem::stats() const { return mImpl->stats; }
 
