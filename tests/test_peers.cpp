@@ -1,7 +1,8 @@
 // The peer meshers of vdb_iso_compare (tools/compare/peers.h, comparison.h): OpenVDB
 // volumeToMesh with its adaptivity searched for a vertex count, marching cubes + CGAL quadric
-// decimation, the topology check, and the vdb_iso_compare command run as a user runs it.
-// Built only when CGAL is found (like the tool).
+// decimation, flying edges + VTK quadric decimation (when built with VTK), the topology check,
+// and the vdb_iso_compare command run as a user runs it. Built only when CGAL is found (like the
+// tool).
 #include "compare/comparison.h"
 #include "compare/peers.h"
 
@@ -17,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 #include <openvdb/openvdb.h>
+#include <openvdb/tools/LevelSetUtil.h>
 #include <tbb/global_control.h>
 
 #include <gtest/gtest.h>
@@ -39,21 +41,23 @@ namespace {
 // Sample volumes (voxel size 1): sphere of radius 20, torus R = 20, r = 8.
 constexpr double kRadius = 20.0;
 
+/// The grid @a makeGrid returns, as a volume named @a name (OpenVDB initialized first).
+template<typename MakeGrid>
+vpi::Volume sampleVolume(MakeGrid makeGrid, const char* name)
+{
+    vpi::initialize();
+    return vpi::makeVolume(makeGrid(), name);
+}
+
 const vpi::Volume& sphereVolume()
 {
-    static const vpi::Volume v = [] {
-        vpi::initialize();
-        return vpi::makeVolume(vpi::samples::sphere(kRadius), "sphere");
-    }();
+    static const vpi::Volume v = sampleVolume([] { return vpi::samples::sphere(kRadius); }, "sphere");
     return v;
 }
 
 const vpi::Volume& torusVolume()
 {
-    static const vpi::Volume v = [] {
-        vpi::initialize();
-        return vpi::makeVolume(vpi::samples::torus(20.0, 8.0), "torus");
-    }();
+    static const vpi::Volume v = sampleVolume([] { return vpi::samples::torus(20.0, 8.0); }, "torus");
     return v;
 }
 
@@ -246,6 +250,155 @@ TEST(TopologyCheck, HyperboloidReferenceIsTwoOpenSheetsInsideTheDomain)
     }
 }
 
+#ifdef VPI_HAVE_VTK
+// ---- flying edges + VTK quadric decimation ----------------------------------------------------
+
+namespace {
+
+// R^2 is no integer, so no voxel centre lies on the sphere and no sample is exactly the
+// isovalue: flying edges would put coincident points (zero-area triangles) on such a voxel.
+constexpr double kVtkRadius = 20.3;
+
+const vpi::Volume& vtkSphereVolume()
+{
+    static const vpi::Volume v = sampleVolume([] { return vpi::samples::sphere(kVtkRadius); }, "sphere");
+    return v;
+}
+
+/// The sphere as a fog volume (inside positive, vdb_tool -ls2fog): 0 outside, 1 at three voxels
+/// in, so its 0.5 isosurface is a sphere 1.5 voxels inside the level set's.
+const vpi::Volume& vtkFogVolume()
+{
+    static const vpi::Volume v = sampleVolume(
+        [] {
+            openvdb::FloatGrid::Ptr g = vpi::samples::sphere(kVtkRadius);
+            openvdb::tools::sdfToFogVolume(*g);
+            return g;
+        },
+        "fog");
+    return v;
+}
+
+double rmsRadiusError(const TriangleMesh& m, double radius)
+{
+    double sum = 0.0;
+    for (const auto& p : m.vertices) sum += (p.length() - radius) * (p.length() - radius);
+    return std::sqrt(sum / static_cast<double>(m.vertices.size()));
+}
+
+/// Closed, manifold, genus 0, outward to the judge, @a budget vertices within 2%, vertices
+/// within 0.1 voxel (RMS) of the sphere of @a radius.
+void expectGoodSphere(const vpi::Volume& volume, double iso, double radius, std::size_t budget)
+{
+    const vpi::compare::VtkDecimationResult r =
+        vpi::compare::flyingEdgesQuadric(*volume.grid, iso, volume.levelSet, budget);
+    ASSERT_GT(r.denseVertices, budget);
+    ASSERT_FALSE(r.reductions.empty());
+    EXPECT_LE(static_cast<double>(distance(r.mesh.vertices.size(), budget)), 0.02 * budget)
+        << r.mesh.vertices.size();
+    expectClosedGenus(r.mesh, 0);
+    EXPECT_EQ(vpi::analyzeTopology(r.mesh).degenerateTriangles, 0u);
+    EXPECT_LT(rmsRadiusError(r.mesh, radius), 0.1);
+    const vpi::Field field(volume, iso);
+    const vpi::QualityReport q = vpi::judgeMesh(r.mesh, field, {4.0, false, false, 0});
+    ASSERT_EQ(q.components.size(), 1u);
+    EXPECT_EQ(q.components[0].orientation, vpi::ComponentOrientation::Outward);
+}
+
+} // namespace
+
+TEST(FlyingEdgesQuadric, LevelSetSphereIsClosedOutwardAtTheBudgetAndOnTheSphere)
+{
+    expectGoodSphere(vtkSphereVolume(), 0.0, kVtkRadius, 1000);
+    expectGoodSphere(vtkSphereVolume(), 0.0, kVtkRadius, 300);
+}
+
+TEST(FlyingEdgesQuadric, FogSphereIsOutwardToo)
+{
+    ASSERT_FALSE(vtkFogVolume().levelSet);
+    expectGoodSphere(vtkFogVolume(), 0.5, kVtkRadius - 1.5, 1000);
+}
+
+TEST(FlyingEdgesQuadric, DenseSurfaceMatchesMarchingCubesAndWorldTransformApplies)
+{
+    // A budget above the dense count: flying edges' surface as it is, no decimation, with one
+    // vertex per grid edge whose ends lie on either side of the isovalue (marching cubes).
+    const auto& grid = *vtkSphereVolume().grid;
+    const auto dense = vpi::compare::flyingEdgesQuadric(grid, 0.0, true, 1u << 30);
+    EXPECT_TRUE(dense.reductions.empty());
+    std::size_t crossed = 0;
+    openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
+    box.expand(1);
+    const auto acc = grid.getConstAccessor();
+    for (auto it = box.beginXYZ(); it; ++it) {
+        const openvdb::Coord c = *it;
+        for (int axis = 0; axis < 3; ++axis) {
+            openvdb::Coord n = c;
+            n[axis] += 1;
+            if (n[axis] > box.max()[axis]) continue;
+            crossed += (acc.getValue(c) < 0.f) != (acc.getValue(n) < 0.f) ? 1 : 0;
+        }
+    }
+    EXPECT_EQ(dense.denseVertices, crossed);
+    EXPECT_EQ(dense.mesh.vertices.size(), crossed);
+    EXPECT_EQ(dense.mesh.triangles.size(), 2 * dense.mesh.vertices.size() - 4);
+    expectClosedGenus(dense.mesh, 0);
+
+    // Voxel size 0.5 and a translation: the same surface, scaled and moved, still outward; a
+    // mirrored transform (x -> -x) keeps it outward as well.
+    for (const bool mirror : {false, true}) {
+        SCOPED_TRACE(mirror ? "mirrored" : "scaled");
+        openvdb::FloatGrid::Ptr g = grid.deepCopy();
+        auto xform = openvdb::math::Transform::createLinearTransform(0.5);
+        if (mirror) xform->preScale(openvdb::Vec3d(-1.0, 1.0, 1.0));
+        xform->postTranslate(openvdb::Vec3d(3.0, 0.0, 0.0));
+        g->setTransform(xform);
+        const auto moved = vpi::compare::flyingEdgesQuadric(*g, 0.0, true, 1u << 30);
+        ASSERT_EQ(moved.mesh.vertices.size(), dense.mesh.vertices.size());
+        double worst = 0.0;
+        for (const auto& p : moved.mesh.vertices) {
+            worst = std::max(worst, std::abs((p - openvdb::Vec3d(3.0, 0.0, 0.0)).length() - 0.5 * kVtkRadius));
+        }
+        EXPECT_LT(worst, 0.5 * 0.1);
+        expectClosedGenus(moved.mesh, 0);
+    }
+}
+
+TEST(FlyingEdgesQuadric, IsDeterministicAtAnyThreadCount)
+{
+    const auto& grid = *vtkSphereVolume().grid;
+    const auto a = vpi::compare::flyingEdgesQuadric(grid, 0.0, true, 700);
+    vpi::compare::VtkDecimationResult b;
+    {
+        tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+        b = vpi::compare::flyingEdgesQuadric(grid, 0.0, true, 700);
+    }
+    EXPECT_EQ(a.reductions, b.reductions);
+    EXPECT_EQ(a.mesh.vertices, b.mesh.vertices);
+    EXPECT_EQ(a.mesh.triangles, b.mesh.triangles);
+}
+
+TEST(FlyingEdgesQuadric, BadBudgetEmptyGridAndNoSurfaceThrow)
+{
+    auto kindOf = [](auto&& f) {
+        try {
+            f();
+        } catch (const vpi::Error& e) {
+            return e.kind();
+        }
+        ADD_FAILURE() << "no throw";
+        return vpi::Error::Kind::Internal;
+    };
+    const auto& grid = *vtkSphereVolume().grid;
+    EXPECT_EQ(kindOf([&] { vpi::compare::flyingEdgesQuadric(grid, 0.0, true, 0); }),
+              vpi::Error::Kind::InvalidSetting);
+    EXPECT_EQ(kindOf([&] { vpi::compare::flyingEdgesQuadric(*openvdb::FloatGrid::create(), 0.0, true, 10); }),
+              vpi::Error::Kind::InvalidInput);
+    EXPECT_EQ(kindOf([&] { vpi::compare::flyingEdgesQuadric(grid, 100.0, true, 10); }),
+              vpi::Error::Kind::InvalidInput);
+}
+#endif
+
 // ---- the command ------------------------------------------------------------------------------
 
 namespace {
@@ -287,6 +440,13 @@ std::string writeSmallSphere(const vpi_test::ScratchDir& dir)
     return path;
 }
 
+#ifdef VPI_HAVE_VTK
+constexpr std::size_t kVtkRows = 1;
+#else
+constexpr std::size_t kVtkRows = 0;
+#endif
+constexpr std::size_t kMethods = 3 + kVtkRows;   // ours, volumeToMesh, mc+decimation[, vtk]
+
 std::size_t countLines(const std::string& text, const std::string& prefix)
 {
     std::istringstream in(text);
@@ -312,20 +472,28 @@ TEST(IsoCompareCli, WritesTableJsonAndMeshes)
     EXPECT_EQ(countLines(md, "| ours |"), 1u);
     EXPECT_EQ(countLines(md, "| volumeToMesh |"), 1u);
     EXPECT_EQ(countLines(md, "| mc+decimation |"), 1u);
-    EXPECT_EQ(countLines(md, "| "), 5u);   // header, separator, three rows
+    EXPECT_EQ(countLines(md, "| vtk-fe+decimation |"), kVtkRows);
+    EXPECT_EQ(countLines(md, "| "), 2u + kMethods);   // header, separator, one row per method
 
     const nlohmann::json j = nlohmann::json::parse(slurp(dir.path("t.json")));
     EXPECT_EQ(j.at("schema"), "vdb_iso_compare/1");
     EXPECT_EQ(j.at("reference").at("topology"), "1 closed genus 0");
     ASSERT_EQ(j.at("groups").size(), 1u);
     const auto& g = j["groups"][0];
-    ASSERT_EQ(g.at("methods").size(), 3u);
+    ASSERT_EQ(g.at("methods").size(), kMethods);
     const std::size_t n = g.at("vertex_budget");
     EXPECT_EQ(g["methods"][0].at("method"), "ours");
     EXPECT_EQ(g["methods"][0].at("vertices"), n);
     EXPECT_EQ(g["methods"][1].at("method"), "volumeToMesh");
     EXPECT_EQ(g["methods"][2].at("method"), "mc+decimation");
     EXPECT_EQ(g["methods"][2].at("vertices"), n);
+#ifdef VPI_HAVE_VTK
+    const auto& vtk = g["methods"][3];
+    EXPECT_EQ(vtk.at("method"), "vtk-fe+decimation");
+    EXPECT_LE(std::abs(vtk.at("vertices").get<double>() - double(n)), 0.02 * double(n));
+    EXPECT_GT(vtk.at("details").at("dense_vertices").get<std::size_t>(), n);
+    EXPECT_EQ(vtk.at("report").at("topology").at("component_list").at(0).at("orientation"), "outward");
+#endif
     for (const auto& m : g["methods"]) {
         EXPECT_TRUE(m.at("topology_correct").get<bool>()) << m.at("method") << ": " << m.at("topology_why");
         EXPECT_TRUE(m.at("surface_rms").is_number());
@@ -336,7 +504,9 @@ TEST(IsoCompareCli, WritesTableJsonAndMeshes)
         EXPECT_EQ(m.at("report").at("topology").at("unreferenced_vertices"), m.at("unreferenced_vertices"));
     }
     const std::string stem = "ball_";
-    for (const char* method : {"ours", "volumetomesh", "mcdecimation"}) {
+    std::vector<std::string> methods{"ours", "volumetomesh", "mcdecimation"};
+    if (kVtkRows) methods.push_back("vtkdecimation");
+    for (const std::string& method : methods) {
         EXPECT_TRUE(fs::exists(dir.path("meshes/" + stem + method + "_" + std::to_string(n) + ".ply")))
             << method;
     }
@@ -385,7 +555,7 @@ TEST(IsoCompareCli, SeveralBudgetsGiveOneRowGroupEach)
     // A coarser scale gives fewer vertices, and the peers follow the budget.
     EXPECT_LT(j["groups"][1]["vertex_budget"].get<std::size_t>(), j["groups"][0]["vertex_budget"].get<std::size_t>());
     for (const auto& g : j["groups"]) {
-        ASSERT_EQ(g.at("methods").size(), 3u);
+        ASSERT_EQ(g.at("methods").size(), kMethods);
         EXPECT_EQ(g["methods"][2]["vertices"], g["vertex_budget"]);
     }
     EXPECT_EQ(j["groups"][2]["budget"]["target_vertices"], 150);

@@ -16,16 +16,37 @@ add_executable(vdb_mesh_report vdb_mesh_report.cpp)
 target_link_libraries(vdb_mesh_report PRIVATE vdb_particle_iso::io vpi_report vpi_preview CLI11::CLI11)
 vpi_set_warnings(vdb_mesh_report)
 # vdb_iso_compare: ours against OpenVDB volumeToMesh and marching cubes + CGAL quadric decimation
-# at the same vertex count. Optional: CGAL (libcgal-dev) is a dependency of this tool
-# only, never of the core library.
+# at the same vertex count, and flying edges + VTK quadric decimation when VTK is found.
+# Optional: CGAL (libcgal-dev) and VTK (libvtk9-dev) are dependencies of this tool only, never
+# of the core library.
 find_package(CGAL QUIET)
 find_package(Eigen3 3.1.0 QUIET)   # libeigen3-dev: CGAL's Garland-Heckbert policies need it
 if(CGAL_FOUND AND Eigen3_FOUND)
   include(CGAL_Eigen3_support)
+  # VTK's config loads TBB's own config, which refuses to run when OpenVDB's find module has
+  # defined TBB::tbb alone; the targets it would add besides are ones nothing here links.
+  if(TARGET TBB::tbb)
+    foreach(tbbTarget tbbmalloc tbbmalloc_proxy tbbbind_2_5)
+      if(NOT TARGET TBB::${tbbTarget})
+        add_library(TBB::${tbbTarget} INTERFACE IMPORTED)
+      endif()
+    endforeach()
+  endif()
+  # vtkFlyingEdges3D and vtkQuadricDecimation are in FiltersCore, vtkImageData in CommonDataModel.
+  find_package(VTK 9 QUIET COMPONENTS CommonCore CommonDataModel FiltersCore)
   add_library(vpi_compare STATIC compare/peers.cpp compare/decimate.cpp compare/comparison.cpp compare/table.cpp)
   target_include_directories(vpi_compare PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(vpi_compare PUBLIC vdb_particle_iso::io vpi_report nlohmann_json::nlohmann_json
                                      PRIVATE CGAL::CGAL CGAL::Eigen3_support)
+  if(VTK_FOUND)
+    target_sources(vpi_compare PRIVATE compare/vtk_peer.cpp)
+    target_compile_definitions(vpi_compare PUBLIC VPI_HAVE_VTK)
+    target_link_libraries(vpi_compare PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::FiltersCore)
+    message(STATUS "VTK ${VTK_VERSION} found: vdb_iso_compare has the flying edges + VTK decimation peer")
+  else()
+    message(STATUS "VTK 9 not found (Debian package libvtk9-dev): vdb_iso_compare is built without "
+                   "the flying edges + VTK decimation peer")
+  endif()
   vpi_set_warnings(vpi_compare)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")   # Eigen's own headers trip -Wmaybe-uninitialized
     set_source_files_properties(compare/decimate.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

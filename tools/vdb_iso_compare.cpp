@@ -15,10 +15,12 @@
 //                  like;
 //   mc+decimation  volumeToMesh at adaptivity 0 (marching cubes), then Garland-Heckbert quadric
 //                  edge collapse (CGAL Surface_mesh_simplification) to exactly N vertices;
-// judges the three with vpi::judgeMesh (quality_report.h) against the same field, and writes the
+//   vtk-fe+decimation  when built with VTK: vtkFlyingEdges3D on the grid sampled densely, then
+//                  vtkQuadricDecimation to about N vertices (within 2% where it can), wound outward;
+// judges them all with vpi::judgeMesh (quality_report.h) against the same field, and writes the
 // table (compare/table.h) as Markdown (--table, or stdout when neither --table nor --json is
 // given) and JSON (--json), both atomically. --meshes DIR also writes the meshes as
-// DIR/<input stem>_<ours|volumetomesh|mcdecimation>_<N>.ply. Everything but the times is
+// DIR/<input stem>_<ours|volumetomesh|mcdecimation|vtkdecimation>_<N>.ply. Everything but the times is
 // deterministic, at any thread count. N counts the vertices referenced by our triangles.
 // "topology" compares each mesh with the dense volumeToMesh surface restricted to the field's
 // domain (for the hyperboloid: two open sheets; volumeToMesh itself closes them with caps against
@@ -70,6 +72,7 @@ std::string methodToken(const std::string& method)
 {
     if (method == "volumeToMesh") return "volumetomesh";
     if (method == "mc+decimation") return "mcdecimation";
+    if (method == "vtk-fe+decimation") return "vtkdecimation";
     return method;
 }
 
@@ -159,8 +162,12 @@ int main(int argc, char** argv)
 {
     Options opt;
     CLI::App app{"Mesh an OpenVDB volume with our particle method, OpenVDB volumeToMesh and "
-                 "marching cubes + quadric decimation at the same vertex count, and judge all "
-                 "three with the same code (Markdown and JSON table).",
+                 "marching cubes + quadric decimation (CGAL"
+#ifdef VPI_HAVE_VTK
+                 "; and VTK's flying edges + decimation"
+#endif
+                 ") at the same vertex count, and judge them all with the same code (Markdown "
+                 "and JSON table).",
                  kName};
     app.add_option("input", opt.input, "Input .vdb file")->required();
     app.add_option("--grid", opt.grid, "Name of the scalar grid to mesh (default: the first scalar grid)");

@@ -1,5 +1,6 @@
-// comparison.cpp — running and judging the three meshers (comparison.h).
+// comparison.cpp — running and judging the meshers (comparison.h).
 #include "compare/comparison.h"
+#include "compare/measure.h"
 
 #include "vdb_particle_iso/error.h"
 
@@ -12,11 +13,6 @@ namespace vpi {
 namespace compare {
 
 namespace {
-
-double secondsSince(std::chrono::steady_clock::time_point t0)
-{
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 std::string formatNumber(double x)
 {
@@ -193,9 +189,29 @@ ComparisonGroup compareAtBudget(const Volume& volume, const Budget& budget,
         group.rows.push_back(std::move(row));
     }
 
+#ifdef VPI_HAVE_VTK
+    // 4. Flying edges + VTK's quadric decimation.
+    announce("vtk-fe+decimation");
+    {
+        VtkDecimationResult v =
+            flyingEdgesQuadric(*volume.grid, iso, field.outsideSign() > 0.0, group.vertexBudget);
+        MethodRow row;
+        row.method = "vtk-fe+decimation";
+        row.mesh = std::move(v.mesh);
+        row.seconds = v.totalSeconds;
+        row.denseVertices = v.denseVertices;
+        row.denseTriangles = v.denseTriangles;
+        row.denseSeconds = v.samplingSeconds + v.contourSeconds;
+        row.decimationSeconds = v.decimationSeconds;
+        row.conversionSeconds = v.conversionSeconds;
+        row.reductions = std::move(v.reductions);
+        group.rows.push_back(std::move(row));
+    }
+#endif
+
     if (!reference.computed) reference = referenceTopology(field);
 
-    // The same judge for all three.
+    // The same judge for all.
     for (MethodRow& row : group.rows) {
         announce(("judging " + row.method).c_str());
         row.report = judgeMesh(row.mesh, field, settings.report);

@@ -1,4 +1,4 @@
-// comparison.h — one volume, three meshers, one judge (vdb_iso_compare).
+// comparison.h — one volume, three or four meshers, one judge (vdb_iso_compare).
 //
 // compareAtBudget() meshes a loaded volume with
 //   "ours"           vpi::extractIsosurface() with the given settings; its vertex count N (the
@@ -8,7 +8,10 @@
 //                    (peers.h, volumeToMeshAtCount; winding flipped to outward);
 //   "mc+decimation"  volumeToMesh at adaptivity 0, then Garland-Heckbert edge collapse to N
 //                    vertices (peers.h, decimateQuadric);
-// and judges the three meshes with the same call, vpi::judgeMesh() against our result's field
+//   "vtk-fe+decimation"  when built with VTK (VPI_HAVE_VTK): vtkFlyingEdges3D, then
+//                    vtkQuadricDecimation to N vertices (peers.h, flyingEdgesQuadric), outward
+//                    by the field's sign (Field::outsideSign);
+// and judges the meshes with the same call, vpi::judgeMesh() against our result's field
 // (same grid, same isovalue), so every number in a row group is measured by the same code.
 //
 // Topology check (topologyMatches): the reference is the dense volumeToMesh surface (adaptivity
@@ -31,7 +34,8 @@
 // Times (wall clock, seconds, from the loaded volume): ours = the extractIsosurface() call;
 // volumeToMesh = the one call that produced the chosen mesh (and, separately, the whole search);
 // mc+decimation = the adaptivity-0 volumeToMesh call plus the CGAL decimation (conversion to and
-// from CGAL's Surface_mesh included). Everything else in a row is deterministic: independent of
+// from CGAL's Surface_mesh included); vtk-fe+decimation = the whole flyingEdgesQuadric() call
+// (sampling into a vtkImageData, flying edges, decimation, conversion back). Everything else in a row is deterministic: independent of
 // the thread count and of the run.
 //
 // Throws what extractIsosurface(), judgeMesh() and the peers throw (vpi::Error).
@@ -90,7 +94,7 @@ std::string topologySummary(const TopologyReport& topology);
 
 struct MethodRow
 {
-    std::string method;          ///< "ours", "volumeToMesh", "mc+decimation"
+    std::string method;          ///< "ours", "volumeToMesh", "mc+decimation", "vtk-fe+decimation"
     TriangleMesh mesh;
     QualityReport report;
     bool topologyCorrect = false;
@@ -108,20 +112,24 @@ struct MethodRow
     double adaptivity = 0.0;
     std::vector<AdaptivityTry> tries;
     double searchSeconds = 0.0;
-    // mc+decimation
+    // mc+decimation and vtk-fe+decimation
     std::size_t denseVertices = 0;
-    double denseSeconds = 0.0;
+    double denseSeconds = 0.0;       ///< mc+decimation: volumeToMesh; vtk: sampling + flying edges
     double decimationSeconds = 0.0;
     std::size_t collapses = 0;      ///< edge collapses (vertices removed)
     std::size_t removedEdges = 0;   ///< edges removed (3 per collapse inside the surface)
     bool inputRepaired = false;
+    // vtk-fe+decimation
+    std::size_t denseTriangles = 0;
+    std::vector<double> reductions;  ///< VtkDecimationResult::reductions
+    double conversionSeconds = 0.0;  ///< vtkPolyData to TriangleMesh
 };
 
 struct ComparisonGroup
 {
     Budget budget;
     std::size_t vertexBudget = 0;   ///< N: our mesh's referenced vertices, the peers' target
-    std::vector<MethodRow> rows;    ///< ours, volumeToMesh, mc+decimation
+    std::vector<MethodRow> rows;    ///< ours, volumeToMesh, mc+decimation[, vtk-fe+decimation]
 };
 
 struct CompareSettings
@@ -134,7 +142,7 @@ struct CompareSettings
 /// Called before each method runs with its name ("ours", ...): for progress messages.
 using MethodCallback = std::function<void(const std::string& method)>;
 
-/// The three methods at one budget, judged; see the header comment. @a reference is computed
+/// The methods at one budget, judged; see the header comment. @a reference is computed
 /// from our result's field on the first call (when !reference.computed) and reused after.
 ComparisonGroup compareAtBudget(const Volume& volume, const Budget& budget,
                                 const CompareSettings& settings, ReferenceTopology& reference,

@@ -1,5 +1,6 @@
 // peers.cpp — OpenVDB volumeToMesh as a peer mesher and its adaptivity search (peers.h).
 #include "compare/peers.h"
+#include "compare/measure.h"
 
 #include "vdb_particle_iso/error.h"
 
@@ -13,17 +14,6 @@
 
 namespace vpi {
 namespace compare {
-
-namespace {
-
-double secondsSince(std::chrono::steady_clock::time_point t0)
-{
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-std::size_t distance(std::size_t a, std::size_t b) { return a > b ? a - b : b - a; }
-
-} // namespace
 
 TriangleMesh volumeToMeshTriangles(const openvdb::FloatGrid& grid, double isovalue, double adaptivity)
 {
@@ -86,7 +76,7 @@ AdaptivitySearchResult volumeToMeshAtCount(const openvdb::FloatGrid& grid, doubl
         const double seconds = secondsSince(t0);
         const std::size_t n = mesh.vertices.size();
         result.tries.push_back({adaptivity, n});
-        if (!haveBest || distance(n, targetVertices) < distance(bestVertices, targetVertices)) {
+        if (!haveBest || countDistance(n, targetVertices) < countDistance(bestVertices, targetVertices)) {
             haveBest = true;
             bestVertices = n;
             result.mesh = std::move(mesh);
@@ -96,7 +86,7 @@ AdaptivitySearchResult volumeToMeshAtCount(const openvdb::FloatGrid& grid, doubl
         return n;
     };
     auto closeEnough = [&] {
-        return static_cast<double>(distance(bestVertices, targetVertices)) <= tolerance;
+        return static_cast<double>(countDistance(bestVertices, targetVertices)) <= tolerance;
     };
 
     const std::size_t dense = attempt(0.0);

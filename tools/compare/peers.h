@@ -1,6 +1,6 @@
 // peers.h — the meshers a user would pick instead of ours, for vdb_iso_compare.
 //
-// Two peers, both producing a vpi::TriangleMesh in the library's conventions (mesh.h: world
+// Three peers, all producing a vpi::TriangleMesh in the library's conventions (mesh.h: world
 // space, counter-clockwise seen from outside), so that quality_report.h judges them by the same
 // code as our meshes:
 //
@@ -9,6 +9,9 @@
 //  2. The paper's baseline, marching cubes + decimation: volumeToMesh at adaptivity 0, then
 //     quadric-error edge collapse (Garland & Heckbert 1997) with CGAL's
 //     Surface_mesh_simplification down to a vertex budget.
+//  3. The same baseline as VTK users build it (optional, libvtk9-dev): vtkFlyingEdges3D on the
+//     grid sampled densely, then vtkQuadricDecimation (Garland & Heckbert) down to a vertex
+//     budget, both with VTK's defaults.
 //
 // Conventions of volumeToMeshTriangles():
 //  - quads are split into the triangles (q0, q1, q2) and (q0, q2, q3) (as quality_report.h does
@@ -20,12 +23,14 @@
 //  - points referenced by no polygon are dropped (indices renumbered in order of the points), so
 //    the vertex count is the count of the surface's vertices; no normals are returned.
 //
-// Determinism: volumeToMesh's output and CGAL's sequential edge collapse do not depend on the
-// thread count; the adaptivity search is a fixed bisection. Only the times vary.
+// Determinism: volumeToMesh's output, flying edges' output and CGAL's and VTK's sequential edge
+// collapses do not depend on the thread count; the adaptivity search is a fixed bisection. Only
+// the times vary.
 //
 // Throws vpi::Error: Kind::InvalidSetting for a zero vertex budget, an adaptivity outside [0, 1] or
 // maxTries < 2; Kind::InvalidInput when the volume has no surface at the isovalue (empty mesh) or the
-// mesh to decimate is not an orientable polygon mesh even after CGAL's soup orientation.
+// mesh to decimate is not an orientable polygon mesh even after CGAL's soup orientation (and see
+// flyingEdgesQuadric()).
 #pragma once
 
 #include "vdb_particle_iso/mesh.h"
@@ -103,6 +108,40 @@ struct DecimationResult
 /// @throw vpi::Error (InvalidSetting) for targetVertices == 0; (InvalidInput) for an empty mesh or a soup
 /// CGAL cannot turn into an oriented polygon mesh.
 DecimationResult decimateQuadric(const TriangleMesh& mesh, std::size_t targetVertices);
+
+struct VtkDecimationResult
+{
+    TriangleMesh mesh;
+    std::size_t denseVertices = 0;      ///< flying edges' surface
+    std::size_t denseTriangles = 0;
+    /// SetTargetReduction values used, in order (empty when no decimation was needed).
+    std::vector<double> reductions;
+    double samplingSeconds = 0.0;       ///< grid to vtkImageData
+    double contourSeconds = 0.0;        ///< vtkFlyingEdges3D
+    double decimationSeconds = 0.0;     ///< every vtkQuadricDecimation call
+    double conversionSeconds = 0.0;     ///< vtkPolyData to TriangleMesh
+    double totalSeconds = 0.0;          ///< all of the above
+};
+
+#ifdef VPI_HAVE_VTK   // set on vpi_compare and its users when CMake finds VTK
+/// Marching cubes + quadric decimation with VTK 9: the values of @a grid over its active voxels'
+/// bounding box grown by one voxel (inactive voxels and the pad hold their OpenVDB values: the
+/// background or their tile's value) go into a vtkImageData in index space; vtkFlyingEdges3D
+/// contours it at @a isovalue (no normals, no scalars); vtkQuadricDecimation (its defaults:
+/// no volume preservation, no attributes) reduces the triangles by r = 2 (V - N) / T, which
+/// removes V - N vertices from a closed surface of V vertices and T triangles (two triangles per
+/// collapsed edge). When the result misses N = @a targetVertices by more than 2%, one more call
+/// from the same dense surface scales r by the ratio of the vertices wanted removed to those
+/// removed, and the closer of the two results is kept. Points go to world space through the
+/// grid's transform; unreferenced points are dropped; triangles are wound counter-clockwise seen
+/// from outside, where outside is above the isovalue when @a insideBelow (a level set) and below
+/// it otherwise (a fog volume), mirrored transforms included. No normals.
+/// @throw vpi::Error (InvalidSetting) for targetVertices == 0;
+/// (InvalidInput) for a grid without active voxels, a non-linear transform (a frustum), a
+/// bounding box too large to sample densely (2^31 voxels or more) or no surface at the isovalue.
+VtkDecimationResult flyingEdgesQuadric(const openvdb::FloatGrid& grid, double isovalue, bool insideBelow,
+                                       std::size_t targetVertices);
+#endif
 
 } // namespace compare
 } // namespace vpi

@@ -64,7 +64,15 @@ std::string notes(const ComparisonGroup& g)
             s += "mc+decimation: " + std::to_string(r.denseVertices) + " marching-cubes vertices (" +
                  seconds(r.denseSeconds) + " s), " + std::to_string(r.collapses) +
                  " Garland-Heckbert edge collapses (" + seconds(r.decimationSeconds) + " s)" +
-                 (r.inputRepaired ? ", input soup repaired by CGAL" : "") + ".";
+                 (r.inputRepaired ? ", input soup repaired by CGAL" : "") + ". ";
+        } else if (r.method == "vtk-fe+decimation") {
+            s += "vtk-fe+decimation: " + std::to_string(r.denseVertices) + " flying-edges vertices (" +
+                 seconds(r.denseSeconds) + " s with the sampling), vtkQuadricDecimation";
+            for (std::size_t i = 0; i < r.reductions.size(); ++i) {
+                s += std::string(i ? ", then" : "") + " target reduction " + fixed(r.reductions[i], 4);
+            }
+            if (r.reductions.empty()) s += " not needed";
+            s += " (" + seconds(r.decimationSeconds) + " s).";
         }
     }
     while (!s.empty() && s.back() == ' ') s.pop_back();
@@ -184,6 +192,14 @@ nlohmann::json comparisonJson(const RunInfo& info, const std::vector<ComparisonG
                      {"removed_edges", r.removedEdges},
                      {"input_repaired", r.inputRepaired},
                      {"policy", "CGAL GarlandHeckbert_plane_policies, Bounded_normal_change_placement"}};
+            } else if (r.method == "vtk-fe+decimation") {
+                d = {{"dense_vertices", r.denseVertices},
+                     {"dense_triangles", r.denseTriangles},
+                     {"dense_seconds", r.denseSeconds},
+                     {"decimation_seconds", r.decimationSeconds},
+                     {"conversion_seconds", r.conversionSeconds},
+                     {"target_reductions", r.reductions},
+                     {"policy", "vtkFlyingEdges3D, vtkQuadricDecimation defaults"}};
             }
             m["details"] = d;
             m["report"] = nlohmann::json::parse(reportJson(q, -1));

@@ -2,8 +2,8 @@
 //
 // Markdown: a title line, the run's facts (input, grid, isovalue, reference topology), then per
 // row group a "### <budget>, N = <vertices>" heading, one table with a header row, the
-// separator and one row per method (ours, volumeToMesh, mc+decimation), and a line of notes
-// (the adaptivity search, the dense count decimated). Columns: method, vertices (referenced by a
+// separator and one row per method (ours, volumeToMesh, mc+decimation, and vtk-fe+decimation
+// when built with VTK), and a line of notes (the adaptivity search, the dense counts decimated). Columns: method, vertices (referenced by a
 // triangle; unreferenced ones are in the notes and the JSON), triangles,
 // min angle (degrees), % < 30 degrees, surface RMS and max error (voxels,
 // QualityReport::surfaceAccuracy), coverage max (voxels), topology ("yes" or "no: why"; the

@@ -28,7 +28,8 @@ COMPARED = [
 ]
 # Crossno & Angel 1997, Table 1: (MC + decimation V, T), (particles V, T).
 PAPER = {"hyperboloid": ((350, 660), (354, 619)), "hydrogen": ((1787, "356 (sic)"), (1780, 3546))}
-METHOD_NAMES = {"ours": "**ours**", "volumeToMesh": "volumeToMesh", "mc+decimation": "MC + decimation"}
+METHOD_NAMES = {"ours": "**ours**", "volumeToMesh": "volumeToMesh", "mc+decimation": "MC + decimation",
+                "vtk-fe+decimation": "flying edges + VTK decimation"}
 
 
 def sh(cmd):
