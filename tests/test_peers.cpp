@@ -319,6 +319,24 @@ TEST(FlyingEdgesQuadric, FogSphereIsOutwardToo)
     expectGoodSphere(vtkFogVolume(), 0.5, kVtkRadius - 1.5, 1000);
 }
 
+TEST(FlyingEdgesQuadric, SamplesAtTheIsovalueLeaveNoZeroAreaTriangles)
+{
+    // The torus R = 20, r = 8 has samples exactly at 0 (e.g. (28, 0, 0)); flying edges puts
+    // coincident points there, which the peer merges before decimating.
+    const auto& grid = *torusVolume().grid;
+    ASSERT_EQ(grid.tree().getValue(openvdb::Coord(28, 0, 0)), 0.f);
+    for (const std::size_t budget : {std::size_t(1u << 30), std::size_t(900)}) {
+        SCOPED_TRACE("budget " + std::to_string(budget));
+        const auto r = vpi::compare::flyingEdgesQuadric(grid, 0.0, true, budget);
+        if (budget < r.denseVertices) {
+            EXPECT_LE(static_cast<double>(distance(r.mesh.vertices.size(), budget)), 0.02 * budget);
+        }
+        expectClosedGenus(r.mesh, 1);
+        EXPECT_EQ(vpi::analyzeTopology(r.mesh).degenerateTriangles, 0u);
+        EXPECT_EQ(vpi::findSelfIntersections(r.mesh, 1).size(), 0u);
+    }
+}
+
 TEST(FlyingEdgesQuadric, DenseSurfaceMatchesMarchingCubesAndWorldTransformApplies)
 {
     // A budget above the dense count: flying edges' surface as it is, no decimation, with one

@@ -10,8 +10,8 @@
 //     quadric-error edge collapse (Garland & Heckbert 1997) with CGAL's
 //     Surface_mesh_simplification down to a vertex budget.
 //  3. The same baseline as VTK users build it (optional, libvtk9-dev): vtkFlyingEdges3D on the
-//     grid sampled densely, then vtkQuadricDecimation (Garland & Heckbert) down to a vertex
-//     budget, both with VTK's defaults.
+//     grid sampled densely, vtkCleanPolyData, then vtkQuadricDecimation (Garland & Heckbert)
+//     down to a vertex budget, all with VTK's defaults.
 //
 // Conventions of volumeToMeshTriangles():
 //  - quads are split into the triangles (q0, q1, q2) and (q0, q2, q3) (as quality_report.h does
@@ -117,25 +117,30 @@ struct VtkDecimationResult
     /// SetTargetReduction values used, in order (empty when no decimation was needed).
     std::vector<double> reductions;
     double samplingSeconds = 0.0;       ///< grid to vtkImageData
-    double contourSeconds = 0.0;        ///< vtkFlyingEdges3D
+    double contourSeconds = 0.0;        ///< vtkFlyingEdges3D and vtkCleanPolyData
     double decimationSeconds = 0.0;     ///< every vtkQuadricDecimation call
     double conversionSeconds = 0.0;     ///< vtkPolyData to TriangleMesh
     double totalSeconds = 0.0;          ///< all of the above
 };
 
 #ifdef VPI_HAVE_VTK   // set on vpi_compare and its users when CMake finds VTK
-/// Marching cubes + quadric decimation with VTK 9: the values of @a grid over its active voxels'
-/// bounding box grown by one voxel (inactive voxels and the pad hold their OpenVDB values: the
-/// background or their tile's value) go into a vtkImageData in index space; vtkFlyingEdges3D
-/// contours it at @a isovalue (no normals, no scalars); vtkQuadricDecimation (its defaults:
-/// no volume preservation, no attributes) reduces the triangles by r = 2 (V - N) / T, which
-/// removes V - N vertices from a closed surface of V vertices and T triangles (two triangles per
-/// collapsed edge). When the result misses N = @a targetVertices by more than 2%, one more call
-/// from the same dense surface scales r by the ratio of the vertices wanted removed to those
-/// removed, and the closer of the two results is kept. Points go to world space through the
-/// grid's transform; unreferenced points are dropped; triangles are wound counter-clockwise seen
-/// from outside, where outside is above the isovalue when @a insideBelow (a level set) and below
-/// it otherwise (a fog volume), mirrored transforms included. No normals.
+/// Marching cubes + quadric decimation as VTK 9 users build it, every filter with its defaults:
+///  1. the values of @a grid over its active voxels' bounding box grown by one voxel (inactive
+///     voxels and the pad hold their OpenVDB values: the background or their tile's value) into
+///     a vtkImageData in index space;
+///  2. vtkFlyingEdges3D at @a isovalue (no normals, gradients or scalars);
+///  3. vtkCleanPolyData: merges the coincident points flying edges makes where a sample equals
+///     the isovalue (one per crossed edge around it) and drops the triangles that collapse; left
+///     in, they stay through the decimation as zero-area triangles and touching pairs;
+///  4. vtkQuadricDecimation (no volume preservation, no attributes) with the target reduction
+///     r = 2 (V - N) / T, N = @a targetVertices, which removes V - N of the V vertices of a closed
+///     surface of T triangles (each collapse removes two triangles). When the result misses N by
+///     more than 2%, one more call from the same surface scales r by the ratio of the vertices
+///     to remove to those removed, and the closer result is kept;
+///  5. points to world space through the grid's transform, unreferenced points dropped,
+///     triangles wound counter-clockwise seen from outside, where outside is above the isovalue
+///     when @a insideBelow (a level set) and below it otherwise (a fog volume), mirrored
+///     transforms included. No normals.
 /// @throw vpi::Error (InvalidSetting) for targetVertices == 0;
 /// (InvalidInput) for a grid without active voxels, a non-linear transform (a frustum), a
 /// bounding box too large to sample densely (2^31 voxels or more) or no surface at the isovalue.

@@ -8,6 +8,7 @@
 #include <openvdb/tools/Dense.h>
 
 #include <vtkCellArray.h>
+#include <vtkCleanPolyData.h>
 #include <vtkFlyingEdges3D.h>
 #include <vtkFloatArray.h>
 #include <vtkImageData.h>
@@ -92,7 +93,7 @@ VtkDecimationResult flyingEdgesQuadric(const openvdb::FloatGrid& grid, double is
     image->GetPointData()->SetScalars(values);
     result.samplingSeconds = secondsSince(t0);
 
-    // 2. Flying edges.
+    // 2. Flying edges, then the points it puts on one spot merged (see peers.h).
     t0 = std::chrono::steady_clock::now();
     vtkNew<vtkFlyingEdges3D> contour;
     contour->SetInputData(image);
@@ -100,8 +101,10 @@ VtkDecimationResult flyingEdgesQuadric(const openvdb::FloatGrid& grid, double is
     contour->ComputeNormalsOff();
     contour->ComputeGradientsOff();
     contour->ComputeScalarsOff();
-    contour->Update();
-    vtkSmartPointer<vtkPolyData> dense = contour->GetOutput();
+    vtkNew<vtkCleanPolyData> clean;
+    clean->SetInputConnection(contour->GetOutputPort());
+    clean->Update();
+    vtkSmartPointer<vtkPolyData> dense = clean->GetOutput();
     result.contourSeconds = secondsSince(t0);
     result.denseVertices = referencedPoints(dense);
     result.denseTriangles = static_cast<std::size_t>(dense->GetNumberOfPolys());
