@@ -199,7 +199,7 @@ nlohmann::json comparisonJson(const RunInfo& info, const std::vector<ComparisonG
                      {"decimation_seconds", r.decimationSeconds},
                      {"conversion_seconds", r.conversionSeconds},
                      {"target_reductions", r.reductions},
-                     {"policy", "vtkFlyingEdges3D, vtkQuadricDecimation defaults"}};
+                     {"policy", "vtkFlyingEdges3D, vtkCleanPolyData, vtkQuadricDecimation, VTK defaults"}};
             }
             m["details"] = d;
             m["report"] = nlohmann::json::parse(reportJson(q, -1));
