@@ -11,6 +11,7 @@ packages=(
   libpng-dev                                                                 # --preview pictures
   libopenvdb-tools                                                           # vdb_print, vdb_tool (peers)
   libcgal-demo libcgal-dev libeigen3-dev                                     # the real model (CGAL data: Stanford bunny); CGAL for vdb_iso_compare
+  libvtk9-dev                                                                # vdb_iso_compare's flying edges + VTK decimation peer
   pybind11-dev python3-dev python3-numpy python3-pytest                      # the Python module and its tests
   python3-openvdb libboost-python-dev                                        # pyopenvdb grids, taken without a copy
   slurm-wlm munge                                                            # the farm's test: a private Slurm (tests/slurm)
