@@ -336,6 +336,30 @@ TEST_F(CliTest, MeshesAClosedSurfaceIdenticallyAtAnyThreadCount)
     EXPECT_EQ(mesh.normals.size(), mesh.vertices.size());
 }
 
+TEST_F(CliTest, SettledStartMeshesTheSphereIdenticallyAtAnyThreadCount)
+{
+    const std::string one = path("one.ply"), two = path("two.ply"), paper = path("paper.ply");
+    const std::string sOne = path("one.json"), sPaper = path("paper.json");
+    RunResult r = run(sphere + " --settled-start -o " + one + " --threads 1 --stats " + sOne + " -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    r = run(sphere + " --settled-start -o " + two + " --threads 2 -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(slurp(one), slurp(two)) << "output depends on the thread count";
+    r = run(sphere + " -o " + paper + " --stats " + sPaper + " -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    const vpi::TriangleMesh mesh = vpi::readMesh(one);
+    const vpi::TopologyReport topo = vpi::analyzeTopology(mesh);
+    EXPECT_TRUE(topo.closedManifold());
+    ASSERT_EQ(topo.components.size(), 1u);
+    EXPECT_EQ(topo.components[0].genus, 0);
+    // About the paper's start's count, from fewer particle steps.
+    const double v = double(mesh.vertices.size()), vPaper = double(vpi::readMesh(paper).vertices.size());
+    EXPECT_NEAR(v / vPaper, 1.0, 0.1) << v << " against " << vPaper;
+    const auto settled = nlohmann::json::parse(slurp(sOne)), start = nlohmann::json::parse(slurp(sPaper));
+    EXPECT_LT(settled["particles"]["particle_steps"].get<double>(),
+              start["particles"]["particle_steps"].get<double>());
+}
+
 TEST_F(CliTest, ReadmeListsExactlyTheOptionsOfHelp)
 {
     // One table of options (CLI11) drives parsing, --help and the README's option list.

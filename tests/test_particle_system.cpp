@@ -257,6 +257,42 @@ TEST(ParticleSystem, DesiredRadiusEvenAroundAGapKink)
     EXPECT_LT(double(p.size()), 2.0 * double(apart.particles.size()));
 }
 
+// ParticleSettings::settleSpacing: the seeds thinned to a Poisson-disk subset at their first
+// desired radii. On the sphere and the torus the start is within 2x of the paper's start's final
+// count and a little above it (the surplus dies), the final count within 10% of the paper's,
+// every particle on the surface, bit-identical at 1 and 2 threads, and fewer particle steps.
+TEST(ParticleSystem, SettledStartBeginsNearTheFinalCount)
+{
+    struct Case { const char* name; openvdb::FloatGrid::Ptr grid; };
+    for (const Case& c : {Case{"sphere", vpi::samples::sphere(24.0)}, Case{"torus", vpi::samples::torus()}}) {
+        vpi::ParticleSettings s;
+        const Outcome paper = run(c.grid, 0.0, s);
+        s.settleSpacing = vpi::kSettledStartSpacing;
+        const Outcome settled = run(c.grid, 0.0, s);
+        const double start = double(settled.stats.finalCount) - double(settled.stats.births) +
+                             double(settled.stats.deaths);
+        const double n = double(settled.particles.size()), nPaper = double(paper.particles.size());
+        std::cout << "  " << c.name << ": " << settled.stats.initialCount << " seeds, settled start "
+                  << start << " -> " << n << " particles in " << settled.stats.particleSteps
+                  << " steps; paper's start " << nPaper << " in " << paper.stats.particleSteps << "\n";
+        EXPECT_EQ(settled.stats.initialCount, paper.stats.initialCount) << c.name;
+        EXPECT_GT(start, nPaper) << c.name;
+        EXPECT_LT(start, 2.0 * nPaper) << c.name;
+        EXPECT_NEAR(n / nPaper, 1.0, 0.1) << c.name;
+        EXPECT_LT(settled.stats.particleSteps, paper.stats.particleSteps) << c.name;
+        vpi::Field::Sampler sampler(*settled.field);
+        for (const Vec3d& p : settled.particles.positions) {
+            double F;
+            Vec3d g;
+            ASSERT_TRUE(sampler.sample(p, F, g));
+            EXPECT_LT(std::abs(F), 0.05) << c.name;
+        }
+        tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+        const Outcome serial = run(c.grid, 0.0, s);
+        EXPECT_EQ(serial.particles.positions, settled.particles.positions) << c.name;
+    }
+}
+
 TEST(ParticleSystem, BitIdenticalForOneAndTwoThreads)
 {
     auto once = [](int threads) {

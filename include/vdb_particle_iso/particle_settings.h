@@ -8,6 +8,9 @@
 
 namespace vpi {
 
+/// ParticleSettings::settleSpacing of the settled start (the command's --settled-start).
+inline constexpr double kSettledStartSpacing = 0.9;
+
 class Field;
 
 struct ParticleSettings
@@ -64,7 +67,20 @@ struct ParticleSettings
     double minDesiredRadius = 0.5;
     /// Repulsion radius sigma and desired radius sigma-hat of every seed (voxels): about half
     /// the seed spacing, so the dense seeds (one per crossing edge) start near E = E-hat.
+    /// Used for the paper's start (settleSpacing 0).
     double initialRadius = 0.5;
+    /// Start at about the density the particles settle at, instead of one particle per
+    /// crossing edge: each seed's desired radius t is estimated from the curvature there (as
+    /// the system would: probeReach, featureCap, minDesiredRadius), and the seeds are thinned,
+    /// in their order, to a Poisson-disk set: a seed is dropped when a kept one facing the same
+    /// way lies within settleSpacing * min(t_i, t_j) voxels. Kept seeds start with
+    /// sigma = sigma-hat = t and that estimate. kSettledStartSpacing (0.9) starts a little
+    /// denser than equilibrium, so the surplus dies as it does from the paper's start and few
+    /// particles need to be born. Seeds that carry radii (an earlier run's particles) are all
+    /// kept. 0: every seed at initialRadius, the paper's start. Not the default: next to a
+    /// kink of the field (two sheets a fraction of a voxel apart) a particle's desired radius
+    /// can settle several times smaller than its neighbours'.
+    double settleSpacing = 0.0;
     /// Euler step of the desired radius, d(sigma-hat)/dt = -(sigma-hat - c) (paper, section 4),
     /// and of the repulsion radius (W&H eq. 10). 0.2: sigma-hat relaxes within a few
     /// iterations, which also paces the deaths of the surplus seeds.

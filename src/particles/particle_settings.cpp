@@ -42,6 +42,7 @@ void ParticleSettings::validate() const
     if (webRange < 2.0) refuse("webRange", webRange, "must be at least 2 (the paper's range)");
     positive("minDesiredRadius", minDesiredRadius);
     positive("initialRadius", initialRadius);
+    nonNegative("settleSpacing", settleSpacing);
     positive("radiusStep", radiusStep);
     if (radiusStep > 1.0) refuse("radiusStep", radiusStep, "must be at most 1 (an Euler step)");
     positive("rho", rho);

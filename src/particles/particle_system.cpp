@@ -7,6 +7,7 @@
 #include "particles/population.h"
 #include "particles/repulsion.h"
 #include "vdb_particle_iso/error.h"
+#include "geometry/grid_key.h"
 #include "vdb_particle_iso/geometry.h"
 
 #include <tbb/blocked_range.h>
@@ -18,6 +19,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <unordered_map>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -143,6 +145,14 @@ public:
     bool featureBounded(double c, double r) const { return featureBounded(c, r, mS.scale); }
     long adjustPopulation(long change);
     double predictCount(double scale) const;
+    /// The settled start (ParticleSettings::settleSpacing): each particle's first curvature
+    /// estimate and its target of sigma-hat (voxels), in @a target.
+    void seedTargets(std::vector<double>& target);
+    /// Keep a Poisson-disk subset of the particles at @a target (voxels, per slot), with
+    /// sigma = sigma-hat = target.
+    void keepPoissonDisk(const std::vector<double>& target);
+    /// The bins and a complete web search at the current particles.
+    void initialWeb();
     std::size_t size() const { return mState.size(); }
     Particles output();
 
@@ -152,11 +162,12 @@ private:
     void smoothTargets(double scale, std::vector<double>& target, std::vector<double>& inv,
                        std::vector<double>& next) const;
     /// Particle @a i's target of sigma-hat at @a scale: the smoothed one (@a smoothed, when
-    /// targetSmoothing is on and it has one) or its own, held to featureCap at a saddle.
+    /// targetSmoothing is on and it has one; none: empty) or its own, held to featureCap at a
+    /// saddle.
     double particleTarget(std::size_t i, const std::vector<double>& smoothed, double scale) const
     {
         const State& st = mState;
-        double target = mS.targetSmoothing > 0 && smoothed[i] > 0.0
+        double target = mS.targetSmoothing > 0 && i < smoothed.size() && smoothed[i] > 0.0
                             ? smoothed[i]
                             : desiredFromCurvature(st.curvatureC[i], st.curvatureR[i], scale);
         if (mS.featureCap > 0.0 && st.saddle[i])
@@ -296,12 +307,113 @@ void System::init(const Seeds& seeds, const Progress& progress)
         ++n;
     }
     st.resize(n);
-    mNextId = n;
     mStats.initialCount = seeds.positions.size();
+    // The settled start (ParticleSettings::settleSpacing): the seeds thinned at their targets.
+    if (mS.settleSpacing > 0.0 && seeds.radii.empty()) {
+        seedTargets(mSmoothA);
+        keepPoissonDisk(mSmoothA);
+    }
+    initialWeb();
+    mNextId = st.size();
+    poll(progress, "particles", 0.0);
+    mPhi = mS.phiStart;
+    poll(progress, "particles", 0.0);
+}
+
+void System::seedTargets(std::vector<double>& target)
+{
+    State& st = mState;
+    const double vox = mVoxel;
+    target.resize(st.size());
+    forEachSlot([&](std::size_t i) {
+        Field::Sampler& sampler = mSamplers.local();
+        const double glen = st.grad[i].length();   // > 0: init() kept only such seeds
+        // Two estimates, as the system's loop of reach and sigma-hat would make them: the
+        // first at the reach of a radius of `scale` voxels, the second at the first's target.
+        // The particle keeps the second (motion() refreshes it as it moves).
+        double t = mS.scale;
+        for (int pass = 0; pass < 2; ++pass) {
+            const double reach = std::max(mS.epsilon, mS.probeReach * t);
+            const CurvatureEstimate ce = estimateCurvature(sampler, st.pos[i],
+                st.grad[i] * (1.0 / glen), mS.epsilon, vox, mRMax, reach,
+                mField.levelSet() ? 0.5 * glen : 0.0);
+            st.curvatureC[i] = ce.c;
+            st.curvatureR[i] = featureRadius(ce, mS.bendRatio, mRMax);
+            st.saddle[i] = ce.kLow < 0.0 && ce.kHigh > 0.0;
+            st.curvatureReach[i] = reach;
+            st.curvaturePos[i] = st.pos[i];
+            t = std::max(particleTarget(i, {}, mS.scale), mS.minDesiredRadius);
+        }
+        target[i] = t;
+    });
+}
+
+void System::keepPoissonDisk(const std::vector<double>& target)
+{
+    State& st = mState;
+    const double vox = mVoxel;
+    std::vector<std::uint8_t> keep(st.size(), 0);
+    // Greedy Poisson-disk selection in seed order (leaf by leaf, so deterministic): a seed is
+    // kept unless a kept seed facing the same way lies within settleSpacing * min(t_i, t_j)
+    // voxels. The kept seeds are hashed by radius class c (t under 2^c voxels) into grids of
+    // cells settleSpacing * 2^c voxels wide, so a query reads at most 3 x 3 x 3 cells of each.
+    const double rho = mS.settleSpacing;
+    struct ClassGrid { double cell; std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells; };
+    std::vector<ClassGrid> grids;
+    auto cellOf = [](double x, double cell) { return std::int64_t(std::floor(x / cell)); };
+    for (std::size_t i = 0; i < st.size(); ++i) {
+        const double ti = target[i];
+        const Vec3d& p = st.pos[i];
+        bool free = true;
+        for (const ClassGrid& g : grids) {
+            if (g.cells.empty()) continue;
+            const double reach = std::min(rho * vox * ti, g.cell);   // no farther in this class
+            std::int64_t lo[3], hi[3];
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = cellOf(p[a] - reach, g.cell);
+                hi[a] = cellOf(p[a] + reach, g.cell);
+            }
+            for (std::int64_t x = lo[0]; x <= hi[0] && free; ++x)
+            for (std::int64_t y = lo[1]; y <= hi[1] && free; ++y)
+            for (std::int64_t z = lo[2]; z <= hi[2] && free; ++z) {
+                const auto found = g.cells.find(detail::gridCellKey(x, y, z));
+                if (found == g.cells.end()) continue;
+                for (const std::uint32_t j : found->second) {
+                    const double d = rho * vox * std::min(ti, target[j]);
+                    if ((p - st.pos[j]).lengthSqr() < d * d && st.normal[i].dot(st.normal[j]) > 0.0) {
+                        free = false;
+                        break;
+                    }
+                }
+            }
+            if (!free) break;
+        }
+        if (!free) continue;
+        const std::size_t c = std::size_t(std::max(0, int(std::floor(std::log2(ti))) + 1));
+        while (grids.size() <= c) grids.push_back({rho * vox * std::ldexp(1.0, int(grids.size())), {}});
+        ClassGrid& g = grids[c];
+        g.cells[detail::gridCellKey(cellOf(p[0], g.cell), cellOf(p[1], g.cell), cellOf(p[2], g.cell))]
+            .push_back(std::uint32_t(i));
+        keep[i] = 1;
+    }
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < st.size(); ++i) {
+        if (!keep[i]) continue;
+        st.arrays.copy(i, m);
+        st.sigma[m] = st.sigmaHat[m] = target[i] * vox;
+        st.id[m] = m;
+        ++m;
+    }
+    st.resize(m);
+}
+
+void System::initialWeb()
+{
+    State& st = mState;
+    const std::size_t n = st.size();
     st.web.resize(n);
     st.nextWeb.resize(n);
     updateBins(true);
-    poll(progress, "particles", 0.0);
     // Initial web: search the bins (paper, section 3).
     const double sigmaMax = n ? *std::max_element(st.sigma.begin(), st.sigma.end()) : 0.0;
     const WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), sigmaMax, mS.webRange, 0.0};
@@ -309,8 +421,6 @@ void System::init(const Seeds& seeds, const Progress& progress)
         st.web.count[i] = std::uint8_t(searchNeighbors(i, in, mBins, scratch, st.web.list(i)));
     });
     mRebuilt = false;   // the initial web is a complete search already
-    mPhi = mS.phiStart;
-    poll(progress, "particles", 0.0);
 }
 
 void System::updateBins(bool force)
