@@ -270,6 +270,8 @@ TEST_F(CliTest, NonsenseOptionValues)
     }
     const std::string obj = path("coarse.obj");
     expectRefused(ramp + " --scale 30 -o " + obj, {"--scale 30", "too few", "ramp"}, {obj});
+    expectRefused(sphere + " --max-error 0 -o " + obj, {"--max-error"}, {obj});
+    expectRefused(sphere + " --max-error 0.1 --target-verts 100 -o " + obj, {"--max-error", "--target-verts"}, {obj});
     // Enough particles for a closed surface but too far apart for any triangle the rules allow:
     // OpenVDB's icosahedron at scale 10 keeps 10 (its flat faces and creases are not bounded;
     // sigma-hat is about as large as the solid; at scale 8 it keeps 76 and is meshed).

@@ -232,6 +232,38 @@ TEST(ExtractContract, Torus)
     checkBothMethods("torus", r, {{1}, {0}});
 }
 
+// ParticleSettings::maxError: the desired radius from the chord error. On the sphere and the
+// torus the mesh's surface error follows the bound (RMS about a tenth of it, max within 1.5 of
+// it), the contract holds, and halving the bound about doubles the count (sigma-hat ~ sqrt(E)).
+TEST(ExtractContract, MaxErrorBoundsTheSurfaceErrorOnSphereAndTorus)
+{
+    initialize();
+    struct Case { const char* name; openvdb::FloatGrid::Ptr grid; std::vector<int> genus; };
+    for (const Case& c : {Case{"sphere", samples::sphere(), {0}}, Case{"torus", samples::torus(), {1}}}) {
+        std::size_t last = 0;
+        for (const double e : {0.2, 0.1, 0.05}) {
+            ExtractSettings s;
+            s.particles.maxError = e;
+            const ExtractResult r = extractIsosurface(makeVolume(c.grid, c.name), s);
+            const std::string what = std::string(c.name) + " at max error " + std::to_string(e);
+            checkContract(what, r, {c.genus, {0}});
+            ReportSettings rs;
+            rs.coverage = false;
+            const QualityReport rep = judgeMesh(r.mesh, *r.field, rs);
+            std::cout << "  " << what << ": " << r.mesh.vertices.size() << " vertices, surface RMS "
+                      << rep.surfaceAccuracy.rms << ", max " << rep.surfaceAccuracy.max << "\n";
+            EXPECT_LT(rep.surfaceAccuracy.rms, 0.2 * e) << what;
+            EXPECT_LT(rep.surfaceAccuracy.max, 1.5 * e) << what;
+            if (last > 0) {
+                const double ratio = double(r.mesh.vertices.size()) / double(last);
+                EXPECT_GT(ratio, 1.5) << what;
+                EXPECT_LT(ratio, 2.7) << what;
+            }
+            last = r.mesh.vertices.size();
+        }
+    }
+}
+
 TEST(ExtractContract, HydrogenThreeComponentsRingOfGenus1)
 {
     const ExtractResult r = extract(samples::hydrogen(), "hydrogen", samples::kHydrogenIso);

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <iostream>
 #include <memory>
 
@@ -367,6 +368,16 @@ TEST(ParticleSystem, BadSettingsRefused)
     } catch (const vpi::Error& e) {
         EXPECT_EQ(e.kind(), vpi::Error::Kind::InvalidSetting);
         EXPECT_NE(std::string(e.what()).find("ParticleSettings::epsilon"), std::string::npos);
+    }
+    for (const double bad : {-0.1, std::numeric_limits<double>::quiet_NaN()}) {
+        s = {};
+        s.maxError = bad;
+        try {
+            vpi::runParticleSystem(field, seeds, s);
+            FAIL() << "accepted maxError = " << bad;
+        } catch (const vpi::Error& e) {
+            EXPECT_NE(std::string(e.what()).find("ParticleSettings::maxError"), std::string::npos);
+        }
     }
 }
 

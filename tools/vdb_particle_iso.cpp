@@ -88,6 +88,7 @@ struct Options
     std::string triangulation;   // empty: the library's default
     bool noFit = false;
     bool settledStart = false;
+    double maxError = 0.0;
     bool keepFailed = false;
     bool quiet = false;
     bool verbose = false;
@@ -440,6 +441,7 @@ vpi::ExtractSettings extractSettings(const Options& opt)
     settings.particles.scale = opt.scale;
     if (opt.noFit) settings.surfaceFit.iterations = 0;
     if (opt.settledStart) settings.particles.settleSpacing = vpi::kSettledStartSpacing;
+    settings.particles.maxError = opt.maxError;
     if (opt.targetVerts > 0) settings.targetVertices = opt.targetVerts;
     if (opt.triangulation == "front") settings.triangulation.method = vpi::TriangulationMethod::Front;
     if (opt.triangulation == "consensus")
@@ -1125,11 +1127,17 @@ int main(int argc, char** argv)
         ->delimiter(',')
         ->default_str("1")
         ->check(cli::positiveNumber("--scale"));
-    app.add_option("--target-verts", opt.targetList,
+    auto* targetVerts = app.add_option("--target-verts", opt.targetList,
                    "Vertex budget: adjust the scale (from --scale) until the mesh has N vertices "
                    "+-5%; several (20000,5000,1000) make a level-of-detail chain as --scale does")
         ->delimiter(',')
         ->check(cli::positiveInteger<std::uint32_t>("--target-verts"));
+    app.add_option("--max-error", opt.maxError,
+                   "Size the triangles by the curvature for this distance to the isosurface "
+                   "(voxels; RMS about a quarter of it, the largest several times it at creases "
+                   "and thin parts) instead of by the scale's ln(r) - 1; --scale caps the largest")
+        ->check(cli::positiveNumber("--max-error"))
+        ->excludes(targetVerts);
     app.add_option("--points", opt.points, "Also write the particles as a VDB PointDataGrid (.vdb)");
     app.add_option("--stats", opt.stats, "Write counts and stage times as JSON; - for stdout");
     app.add_option("--report", opt.report,

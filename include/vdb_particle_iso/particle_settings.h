@@ -8,6 +8,10 @@
 
 namespace vpi {
 
+/// Mean mesh edge over the desired radius sigma-hat of its particles at equilibrium (hexagonal
+/// packing at E-hat = 0.8 alpha): the chord-error sizing's conversion (ParticleSettings::maxError).
+inline constexpr double kEdgePerDesiredRadius = 1.5;
+
 /// ParticleSettings::settleSpacing of the settled start (the command's --settled-start).
 inline constexpr double kSettledStartSpacing = 0.9;
 
@@ -19,6 +23,17 @@ struct ParticleSettings
     /// Global scale factor on the curvature-based desired radius: sigma-hat -> scale * c. A
     /// larger scale gives fewer, larger particles; the count falls roughly as 1/scale^2.
     double scale = 1.0;
+    /// The distance from the mesh to the isosurface (voxels) as the level of detail: when
+    /// positive, the desired radius follows the chord error of a triangle edge instead of the
+    /// paper's ln(r) - 1. An edge h on a surface of curvature radius r stands off it by about
+    /// h^2 / (8 r); sigma-hat = sqrt(8 r maxError / 3) / kEdgePerDesiredRadius (a margin of 3:
+    /// the estimate reads the curvature at the particle's reach, gentler than the tightest
+    /// between two particles), at most scale times the paper's target of a flat region
+    /// (scale (ln rMax - 1), rMax the volume's largest extent in voxels) and the feature bound
+    /// (featureCap). The surface error's RMS then comes out at about a quarter of maxError, its
+    /// largest value at a few times maxError where the curvature changes within a triangle
+    /// (creases, thin parts). 0: the paper's sizing.
+    double maxError = 0.0;
 
     // --- repulsion (paper, section 3; Witkin & Heckbert 1994, eqs. 8-9) ----------------------
     /// Repulsion amplitude alpha of the Gaussian energy E_ij = alpha exp(-|r|^2 / (2 sigma_i^2)).

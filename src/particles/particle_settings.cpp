@@ -33,6 +33,7 @@ void nonNegative(const char* member, double value)
 void ParticleSettings::validate() const
 {
     positive("scale", scale);
+    nonNegative("maxError", maxError);
     positive("alpha", alpha);
     positive("epsilon", epsilon);
     nonNegative("probeReach", probeReach);

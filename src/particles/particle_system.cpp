@@ -116,6 +116,10 @@ Vec3d outwardNormal(const Vec3d& g, double outsideSign)
     return len > 0.0 ? g * (outsideSign / len) : Vec3d(0.0);
 }
 
+/// The chord-error sizing aims an edge's stand-off at maxError / kChordMargin
+/// (ParticleSettings::maxError).
+constexpr double kChordMargin = 3.0;
+
 class System
 {
 public:
@@ -135,12 +139,21 @@ public:
     double desiredFromCurvature(double c, double r) const { return desiredFromCurvature(c, r, mS.scale); }
     double desiredFromCurvature(double c, double r, double scale) const
     {
-        return featureBounded(c, r, scale) ? mS.featureCap * r : scale * c;
+        return featureBounded(c, r, scale) ? mS.featureCap * r : freeTarget(c, scale);
     }
-    /// True when featureCap * r, not scale * c, is that target (the feature bound holds it down).
+    /// The target before the feature bound: scale * c, or the chord-error sizing
+    /// (ParticleSettings::maxError) from the curvature radius exp(c + 1) that c = ln(r) - 1 holds.
+    double freeTarget(double c, double scale) const
+    {
+        if (!(mS.maxError > 0.0)) return scale * c;
+        const double chord = std::sqrt(8.0 * std::exp(c + 1.0) * mS.maxError / kChordMargin) / kEdgePerDesiredRadius;
+        return std::min(chord, scale * (std::log(mRMax + kE) - 1.0));
+    }
+    /// True when featureCap * r, not the free target, is that target (the feature bound holds
+    /// it down).
     bool featureBounded(double c, double r, double scale) const
     {
-        return mS.featureCap > 0.0 && scale * c > mS.featureCap * r;
+        return mS.featureCap > 0.0 && freeTarget(c, scale) > mS.featureCap * r;
     }
     bool featureBounded(double c, double r) const { return featureBounded(c, r, mS.scale); }
     long adjustPopulation(long change);
