@@ -142,6 +142,10 @@ void validate(const ExtractSettings& s)
         b.target = *s.targetVertices;
         b.tolerance = s.targetTolerance;
         validate(b);
+        if (s.particles.maxError > 0.0)
+            throw Error(Error::Kind::InvalidSetting,
+                        "ExtractSettings::targetVertices and ParticleSettings::maxError exclude each "
+                        "other: the budget adjusts the scale, which only caps maxError's sizing");
     }
 }
 

@@ -157,6 +157,8 @@ def test_works_without_pyopenvdb_imported():
     (dict(boundary="sideways"), "boundary"),
     (dict(grid_class="cloud"), "grid_class"),
     (dict(threads=-1), "threads"),
+    (dict(max_error=-0.1), "max_error"),
+    (dict(max_error=0.1, target_verts=500), "target_verts"),
     (dict(voxel_size=2.0), "voxel_size"),   # for arrays only
 ])
 def test_bad_option_raises_value_error_naming_it(keywords, name):
@@ -208,6 +210,16 @@ def test_target_verts_within_five_percent():
     assert r.stats["budget_rounds"] == len(budget["rounds"]) >= 2
     assert r.stats["scale"] == budget["rounds"][budget["chosen_round"]]["scale"] > 1.0
     assert vpi.extract(TORUS).stats["budget"]["target"] is None
+
+
+def test_max_error_and_settled_start():
+    # Halving max_error about doubles the count; the settled start comes within 10% of the
+    # paper's start's count with fewer of its seeds to kill.
+    coarse, fine = vpi.extract(TORUS, max_error=0.2), vpi.extract(TORUS, max_error=0.1)
+    assert 1.5 < len(fine.vertices) / len(coarse.vertices) < 2.7
+    paper, settled = vpi.extract(TORUS), vpi.extract(TORUS, settled_start=True)
+    assert abs(len(settled.vertices) / len(paper.vertices) - 1.0) < 0.1
+    assert settled.stats["deaths"] < 0.5 * paper.stats["deaths"]
 
 
 def test_stats():

@@ -164,7 +164,7 @@ def main():
     cmp = {tag: json.load(open(os.path.join(W, tag + ".cmp.json"))) for tag, _ in COMPARED}
 
     def method(group, name):
-        return next(m for m in group["methods"] if m["method"] == name)
+        return next((m for m in group["methods"] if m["method"] == name), None)
 
     p("## Against the paper's Table 1")
     p("")
@@ -194,8 +194,9 @@ def main():
     p("")
     p("`vdb_iso_compare` meshes each volume with our particles (with the surface fit, as the "
       "command writes it), OpenVDB's adaptive `volumeToMesh` (its adaptivity searched for the "
-      "vertex count) and marching cubes + CGAL's Garland-Heckbert decimation to the same count, "
-      "and judges all three with the same code; errors and coverage in voxels; pairs are "
+      "vertex count), marching cubes + CGAL's Garland-Heckbert decimation and VTK's flying edges + "
+      "quadric decimation (when the tool was built with VTK) to the same count, and judges all of "
+      "them with the same code; errors and coverage in voxels; pairs are "
       "intersecting triangle pairs; topology is compared with OpenVDB's dense surface.")
     p("")
     p("| volume | budget | method | V | T | min angle | < 30° | surface RMS | surface max | "
@@ -221,7 +222,7 @@ def main():
                   f"{pairs} | {s:{'.3f' if s < 1 else '.2f'}} | {ratio} |")
                 first = False
             rows.append((tag, label, g, method(g, "ours"), method(g, "volumeToMesh"),
-                         method(g, "mc+decimation")))
+                         method(g, "mc+decimation"), method(g, "vtk-fe+decimation")))
     p("")
 
     # Readings, computed from the rows above.
@@ -244,26 +245,31 @@ def main():
       f"(ours / volumeToMesh {min(x for x, _ in rv):.2f}-{max(x for x, _ in rv):.2f})"
       + (f"; volumeToMesh's error is not finite (points outside the field) on {', '.join(inf_rows)}"
          if inf_rows else "") + ";")
-    rd = ratios(lambda r: r[5])
-    le = [x for x, _ in rd if x <= 1.0]
-    above = [f"{where(r)} ({x:.2f})" for x, r in rd if x > 1.0]
-    p(f"- surface RMS at most quadric decimation's on {len(le)} of {n} rows"
-      + (f" (ours / decimation {min(le):.2f}-{max(le):.2f})" if le else "")
-      + (f", not on {', '.join(above)}" if above else "") + ";")
+    decimations = [(5, "CGAL's quadric decimation")]
+    if all(r[6] is not None for r in rows):
+        decimations.append((6, "VTK's flying edges + quadric decimation"))
+    for k, name in decimations:
+        rd = ratios(lambda r: r[k])
+        le = [x for x, _ in rd if x <= 1.0]
+        above = [f"{where(r)} ({x:.2f})" for x, r in rd if x > 1.0]
+        p(f"- surface RMS at most {name}'s on {len(le)} of {n} rows"
+          + (f" (ours / theirs {min(le):.2f}-{max(le):.2f})" if le else "")
+          + (f", not on {', '.join(above)}" if above else "") + ";")
     ok = [r for r in rows if r[3]["topology_correct"] and r[3]["intersecting_pairs"] == 0]
     angles = [r[3]["min_angle_deg"] for r in rows]
     p(f"- our rows with the right topology and no intersecting pairs: {len(ok)} of {n}; our min "
       f"angle {min(angles):.1f}-{max(angles):.1f}°, at most "
       f"{max(r[3]['percent_under_30'] for r in rows):.2f}% of triangles under 30°;")
     peer_bad = [f"{METHOD_NAMES[m['method']]} on {where(r)} ({m['intersecting_pairs']} pairs)"
-                for r in rows for m in (r[4], r[5]) if m["intersecting_pairs"]]
+                for r in rows for m in r[4:] if m is not None and m["intersecting_pairs"]]
     if peer_bad:
         p(f"- peers with intersecting triangles: {', '.join(peer_bad)};")
-    tr = [(r[3]["seconds"] / r[5]["seconds"], r) for r in rows if r[5]["seconds"] > 0]
-    faster = [where(r) for x, r in tr if x <= 1.0]
-    p(f"- time against marching cubes + decimation: ours / theirs {min(x for x, _ in tr):.2f}-"
-      f"{max(x for x, _ in tr):.2f}" + (f", at most theirs on {', '.join(faster)}" if faster else "")
-      + ";")
+    for k, name in decimations:
+        tr = [(r[3]["seconds"] / r[k]["seconds"], r) for r in rows if r[k]["seconds"] > 0]
+        faster = [where(r) for x, r in tr if x <= 1.0]
+        p(f"- time against {name}: ours / theirs {min(x for x, _ in tr):.2f}-"
+          f"{max(x for x, _ in tr):.2f}" + (f", at most theirs on {', '.join(faster)}" if faster else "")
+          + ";")
     tgt = [r for r in rows if r[2]["budget"]["target_vertices"] is not None]
     hit = [r for r in tgt if abs(r[3]["vertices"] - r[2]["budget"]["target_vertices"])
            <= 0.05 * r[2]["budget"]["target_vertices"]]
@@ -284,7 +290,7 @@ def main():
       "decimation stretches its triangles along flat directions and keeps its vertices along the "
       "creases.")
     p("")
-    p("Wall time and max RSS of each whole `vdb_iso_compare` run (three budgets, three methods, "
+    p("Wall time and max RSS of each whole `vdb_iso_compare` run (three budgets, every method, "
       "judging included), `/usr/bin/time -v`:")
     p("")
     p("| volume | wall | max RSS |")
