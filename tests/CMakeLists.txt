@@ -103,6 +103,10 @@ if(TARGET vpi_python)
                    ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python_module PROPERTIES TIMEOUT 600 ENVIRONMENT
     "PYTHONPATH=$<TARGET_FILE_DIR:vpi_python>;VPI_CLI_PATH=$<TARGET_FILE:vdb_particle_iso>;VPI_SAMPLES_DIR=${PROJECT_SOURCE_DIR}/samples")
+  # The vertex swim of tools/coherence (the --coherent figures) on meshes of known motion.
+  add_test(NAME coherence_swim
+           COMMAND ${VPI_PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/coherence/test_swim.py)
+  set_tests_properties(coherence_swim PROPERTIES TIMEOUT 120)
 endif()
 
 # The installed package, used by a project of its own through find_package.
