@@ -776,8 +776,21 @@ TEST_F(CliTest, LevelOfDetailChainsWriteOneFilePerLevel)
     ASSERT_EQ(run(sphere + " --target-verts 600 -o " + path("single.ply")).status, 0);
     EXPECT_EQ(slurp(path("single.ply")), slurp(path("m.lod0.ply")));
 
-    ASSERT_EQ(run(sphere + " --scale 1,2 -o " + path("c.obj")).status, 0);
+    // --log: one line for the frame, with every level's counts.
+    const std::string log = path("chain.jsonl");
+    ASSERT_EQ(run(sphere + " --scale 1,2 -o " + path("c.obj") + " --log " + log).status, 0);
     EXPECT_GT(vpi::readMesh(path("c.lod0.obj")).vertices.size(), vpi::readMesh(path("c.lod1.obj")).vertices.size());
+    const std::vector<std::string> logLines = lines(slurp(log));
+    ASSERT_EQ(logLines.size(), 1u);
+    const auto line = nlohmann::json::parse(logLines[0]);
+    ASSERT_EQ(line["levels"].size(), 2u);
+    for (std::size_t k = 0; k < 2; ++k) {
+        const vpi::TriangleMesh m = vpi::readMesh(path("c.lod" + std::to_string(k) + ".obj"));
+        EXPECT_EQ(line["levels"][k]["vertices"].get<std::size_t>(), m.vertices.size()) << k;
+        EXPECT_EQ(line["levels"][k]["triangles"].get<std::size_t>(), m.triangles.size()) << k;
+        EXPECT_TRUE(line["levels"][k]["self_check"]["ok"].get<bool>()) << k;
+    }
+    EXPECT_EQ(line["vertices"], line["levels"][0]["vertices"]);
     expectRefused(sphere + " --scale 1,2 -o -", {"-o", "lod0"});
     expectRefused(sphere + " --scale 1,2 --target-verts 100,50 -o " + path("x.ply"), {"--scale", "--target-verts"});
 }

@@ -493,6 +493,7 @@ struct FrameSummary
     bool checkOk = false;
     std::string checkSummary;
     std::string empty;      // why the mesh is empty (--allow-empty)
+    std::vector<FrameSummary> levels;   // a level-of-detail chain's levels (the above: level 0)
 };
 
 /// The sampled grids of --sample, read before the long work.
@@ -591,11 +592,15 @@ int run(const Options& opt, FrameSummary* summary = nullptr, int frameThreads = 
         }
         std::vector<vpi::ExtractResult> chain = vpi::extractLevels(vol, settings, detail, progress);
         int status = 0;
+        std::vector<FrameSummary> perLevel(levels);
         for (std::size_t k = 0; k < levels; ++k) {
             Log(levelOpts[k]).detail("level " + std::to_string(k) + ":");
-            const int s = finish(levelOpts[k], vol, chain[k], loadSeconds, sampled, preview,
-                                 k == 0 ? summary : nullptr);
+            const int s = finish(levelOpts[k], vol, chain[k], loadSeconds, sampled, preview, &perLevel[k]);
             if (status == 0) status = s;
+        }
+        if (summary) {
+            *summary = perLevel[0];
+            summary->levels = std::move(perLevel);
         }
         return status;
     }
@@ -1020,6 +1025,12 @@ int runBatch(const Options& opt, std::vector<Job>& jobs)
             if (opt.coherent) r["warm_start"] = warm;
             if (summary.checked) r["self_check"] = {{"ok", summary.checkOk}, {"summary", summary.checkSummary}};
             if (!summary.empty.empty()) r["empty"] = summary.empty;
+            for (const FrameSummary& level : summary.levels) {
+                nlohmann::ordered_json l = {{"vertices", level.vertices}, {"triangles", level.triangles},
+                                            {"particles", level.particles}};
+                if (level.checked) l["self_check"] = {{"ok", level.checkOk}, {"summary", level.checkSummary}};
+                r["levels"].push_back(std::move(l));
+            }
         }
         r["seconds"] = seconds;
         r["exit_status"] = status;
