@@ -623,8 +623,14 @@ void System::motion(bool keepEstimates)
         // the reach, and without births to hold the radii down that loop runs away where the
         // particles are far apart for their curvature: in a thin neck at a coarse scale
         // sigma-hat grows and the particles drain out of the neck until the mesh comes apart.
+        // A kept estimate is still refreshed once the reach has fallen below nine tenths of the
+        // one it was probed at: a far probe can cross a kink (the medial plane of a union) and
+        // read a small saddle there, and kept, it would hold sigma-hat far below the
+        // neighbours' although the particle no longer probes that far. Only a shrinking reach
+        // refreshes: the loop above cannot grow.
         const double reach = std::max(mS.epsilon, mS.probeReach * st.sigmaHat[i] / vox);
-        const bool refresh = !keepEstimates || !(st.curvatureReach[i] > 0.0);
+        const bool refresh = !keepEstimates || !(st.curvatureReach[i] > 0.0) ||
+                             reach < 0.9 * st.curvatureReach[i];
         if (glen > 0.0 && refresh
             && ((res.position - st.curvaturePos[i]).lengthSqr() > 0.01 * vox * vox
                 || std::abs(reach - st.curvatureReach[i]) > 0.1 * st.curvatureReach[i])) {
