@@ -29,16 +29,17 @@ TEST(Curvature, FormulaFromAngle)
 }
 
 /// estimateCurvature at @a p with the particle system's arguments (epsilon 2 voxels, voxel 1,
-/// rMax 1000, probes from @a reach voxels, the level-set gradient floor of half |grad F|); false
+/// rMax 1000, probes from @a reach voxels, the level-set gradient floor of half |grad F|, the
+/// value test when @a valueTest); false
 /// when the field cannot be sampled at @a p.
 bool estimateAt(vpi::Field::Sampler& sampler, const Vec3d& p, double reach,
-                vpi::detail::CurvatureEstimate& out)
+                vpi::detail::CurvatureEstimate& out, bool valueTest = false)
 {
     double F;
     Vec3d g;
     if (!sampler.sample(p, F, g)) return false;
     out = vpi::detail::estimateCurvature(sampler, p, g / g.length(), 2.0, 1.0, 1000.0, reach,
-                                 0.5 * g.length());
+                                 0.5 * g.length(), valueTest);
     return true;
 }
 
@@ -91,6 +92,32 @@ TEST(Curvature, ReachBeyondTheBandHalvesTheProbes)
     EXPECT_GT(c.kLow, 0.5 / 16.0);
     EXPECT_LT(c.kHigh, 1.5 / 16.0);
     EXPECT_NEAR(vpi::detail::featureRadius(c, 0.25, 1000.0), 16.0, 0.15 * 16.0);
+}
+
+TEST(Curvature, ValueTestLeavesOutProbesPastAUnionsMedialPlane)
+{
+    // Two spheres of radius 8 with a 0.3-voxel gap: from a point 3.4 voxels from the medial plane
+    // (x = 0), probes 4.8 voxels out cross it and land on the other sphere's sheet, where the
+    // value still rises but the normal turns the other way: a saddle of radius about 1. With the
+    // value test the point sees its own sphere, convex all round, as the point mirrored away
+    // from the gap does with or without it.
+    vpi::initialize();
+    const vpi::Volume vol = vpi::makeVolume(vpi::samples::twoSpheres(8.0, 0.3), "two_spheres");
+    const vpi::Field field(vol, 0.0);
+    auto sampler = field.sampler();
+    const Vec3d centre(-8.15, 0.0, 0.0), d = Vec3d(4.72, -5.98, -2.35).unit();
+    const Vec3d nearGap = centre + d * 8.0, away = centre + Vec3d(-d[0], d[1], d[2]) * 8.0;
+    vpi::detail::CurvatureEstimate crossed, c, mirrored, mirroredTested;
+    ASSERT_TRUE(estimateAt(sampler, nearGap, 4.84, crossed));
+    ASSERT_TRUE(estimateAt(sampler, nearGap, 4.84, c, true));
+    ASSERT_TRUE(estimateAt(sampler, away, 4.84, mirrored));
+    ASSERT_TRUE(estimateAt(sampler, away, 4.84, mirroredTested, true));
+    EXPECT_LT(crossed.kLow, 0.0);
+    EXPECT_LT(vpi::detail::featureRadius(crossed, 0.15, 1000.0), 2.0);
+    EXPECT_GT(c.kLow, 0.0);
+    EXPECT_NEAR(vpi::detail::featureRadius(c, 0.15, 1000.0), 8.0, 0.15 * 8.0);
+    EXPECT_NEAR(c.r, mirrored.r, 0.05 * mirrored.r);
+    EXPECT_EQ(mirroredTested.r, mirrored.r);
 }
 
 TEST(Curvature, FeatureRadiusOfASaddleACapAndACrease)

@@ -49,10 +49,13 @@ CurvatureEstimate curvatureFromAngle(double theta, double epsilon, double rMax);
 /// most per unit distance (the smallest epsilon_k / |tan theta_k|), reported with its angle and
 /// distance. With reach <= epsilon it is the formula above at epsilon. With reach > epsilon, a
 /// probe whose gradient is shorter than @a minGradient (world units, as the sampler's) is not
-/// usable either.
+/// usable either, nor, with @a valueTest, one whose change of F from @a p the turn of its normal
+/// does not explain: its path crossed a kink of the field (the medial plane of a union), and its
+/// normal is another sheet's.
 CurvatureEstimate estimateCurvature(Field::Sampler& sampler, const openvdb::Vec3d& p,
                                     const openvdb::Vec3d& n, double epsilon, double voxelLength,
-                                    double rMax, double reach = 0.0, double minGradient = 0.0);
+                                    double rMax, double reach = 0.0, double minGradient = 0.0,
+                                    bool valueTest = false);
 
 /// The radius of the smallest feature the estimate @a e says the particle is on (voxels, at
 /// most @a rMax): what the spacing must stay within for the triangulation to keep the topology

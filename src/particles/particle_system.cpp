@@ -330,13 +330,17 @@ void System::seedTargets(std::vector<double>& target)
         const double glen = st.grad[i].length();   // > 0: init() kept only such seeds
         // Two estimates, as the system's loop of reach and sigma-hat would make them: the
         // first at the reach of a radius of `scale` voxels, the second at the first's target.
-        // The particle keeps the second (motion() refreshes it as it moves).
+        // The particle keeps the second (motion() refreshes it as it moves). Both leave out the
+        // probes that crossed a kink (estimateCurvature's valueTest): the first reach is one
+        // no particle has yet held, and a crossed estimate sets both the thinning's spacing
+        // and the start's sigma-hat, so the seeds by a union's medial plane would be kept
+        // densely and churn until the population deadline.
         double t = mS.scale;
         for (int pass = 0; pass < 2; ++pass) {
             const double reach = std::max(mS.epsilon, mS.probeReach * t);
             const CurvatureEstimate ce = estimateCurvature(sampler, st.pos[i],
                 st.grad[i] * (1.0 / glen), mS.epsilon, vox, mRMax, reach,
-                mField.levelSet() ? 0.5 * glen : 0.0);
+                mField.levelSet() ? 0.5 * glen : 0.0, true);
             st.curvatureC[i] = ce.c;
             st.curvatureR[i] = featureRadius(ce, mS.bendRatio, mRMax);
             st.saddle[i] = ce.kLow < 0.0 && ce.kHigh > 0.0;
