@@ -343,13 +343,17 @@ void System::seedTargets(std::vector<double>& target)
         const double glen = st.grad[i].length();   // > 0: init() kept only such seeds
         // Two estimates, as the system's loop of reach and sigma-hat would make them: the
         // first at the reach of a radius of `scale` voxels, the second at the first's target.
-        // The particle keeps the second (motion() refreshes it as it moves).
+        // The particle keeps the second (motion() refreshes it as it moves). Both leave out the
+        // probes that crossed a kink (estimateCurvature's valueTest): the first reach is one
+        // no particle has yet held, and a crossed estimate sets both the thinning's spacing
+        // and the start's sigma-hat, so the seeds by a union's medial plane would be kept
+        // densely and churn until the population deadline.
         double t = mS.scale;
         for (int pass = 0; pass < 2; ++pass) {
             const double reach = std::max(mS.epsilon, mS.probeReach * t);
             const CurvatureEstimate ce = estimateCurvature(sampler, st.pos[i],
                 st.grad[i] * (1.0 / glen), mS.epsilon, vox, mRMax, reach,
-                mField.levelSet() ? 0.5 * glen : 0.0);
+                mField.levelSet() ? 0.5 * glen : 0.0, true);
             st.curvatureC[i] = ce.c;
             st.curvatureR[i] = featureRadius(ce, mS.bendRatio, mRMax);
             st.saddle[i] = ce.kLow < 0.0 && ce.kHigh > 0.0;
@@ -636,8 +640,14 @@ void System::motion(bool keepEstimates)
         // the reach, and without births to hold the radii down that loop runs away where the
         // particles are far apart for their curvature: in a thin neck at a coarse scale
         // sigma-hat grows and the particles drain out of the neck until the mesh comes apart.
+        // A kept estimate is still refreshed once the reach has fallen below nine tenths of the
+        // one it was probed at: a far probe can cross a kink (the medial plane of a union) and
+        // read a small saddle there, and kept, it would hold sigma-hat far below the
+        // neighbours' although the particle no longer probes that far. Only a shrinking reach
+        // refreshes: the loop above cannot grow.
         const double reach = std::max(mS.epsilon, mS.probeReach * st.sigmaHat[i] / vox);
-        const bool refresh = !keepEstimates || !(st.curvatureReach[i] > 0.0);
+        const bool refresh = !keepEstimates || !(st.curvatureReach[i] > 0.0) ||
+                             reach < 0.9 * st.curvatureReach[i];
         if (glen > 0.0 && refresh
             && ((res.position - st.curvaturePos[i]).lengthSqr() > 0.01 * vox * vox
                 || std::abs(reach - st.curvatureReach[i]) > 0.1 * st.curvatureReach[i])) {
