@@ -269,7 +269,7 @@ TEST_F(CliTest, NonsenseOptionValues)
         write(ramp, {g});
     }
     const std::string obj = path("coarse.obj");
-    expectRefused(ramp + " --scale 30 -o " + obj, {"--scale 30", "too few", "ramp"}, {obj});
+    expectRefused(ramp + " --scale 30 -o " + obj, {"--scale 30", "the particle system kept", "ramp", "ask for more detail"}, {obj});
     expectRefused(sphere + " --max-error 0 -o " + obj, {"--max-error"}, {obj});
     expectRefused(sphere + " --max-error 0.1 --target-verts 100 -o " + obj, {"--max-error", "--target-verts"}, {obj});
     // Enough particles for a closed surface but too far apart for any triangle the rules allow:
@@ -338,23 +338,28 @@ TEST_F(CliTest, MeshesAClosedSurfaceIdenticallyAtAnyThreadCount)
     EXPECT_EQ(mesh.normals.size(), mesh.vertices.size());
 }
 
-TEST_F(CliTest, SettledStartMeshesTheSphereIdenticallyAtAnyThreadCount)
+TEST_F(CliTest, SettledAndPaperStartsMeshTheSphereIdenticallyAtAnyThreadCount)
 {
     const std::string one = path("one.ply"), two = path("two.ply"), paper = path("paper.ply");
     const std::string sOne = path("one.json"), sPaper = path("paper.json");
-    RunResult r = run(sphere + " --settled-start -o " + one + " --threads 1 --stats " + sOne + " -q");
+    RunResult r = run(sphere + " -o " + one + " --threads 1 --stats " + sOne + " -q");
     ASSERT_EQ(r.status, 0) << r.err;
-    r = run(sphere + " --settled-start -o " + two + " --threads 2 -q");
+    r = run(sphere + " -o " + two + " --threads 2 -q");
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_EQ(slurp(one), slurp(two)) << "output depends on the thread count";
-    r = run(sphere + " -o " + paper + " --stats " + sPaper + " -q");
+    const std::string paperTwo = path("paper2.ply");
+    r = run(sphere + " --paper-start -o " + paper + " --threads 1 --stats " + sPaper + " -q");
     ASSERT_EQ(r.status, 0) << r.err;
+    r = run(sphere + " --paper-start -o " + paperTwo + " --threads 2 -q");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(slurp(paper), slurp(paperTwo)) << "--paper-start output depends on the thread count";
+    EXPECT_NE(slurp(one), slurp(paper)) << "--paper-start changed nothing";
     const vpi::TriangleMesh mesh = vpi::readMesh(one);
     const vpi::TopologyReport topo = vpi::analyzeTopology(mesh);
     EXPECT_TRUE(topo.closedManifold());
     ASSERT_EQ(topo.components.size(), 1u);
     EXPECT_EQ(topo.components[0].genus, 0);
-    // About the paper's start's count, from fewer particle steps.
+    // The settled start (the default): about the paper's start's count, from fewer particle steps.
     const double v = double(mesh.vertices.size()), vPaper = double(vpi::readMesh(paper).vertices.size());
     EXPECT_NEAR(v / vPaper, 1.0, 0.1) << v << " against " << vPaper;
     const auto settled = nlohmann::json::parse(slurp(sOne)), start = nlohmann::json::parse(slurp(sPaper));

@@ -258,8 +258,8 @@ TEST(ParticleSystem, DesiredRadiusEvenAroundAGapKink)
     EXPECT_LT(double(p.size()), 2.0 * double(apart.particles.size()));
 }
 
-// ParticleSettings::settleSpacing: the seeds thinned to a Poisson-disk subset at their first
-// desired radii. On the sphere and the torus the start is within 2x of the paper's start's final
+// ParticleSettings::settleSpacing (the default): the seeds thinned to a Poisson-disk subset at
+// their first desired radii, against the paper's start (0). On the sphere and the torus the start is within 2x of the paper's start's final
 // count and a little above it (the surplus dies), the final count within 10% of the paper's,
 // every particle on the surface, bit-identical at 1 and 2 threads, and fewer particle steps.
 TEST(ParticleSystem, SettledStartBeginsNearTheFinalCount)
@@ -267,6 +267,7 @@ TEST(ParticleSystem, SettledStartBeginsNearTheFinalCount)
     struct Case { const char* name; openvdb::FloatGrid::Ptr grid; };
     for (const Case& c : {Case{"sphere", vpi::samples::sphere(24.0)}, Case{"torus", vpi::samples::torus()}}) {
         vpi::ParticleSettings s;
+        s.settleSpacing = 0.0;
         const Outcome paper = run(c.grid, 0.0, s);
         s.settleSpacing = vpi::kSettledStartSpacing;
         const Outcome settled = run(c.grid, 0.0, s);

@@ -87,7 +87,7 @@ struct Options
     int threads = 0;
     std::string triangulation;   // empty: the library's default
     bool noFit = false;
-    bool settledStart = false;
+    bool paperStart = false;
     double maxError = 0.0;
     bool keepFailed = false;
     bool quiet = false;
@@ -440,7 +440,7 @@ vpi::ExtractSettings extractSettings(const Options& opt)
     if (opt.boundary == "closed") settings.boundary = vpi::Boundary::Closed;
     settings.particles.scale = opt.scale;
     if (opt.noFit) settings.surfaceFit.iterations = 0;
-    if (opt.settledStart) settings.particles.settleSpacing = vpi::kSettledStartSpacing;
+    if (opt.paperStart) settings.particles.settleSpacing = 0.0;
     settings.particles.maxError = opt.maxError;
     if (opt.targetVerts > 0) settings.targetVertices = opt.targetVerts;
     if (opt.triangulation == "front") settings.triangulation.method = vpi::TriangulationMethod::Front;
@@ -1161,10 +1161,9 @@ int main(int argc, char** argv)
     app.add_option("--triangulation", opt.triangulation,
                    "Primary triangulation pass: front (the paper's edge list, default) or consensus (stars)")
         ->check(cli::oneOf("--triangulation", {"front", "consensus"}));
-    app.add_flag("--settled-start", opt.settledStart,
-                 "Start the particles at about the density they settle at (a Poisson-disk subset "
-                 "of the seeds) instead of one per crossing edge: fewer particle steps, a few % "
-                 "fewer vertices");
+    app.add_flag("--paper-start", opt.paperStart,
+                 "Start the particles at every crossing edge (the paper's seeds) instead of at about "
+                 "the density they settle at: more particle steps, a few % more vertices");
     app.add_flag("--no-fit", opt.noFit,
                  "Keep the vertices at the particles, on the isosurface (default: fit the mesh to it)");
     app.add_flag("--keep-failed", opt.keepFailed,

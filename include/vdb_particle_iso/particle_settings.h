@@ -12,7 +12,8 @@ namespace vpi {
 /// packing at E-hat = 0.8 alpha): the chord-error sizing's conversion (ParticleSettings::maxError).
 inline constexpr double kEdgePerDesiredRadius = 1.5;
 
-/// ParticleSettings::settleSpacing of the settled start (the command's --settled-start).
+/// ParticleSettings::settleSpacing of the settled start, the default (the command's
+/// --paper-start sets 0).
 inline constexpr double kSettledStartSpacing = 0.9;
 
 class Field;
@@ -86,16 +87,15 @@ struct ParticleSettings
     double initialRadius = 0.5;
     /// Start at about the density the particles settle at, instead of one particle per
     /// crossing edge: each seed's desired radius t is estimated from the curvature there (as
-    /// the system would: probeReach, featureCap, minDesiredRadius), and the seeds are thinned,
-    /// in their order, to a Poisson-disk set: a seed is dropped when a kept one facing the same
-    /// way lies within settleSpacing * min(t_i, t_j) voxels. Kept seeds start with
-    /// sigma = sigma-hat = t and that estimate. kSettledStartSpacing (0.9) starts a little
-    /// denser than equilibrium, so the surplus dies as it does from the paper's start and few
-    /// particles need to be born. Seeds that carry radii (an earlier run's particles) are all
-    /// kept. 0: every seed at initialRadius, the paper's start. Not the default: next to a
-    /// kink of the field (two sheets a fraction of a voxel apart) a particle's desired radius
-    /// can settle several times smaller than its neighbours'.
-    double settleSpacing = 0.0;
+    /// the system would: probeReach, featureCap, minDesiredRadius; far probes past a kink of the
+    /// field left out, curvature.h's valueTest), and the seeds are thinned, in their order, to a
+    /// Poisson-disk set: a seed is dropped when a kept one facing the same way lies within
+    /// settleSpacing * min(t_i, t_j) voxels. Kept seeds start with sigma = sigma-hat = t and
+    /// that estimate. At 0.9 the start is a little denser than equilibrium, so the surplus dies
+    /// as it does from the paper's start and few particles need to be born. Seeds that carry
+    /// radii (an earlier run's particles) are all kept. 0: every seed at initialRadius, the
+    /// paper's start (a seed per crossing edge, most of them dying in the first iterations).
+    double settleSpacing = kSettledStartSpacing;
     /// Euler step of the desired radius, d(sigma-hat)/dt = -(sigma-hat - c) (paper, section 4),
     /// and of the repulsion radius (W&H eq. 10). 0.2: sigma-hat relaxes within a few
     /// iterations, which also paces the deaths of the surplus seeds.

@@ -74,8 +74,9 @@ struct RunLimits
 class ParticleSystem
 {
 public:
-    /// Seeds the system (the particles start with sigma = sigma-hat = the seed's radius, or
-    /// initialRadius).
+    /// Seeds the system: a Poisson-disk subset of @a seeds at their desired radii
+    /// (ParticleSettings::settleSpacing; all of them at initialRadius for 0, and all of them with
+    /// their own radii when the seeds carry radii).
     /// @throw vpi::Error (InvalidSetting) for bad settings (ParticleSettings::validate(field));
     ///        (Cancelled) when @a progress returns false.
     ParticleSystem(const Field& field, const Seeds& seeds, const ParticleSettings& settings = {},

@@ -328,14 +328,14 @@ PyResult extract(const py::object& source, const py::object& grid, const py::obj
                  const py::object& gridClass, bool invert, const py::object& boundary,
                  int threads, const py::object& targetTolerance, const py::object& voxelSize,
                  const py::object& origin, const py::object& background, const py::object& sample,
-                 const py::object& maxError, bool settledStart)
+                 const py::object& maxError, bool paperStart)
 {
     vpi::ExtractSettings settings;
     // Ranges are checked by the library (vpi::validate), whose messages name the keywords.
     if (!iso.is_none()) settings.isovalue = numberOf("iso", iso);
     settings.particles.scale = numberOf("scale", scale);
     if (!maxError.is_none()) settings.particles.maxError = numberOf("max_error", maxError);
-    if (settledStart) settings.particles.settleSpacing = vpi::kSettledStartSpacing;
+    if (paperStart) settings.particles.settleSpacing = 0.0;
     if (!targetVerts.is_none()) {
         // Any integer (operator.index: int, numpy.int64), not a float.
         long long n = 0;
@@ -473,8 +473,8 @@ scale: the level of detail; larger gives fewer, larger triangles (the count fall
 target_verts: a vertex count to reach, within target_tolerance, by adjusting the scale.
 max_error: size the triangles for this distance to the isosurface (voxels) instead of by the
   scale, which then caps the largest (ParticleSettings::maxError); not with target_verts.
-settled_start: start the particles at about the density they settle at instead of one per
-  crossing edge (ParticleSettings::settleSpacing): fewer particle steps.
+paper_start: start the particles at every crossing edge, the paper's seeds, instead of at about
+  the density they settle at (ParticleSettings::settleSpacing 0): more particle steps.
 grid_class: "levelset" (negative inside), "fog" (inside above iso) or None (the grid's class
   metadata, else inferred from its values).
 invert: swap inside and outside.
@@ -543,5 +543,5 @@ PYBIND11_MODULE(vdb_particle_iso, m)
           py::arg("target_tolerance") = 0.05, py::arg("voxel_size") = py::none(),
           py::arg("origin") = py::none(), py::arg("background") = py::none(),
           py::arg("sample") = py::none(), py::arg("max_error") = py::none(),
-          py::arg("settled_start") = false);
+          py::arg("paper_start") = false);
 }

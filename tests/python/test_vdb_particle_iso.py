@@ -212,12 +212,12 @@ def test_target_verts_within_five_percent():
     assert vpi.extract(TORUS).stats["budget"]["target"] is None
 
 
-def test_max_error_and_settled_start():
+def test_max_error_and_paper_start():
     # Halving max_error about doubles the count; the settled start comes within 10% of the
     # paper's start's count with fewer of its seeds to kill.
     coarse, fine = vpi.extract(TORUS, max_error=0.2), vpi.extract(TORUS, max_error=0.1)
     assert 1.5 < len(fine.vertices) / len(coarse.vertices) < 2.7
-    paper, settled = vpi.extract(TORUS), vpi.extract(TORUS, settled_start=True)
+    paper, settled = vpi.extract(TORUS, paper_start=True), vpi.extract(TORUS)
     assert abs(len(settled.vertices) / len(paper.vertices) - 1.0) < 0.1
     assert settled.stats["deaths"] < 0.5 * paper.stats["deaths"]
 
