@@ -129,6 +129,7 @@ public:
         const Vec3d ext = field.worldBounds().extents();
         mRMax = std::max(kE, std::max({ext[0], ext[1], ext[2]}) / mVoxel);
         mSigmaCap = mRMax * mVoxel;
+        mFlatC = std::log(mRMax + kE) - 1.0;
     }
 
     void init(const Seeds& seeds, const Progress& progress);
@@ -147,7 +148,7 @@ public:
     {
         if (!(mS.maxError > 0.0)) return scale * c;
         const double chord = std::sqrt(8.0 * std::exp(c + 1.0) * mS.maxError / kChordMargin) / kEdgePerDesiredRadius;
-        return std::min(chord, scale * (std::log(mRMax + kE) - 1.0));
+        return std::min(chord, scale * mFlatC);
     }
     /// True when featureCap * r, not the free target, is that target (the feature bound holds
     /// it down).
@@ -166,6 +167,10 @@ public:
     void keepPoissonDisk(const std::vector<double>& target);
     /// The bins and a complete web search at the current particles.
     void initialWeb();
+    /// Particle @a i's curvature estimate at @a p (gradient @a g, non-zero) and reach @a reach
+    /// (voxels), stored with where and how far it was probed (curvature.h; @a valueTest too).
+    void estimateAt(std::size_t i, Field::Sampler& sampler, const Vec3d& p, const Vec3d& g, double reach,
+                    bool valueTest = false);
     std::size_t size() const { return mState.size(); }
     Particles output();
 
@@ -222,6 +227,7 @@ private:
     double mVoxel;
     double mRMax;        // flat-region cap of the curvature radius (voxels)
     double mSigmaCap;    // largest sigma (world)
+    double mFlatC;       // c = ln(r) - 1 of a flat region (r = mRMax + e)
     double mPhi = 0.0;
     std::uint64_t mIteration = 0;   // over all runs: the hashed draws never repeat
     std::uint64_t mNextId = 0;
@@ -326,9 +332,9 @@ void System::init(const Seeds& seeds, const Progress& progress)
         seedTargets(mSmoothA);
         keepPoissonDisk(mSmoothA);
     }
+    poll(progress, "particles", 0.0);
     initialWeb();
     mNextId = st.size();
-    poll(progress, "particles", 0.0);
     mPhi = mS.phiStart;
     poll(progress, "particles", 0.0);
 }
@@ -336,11 +342,9 @@ void System::init(const Seeds& seeds, const Progress& progress)
 void System::seedTargets(std::vector<double>& target)
 {
     State& st = mState;
-    const double vox = mVoxel;
     target.resize(st.size());
-    forEachSlot([&](std::size_t i) {
+    forEachSlot([&](std::size_t i) {   // init() kept only seeds with a non-zero gradient
         Field::Sampler& sampler = mSamplers.local();
-        const double glen = st.grad[i].length();   // > 0: init() kept only such seeds
         // Two estimates, as the system's loop of reach and sigma-hat would make them: the
         // first at the reach of a radius of `scale` voxels, the second at the first's target.
         // The particle keeps the second (motion() refreshes it as it moves). Both leave out the
@@ -350,19 +354,25 @@ void System::seedTargets(std::vector<double>& target)
         // densely and churn until the population deadline.
         double t = mS.scale;
         for (int pass = 0; pass < 2; ++pass) {
-            const double reach = std::max(mS.epsilon, mS.probeReach * t);
-            const CurvatureEstimate ce = estimateCurvature(sampler, st.pos[i],
-                st.grad[i] * (1.0 / glen), mS.epsilon, vox, mRMax, reach,
-                mField.levelSet() ? 0.5 * glen : 0.0, true);
-            st.curvatureC[i] = ce.c;
-            st.curvatureR[i] = featureRadius(ce, mS.bendRatio, mRMax);
-            st.saddle[i] = ce.kLow < 0.0 && ce.kHigh > 0.0;
-            st.curvatureReach[i] = reach;
-            st.curvaturePos[i] = st.pos[i];
+            estimateAt(i, sampler, st.pos[i], st.grad[i], std::max(mS.epsilon, mS.probeReach * t), true);
             t = std::max(particleTarget(i, {}, mS.scale), mS.minDesiredRadius);
         }
         target[i] = t;
     });
+}
+
+void System::estimateAt(std::size_t i, Field::Sampler& sampler, const Vec3d& p, const Vec3d& g,
+                        double reach, bool valueTest)
+{
+    State& st = mState;
+    const double glen = g.length();
+    const CurvatureEstimate ce = estimateCurvature(sampler, p, g * (1.0 / glen), mS.epsilon, mVoxel, mRMax,
+                                                   reach, mField.levelSet() ? 0.5 * glen : 0.0, valueTest);
+    st.curvatureC[i] = ce.c;
+    st.curvatureR[i] = featureRadius(ce, mS.bendRatio, mRMax);
+    st.saddle[i] = ce.kLow < 0.0 && ce.kHigh > 0.0;
+    st.curvatureReach[i] = reach;
+    st.curvaturePos[i] = p;
 }
 
 void System::keepPoissonDisk(const std::vector<double>& target)
@@ -651,14 +661,7 @@ void System::motion(bool keepEstimates)
         if (glen > 0.0 && refresh
             && ((res.position - st.curvaturePos[i]).lengthSqr() > 0.01 * vox * vox
                 || std::abs(reach - st.curvatureReach[i]) > 0.1 * st.curvatureReach[i])) {
-            st.curvaturePos[i] = res.position;
-            st.curvatureReach[i] = reach;
-            const CurvatureEstimate ce = estimateCurvature(sampler, res.position,
-                res.gradient * (1.0 / glen), mS.epsilon, vox, mRMax, reach,
-                mField.levelSet() ? 0.5 * glen : 0.0);
-            st.curvatureC[i] = ce.c;
-            st.curvatureR[i] = featureRadius(ce, mS.bendRatio, mRMax);
-            st.saddle[i] = ce.kLow < 0.0 && ce.kHigh > 0.0;
+            estimateAt(i, sampler, res.position, res.gradient, reach);
         }
         const double h0 = st.sigmaHat[i];
         // At a saddle the smoothed target is bounded by the particle's own feature radius again

@@ -143,26 +143,16 @@ VtkDecimationResult flyingEdgesQuadric(const openvdb::FloatGrid& grid, double is
     }
     result.decimationSeconds = secondsSince(t0);
 
-    // 4. To a TriangleMesh in world space, wound outward.
+    // 4. To a TriangleMesh in world space, wound outward, without the points no triangle uses.
     t0 = std::chrono::steady_clock::now();
     {
         vtkPoints* points = surface->GetPoints();
         vtkCellArray* cells = surface->GetPolys();
-        constexpr std::uint32_t kUnused = std::numeric_limits<std::uint32_t>::max();
-        std::vector<std::uint32_t> remap(static_cast<std::size_t>(surface->GetNumberOfPoints()), kUnused);
-        vtkIdType n = 0;
-        const vtkIdType* ids = nullptr;
-        for (vtkIdType c = 0; c < cells->GetNumberOfCells(); ++c) {
-            cells->GetCellAtId(c, n, ids);
-            if (n != 3) throw Error(Error::Kind::Internal, "VTK peer: a polygon that is not a triangle");
-            for (int i = 0; i < 3; ++i) remap[static_cast<std::size_t>(ids[i])] = 0;
-        }
         TriangleMesh& mesh = result.mesh;
-        for (std::size_t i = 0; i < remap.size(); ++i) {
-            if (remap[i] == kUnused) continue;
-            remap[i] = static_cast<std::uint32_t>(mesh.vertices.size());
+        mesh.vertices.reserve(static_cast<std::size_t>(surface->GetNumberOfPoints()));
+        for (vtkIdType i = 0; i < surface->GetNumberOfPoints(); ++i) {
             double p[3];
-            points->GetPoint(static_cast<vtkIdType>(i), p);
+            points->GetPoint(i, p);
             mesh.vertices.push_back(xform.indexToWorld(openvdb::Vec3d(p[0], p[1], p[2])));
         }
         // vtkFlyingEdges3D winds its triangles counter-clockwise seen from the side below the
@@ -170,14 +160,17 @@ VtkDecimationResult flyingEdgesQuadric(const openvdb::FloatGrid& grid, double is
         const bool mirrored = xform.baseMap()->determinant() < 0.0;
         const bool flip = insideBelow != mirrored;
         mesh.triangles.reserve(static_cast<std::size_t>(cells->GetNumberOfCells()));
+        vtkIdType n = 0;
+        const vtkIdType* ids = nullptr;
         for (vtkIdType c = 0; c < cells->GetNumberOfCells(); ++c) {
             cells->GetCellAtId(c, n, ids);
-            const std::uint32_t a = remap[static_cast<std::size_t>(ids[0])];
-            const std::uint32_t b = remap[static_cast<std::size_t>(ids[1])];
-            const std::uint32_t d = remap[static_cast<std::size_t>(ids[2])];
+            if (n != 3) throw Error(Error::Kind::Internal, "VTK peer: a polygon that is not a triangle");
+            const auto a = static_cast<std::uint32_t>(ids[0]), b = static_cast<std::uint32_t>(ids[1]),
+                       d = static_cast<std::uint32_t>(ids[2]);
             mesh.triangles.push_back(flip ? std::array<std::uint32_t, 3>{a, d, b}
                                           : std::array<std::uint32_t, 3>{a, b, d});
         }
+        dropUnreferencedVertices(mesh);
     }
     result.conversionSeconds = secondsSince(t0);
     result.totalSeconds = secondsSince(tStart);
