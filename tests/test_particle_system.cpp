@@ -7,6 +7,8 @@
 
 #include "samples/samples.h"
 
+#include <openvdb/tools/LevelSetPlatonic.h>
+
 #include <tbb/global_control.h>
 
 #include <gtest/gtest.h>
@@ -151,14 +153,15 @@ TEST(ParticleSystem, HyperboloidSheetsApartReachFacesAndCount)
 }
 
 // settings.populationDeadline: births and deaths stop after that share of maxIterations at the
-// latest. The hyperboloid at scale 8 never keeps quiet for populationSettle iterations (45-63
-// particles, births and deaths to the cap), so only the deadline stops them. The system is
-// deterministic: a run with the deadline at iteration 100 and a run that ends there have
-// made the same births and deaths.
+// latest. The hyperboloid at scale 8 churns (45-63 particles, births and deaths to the cap);
+// with populationSettle 0 only the deadline stops them. The system is deterministic: a run
+// with the deadline at iteration 100 and a run that ends there have made the same births and
+// deaths.
 TEST(ParticleSystem, BirthsAndDeathsStopAtTheDeadline)
 {
     vpi::ParticleSettings s;
     s.scale = 8.0;
+    s.populationSettle = 0;
     s.populationDeadline = 1.0;   // none
     s.maxIterations = 100;
     const Outcome first = run(vpi::samples::hyperboloid(), vpi::samples::kHyperboloidIso, s);
@@ -225,6 +228,40 @@ TEST(ParticleSystem, PredictedCountFollowsTheScale)
                   << " (square law " << n / 2.25 << "), a run settles at " << settled << "\n";
         EXPECT_NEAR(predicted / settled, 1.0, 0.15);
     }
+}
+
+// At coarse scales about 1% of the particles split or die every iteration around a steady
+// count, so the population never keeps quiet for populationSettle iterations: the hydrogen
+// sample at scale 3 churned up to the deadline (iteration 300, 387 iterations in all). The
+// count that has stopped moving now settles it: long before the deadline, at about the count
+// the deadline would have frozen.
+TEST(ParticleSystem, SteadyChurnSettlesBeforeTheDeadline)
+{
+    vpi::ParticleSettings s;
+    s.scale = 3.0;
+    const Outcome steady = run(vpi::samples::hydrogen(), vpi::samples::kHydrogenIso, s);
+    s.populationSettle = 0;   // only the deadline
+    const Outcome deadline = run(vpi::samples::hydrogen(), vpi::samples::kHydrogenIso, s);
+    const int deadlineIteration = int(s.populationDeadline * s.maxIterations);
+    EXPECT_EQ(steady.stats.stopReason, "equilibrium");
+    EXPECT_LT(steady.stats.iterations, deadlineIteration);
+    EXPECT_GT(deadline.stats.iterations, deadlineIteration);
+    EXPECT_NEAR(double(steady.particles.size()) / double(deadline.particles.size()), 1.0, 0.05);
+}
+
+// Near creases the web's harmonic mean of the targets moves by a tenth whenever a neighbour
+// enters or leaves the web's range, and sigma-hat of a tenth of the particles never stops
+// changing: OpenVDB's tetrahedron at scale 2 ran into the iteration cap (600). Once births
+// and deaths have stopped, sigma-hat steers nothing and its changes no longer hold the stop.
+TEST(ParticleSystem, CreasesReachEquilibriumOnceThePopulationSettled)
+{
+    vpi::ParticleSettings s;
+    s.scale = 2.0;
+    const Outcome r = run(openvdb::tools::createLevelSetPlatonic<openvdb::FloatGrid>(
+                              4, 30.0f, openvdb::Vec3f(0.0f), 1.0f),
+                          0.0, s);
+    EXPECT_EQ(r.stats.stopReason, "equilibrium");
+    EXPECT_LT(r.stats.iterations, s.maxIterations);
 }
 
 // Two spheres 0.3 voxel apart: by the gap the curvature probes read the other sphere's field and

@@ -136,7 +136,8 @@ struct ParticleSettings
     /// dying. The harmonic mean keeps small radii (fine detail). 0: off.
     int targetSmoothing = 4;
     /// Births and deaths stop once births + deaths stayed at most populationTolerance * count
-    /// for this many consecutive iterations; the positions and radii then relax without the
+    /// for this many consecutive iterations, or the count moved by at most that much over this
+    /// many iterations (a steady churn); the positions and radii then relax without the
     /// churn that otherwise keeps the particles creeping. 0: only populationDeadline stops them
     /// (with populationDeadline = 1 as well they never stop, as in W&H). Every run() starts with
     /// births and deaths allowed again.
@@ -178,8 +179,9 @@ struct ParticleSettings
 
     // --- termination (paper, section 5) -----------------------------------------------------
     /// Equilibrium (paper, section 5): for quietIterations consecutive iterations, births plus
-    /// deaths at most populationTolerance * count, the RMS displacement below positionTolerance
-    /// voxels, and the 90th percentile over the particles of the relative change of sigma and of
+    /// deaths at most populationTolerance * count, the RMS displacement relative to the web
+    /// neighbours' mean below positionTolerance voxels (a patch sliding as a whole changes no
+    /// triangle), and the 90th percentile over the particles of the relative change of sigma and of
     /// sigma-hat below radiusTolerance. A radius under one voxel has its change taken relative to
     /// one voxel instead: W&H eq. 10 moves sigma by the same absolute amount for the same energy
     /// noise whatever its size, so the relative change of sub-voxel particles stays above the

@@ -64,7 +64,7 @@ struct State
     std::vector<double>& curvatureR = arrays.add<double>();
     std::vector<double>& curvatureReach = arrays.add<double>();
     // This iteration's changes (voxels / relative).
-    std::vector<double>& moved = arrays.add<double>();
+    std::vector<Vec3d>& moved = arrays.add<Vec3d>();
     std::vector<double>& dSigma = arrays.add<double>();
     std::vector<double>& dSigmaHat = arrays.add<double>();
     std::vector<std::uint8_t>& onBoundary = arrays.add<std::uint8_t>();
@@ -214,6 +214,9 @@ private:
     }
     void cutPieces();   // after every Bins::build or renumber: the tasks of forEachLeaf
     void population(std::uint64_t iteration);
+    /// RMS over the particles of this iteration's displacement relative to the web neighbours'
+    /// mean (voxels): the stop's measure of motion.
+    double rmsMotionAmongNeighbors();
     std::size_t applyFates(std::uint64_t iteration);   // st.fate applied; births + deaths
     void updateBins(bool force);
     void adoptBinOrder();   // after every Bins::build: slots in the bins' order
@@ -240,6 +243,7 @@ private:
     std::vector<double> mTarget;    // smoothed curvature radius (voxels), 0 where none yet
     std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
+    std::vector<std::size_t> mCounts;   // this run's particle count after each iteration
     bool mPopulationSettled = false;   // births and deaths stopped for the rest of this run
     // The tasks of forEachLeaf: pieces of the bins' leaves (cutPieces()).
     struct Piece
@@ -252,6 +256,7 @@ private:
     std::vector<double> mSigmaScratch;              // updateBins: the median radius
     std::vector<std::uint8_t> mCandidate;           // population: death candidates
     std::vector<double> mDraw;                      // population: their draws
+    std::vector<double> mShear;                     // run: each particle's motion among its web
     std::vector<std::uint32_t> mRemap;              // applyFates, adoptBinOrder: old -> new slot
     std::vector<std::uint32_t> mKeep;               // applyFates: old slots of the survivors
     std::vector<std::uint32_t> mParentOf;           // applyFates: old slot of each child's parent
@@ -278,6 +283,27 @@ void System::cutPieces()
         const std::uint32_t* ids = mBins.leafIds(leaf, n);
         for (std::size_t k = 0; k < n; k += kChunk) mPieces.push_back({ids + k, std::min(kChunk, n - k)});
     }
+}
+
+double System::rmsMotionAmongNeighbors()
+{
+    // Each particle's displacement less the mean of its web neighbours': a patch that slides as
+    // a whole changes no triangle, and that slow drift (damped only as phi(t) grows, and longer
+    // the more particles across the surface) must not hold the stop. Per particle in parallel,
+    // summed in slot order: deterministic.
+    const State& st = mState;
+    mShear.resize(st.size());
+    forEachSlot([&](std::size_t i) {
+        const std::uint32_t* list = st.web.list(i);
+        const int n = st.web.count[i];
+        Vec3d mean(0.0);
+        for (int k = 0; k < n; ++k) mean += st.moved[list[k]];
+        if (n > 0) mean *= 1.0 / double(n);
+        mShear[i] = (st.moved[i] - mean).lengthSqr();
+    });
+    double sum = 0.0;
+    for (const double d : mShear) sum += d;
+    return st.size() ? std::sqrt(sum / double(st.size())) : 0.0;
 }
 
 template<typename Body>
@@ -319,7 +345,8 @@ void System::init(const Seeds& seeds, const Progress& progress)
         st.curvaturePos[n] = Vec3d(std::numeric_limits<double>::infinity());
         st.energy[n] = st.dEnergy[n] = st.speed[n] = 0.0;
         st.step[n] = mS.initialStep;
-        st.moved[n] = st.dSigma[n] = st.dSigmaHat[n] = 0.0;
+        st.moved[n] = Vec3d(0.0);
+        st.dSigma[n] = st.dSigmaHat[n] = 0.0;
         st.onBoundary[n] = st.nearEq[n] = st.lost[n] = st.fate[n] = st.accepted[n] = 0;
         st.rejected[n] = st.saddle[n] = 0;
         st.id[n] = n;
@@ -622,7 +649,7 @@ void System::motion(bool keepEstimates)
         req.startGradient = st.grad[i];
         const StepResult res = cashKarpStep(sampler, req);
         if (!res.valid) { st.lost[i] = 1; return; }
-        st.moved[i] = (res.position - st.pos[i]).length() / vox;
+        st.moved[i] = (res.position - st.pos[i]) * (1.0 / vox);
         st.pos[i] = res.position;
         st.F[i] = res.F;
         st.grad[i] = res.gradient;
@@ -891,6 +918,7 @@ void System::run(const Progress& progress, const RunLimits& limits)
     State& st = mState;
     int quiet = 0;
     mPopulationQuiet = 0;
+    mCounts.clear();
     // Every run starts with births and deaths allowed, unless the population is fixed.
     mPopulationSettled = limits.fixedPopulation;
     mStats.stopReason = "iteration cap";
@@ -920,27 +948,40 @@ void System::run(const Progress& progress, const RunLimits& limits)
         ++mStats.iterations;
 
         // Paper, section 5: equilibrium when the changes in radii, positions and population are
-        // all small: the RMS displacement, and the 90th percentile of the relative changes of the
-        // radii. A handful of particles in a region where sigma-hat varies sharply (a kink of the
-        // field) keep splitting and dying, and must not hold the thousands of others hostage.
+        // all small: the RMS displacement among the web neighbours, and the 90th percentile of
+        // the relative changes of the radii. A handful of particles in a region where sigma-hat
+        // varies sharply (a kink of the field) keep splitting and dying, and must not hold the
+        // thousands of others hostage.
         const double count = double(st.size());
-        double sumMove = 0.0;
-        for (std::size_t i = 0; i < st.size(); ++i) sumMove += st.moved[i] * st.moved[i];
-        const double maxMove = std::sqrt(sumMove / count);
-        // With a fixed population sigma-hat steers nothing (it only decides births and deaths):
-        // its changes do not count.
+        const double motionRms = rmsMotionAmongNeighbors();
+        // Once births and deaths have stopped (a fixed population, or one that has settled)
+        // sigma-hat steers nothing (it only decides births and deaths): its changes do not
+        // count. Near creases the web's harmonic mean of a few tiny and many large radii moves
+        // by a tenth whenever a neighbour enters or leaves the web's range, and a tenth of the
+        // particles' sigma-hat never stops changing.
         const bool still = double(mLastChanges) <= mS.populationTolerance * count &&
-                           maxMove < mS.positionTolerance &&
+                           motionRms < mS.positionTolerance &&
                            percentile90Below(st.size(), countSlots([&](std::size_t i) {
                                return st.dSigma[i] < mS.radiusTolerance; }), mS.radiusTolerance) &&
-                           (limits.fixedPopulation ||
+                           (limits.fixedPopulation || mPopulationSettled ||
                             percentile90Below(st.size(), countSlots([&](std::size_t i) {
                                 return st.dSigmaHat[i] < mS.radiusTolerance; }), mS.radiusTolerance));
         quiet = still ? quiet + 1 : 0;
         if (mS.populationSettle > 0 && !mPopulationSettled) {
             const bool calm = double(mLastChanges) <= mS.populationTolerance * count;
             mPopulationQuiet = calm ? mPopulationQuiet + 1 : 0;
-            mPopulationSettled = mPopulationQuiet >= mS.populationSettle;
+            // Or the count has stopped moving: over the last populationSettle iterations it
+            // changed by at most populationTolerance * count, whatever the births and deaths in
+            // between. At coarse scales about 1% of the particles split or die every iteration
+            // around a steady count (the estimates move with the particles, and the targets
+            // with them); that churn is no calmer after hundreds of iterations, and only
+            // populationDeadline would stop it.
+            mCounts.push_back(st.size());
+            const std::size_t window = 2 * std::size_t(mS.populationSettle);
+            const bool steady =
+                mCounts.size() > window &&
+                std::abs(count - double(mCounts[mCounts.size() - 1 - window])) <= mS.populationTolerance * count;
+            mPopulationSettled = mPopulationQuiet >= mS.populationSettle || steady;
         }
         mPhi += mS.phiIncrement;                               // phi(t) incremented every step
         if (quiet >= mS.quietIterations) { mStats.stopReason = "equilibrium"; break; }
