@@ -179,9 +179,9 @@ struct ParticleSettings
 
     // --- termination (paper, section 5) -----------------------------------------------------
     /// Equilibrium (paper, section 5): for quietIterations consecutive iterations, births plus
-    /// deaths at most populationTolerance * count, the RMS displacement relative to the web
-    /// neighbours' mean below positionTolerance voxels (a patch sliding as a whole changes no
-    /// triangle), and the 90th percentile over the particles of the relative change of sigma and of
+    /// deaths at most populationTolerance * count, the RMS displacement (or, when smaller, the
+    /// RMS displacement relative to the web neighbours' mean: a patch sliding as a whole changes
+    /// no triangle) below positionTolerance voxels, and the 90th percentile over the particles of the relative change of sigma and of
     /// sigma-hat below radiusTolerance. A radius under one voxel has its change taken relative to
     /// one voxel instead: W&H eq. 10 moves sigma by the same absolute amount for the same energy
     /// noise whatever its size, so the relative change of sub-voxel particles stays above the

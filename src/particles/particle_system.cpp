@@ -159,18 +159,33 @@ public:
     bool featureBounded(double c, double r) const { return featureBounded(c, r, mS.scale); }
     long adjustPopulation(long change);
     double predictCount(double scale) const;
-    /// The settled start (ParticleSettings::settleSpacing): each particle's first curvature
-    /// estimate and its target of sigma-hat (voxels), in @a target.
-    void seedTargets(std::vector<double>& target);
-    /// Keep a Poisson-disk subset of the particles at @a target (voxels, per slot), with
-    /// sigma = sigma-hat = target.
-    void keepPoissonDisk(const std::vector<double>& target);
+    /// A curvature estimate as the state keeps it: c = ln(r + e) - 1, the feature radius
+    /// (voxels, featureRadius) and whether the probes saw a saddle.
+    struct Estimate { double c = 0.0, r = 0.0; bool saddle = false; };
+    /// A seed the field can sample, before it is a particle; for the settled start also its
+    /// first estimate, the reach it was probed at and its target of sigma-hat (voxels).
+    struct SeedPoint
+    {
+        Vec3d pos, grad;
+        double F = 0.0;
+        std::uint32_t seed = 0;   // index into Seeds (its given radii)
+        bool valid = false;
+        Estimate estimate;
+        double reach = 0.0, target = 0.0;
+    };
+    /// The settled start (ParticleSettings::settleSpacing): each seed's first curvature
+    /// estimate and its target of sigma-hat.
+    void seedTargets(std::vector<SeedPoint>& points) const;
+    /// Keep a Poisson-disk subset of @a points at their targets, in order.
+    void keepPoissonDisk(std::vector<SeedPoint>& points) const;
     /// The bins and a complete web search at the current particles.
     void initialWeb();
-    /// Particle @a i's curvature estimate at @a p (gradient @a g, non-zero) and reach @a reach
-    /// (voxels), stored with where and how far it was probed (curvature.h; @a valueTest too).
-    void estimateAt(std::size_t i, Field::Sampler& sampler, const Vec3d& p, const Vec3d& g, double reach,
-                    bool valueTest = false);
+    /// The curvature estimate at @a p (gradient @a g, non-zero) and reach @a reach (voxels;
+    /// curvature.h, @a valueTest too).
+    Estimate estimate(Field::Sampler& sampler, const Vec3d& p, const Vec3d& g, double reach,
+                      bool valueTest) const;
+    /// Particle @a i's estimate at @a p, stored with where and how far it was probed.
+    void estimateAt(std::size_t i, Field::Sampler& sampler, const Vec3d& p, const Vec3d& g, double reach);
     std::size_t size() const { return mState.size(); }
     Particles output();
 
@@ -185,12 +200,19 @@ private:
     double particleTarget(std::size_t i, const std::vector<double>& smoothed, double scale) const
     {
         const State& st = mState;
-        double target = mS.targetSmoothing > 0 && i < smoothed.size() && smoothed[i] > 0.0
-                            ? smoothed[i]
-                            : desiredFromCurvature(st.curvatureC[i], st.curvatureR[i], scale);
-        if (mS.featureCap > 0.0 && st.saddle[i])
-            target = std::min(target, mS.featureCap * st.curvatureR[i]);
-        return target;
+        const Estimate e{st.curvatureC[i], st.curvatureR[i], st.saddle[i] != 0};
+        if (mS.targetSmoothing > 0 && i < smoothed.size() && smoothed[i] > 0.0)
+            return heldAtSaddle(smoothed[i], e);
+        return ownTarget(e, scale);
+    }
+    /// The target of sigma-hat an estimate gives alone at @a scale.
+    double ownTarget(const Estimate& e, double scale) const
+    {
+        return heldAtSaddle(desiredFromCurvature(e.c, e.r, scale), e);
+    }
+    double heldAtSaddle(double target, const Estimate& e) const
+    {
+        return mS.featureCap > 0.0 && e.saddle ? std::min(target, mS.featureCap * e.r) : target;
     }
     template<typename Body> void forEachLeaf(const Body& body) const;
     /// body(i) for every slot, in parallel (for bodies that write slot i only).
@@ -214,9 +236,9 @@ private:
     }
     void cutPieces();   // after every Bins::build or renumber: the tasks of forEachLeaf
     void population(std::uint64_t iteration);
-    /// RMS over the particles of this iteration's displacement relative to the web neighbours'
-    /// mean (voxels): the stop's measure of motion.
-    double rmsMotionAmongNeighbors();
+    /// This iteration's RMS displacement (voxels), or the RMS relative to the web neighbours'
+    /// mean when that is smaller: the stop's measure of motion.
+    double rmsMotion();
     std::size_t applyFates(std::uint64_t iteration);   // st.fate applied; births + deaths
     void updateBins(bool force);
     void adoptBinOrder();   // after every Bins::build: slots in the bins' order
@@ -285,13 +307,17 @@ void System::cutPieces()
     }
 }
 
-double System::rmsMotionAmongNeighbors()
+double System::rmsMotion()
 {
-    // Each particle's displacement less the mean of its web neighbours': a patch that slides as
-    // a whole changes no triangle, and that slow drift (damped only as phi(t) grows, and longer
-    // the more particles across the surface) must not hold the stop. Per particle in parallel,
-    // summed in slot order: deterministic.
+    // The RMS displacement, or the RMS of each particle's displacement less the mean of its
+    // web neighbours', whichever is smaller. A patch that slides as a whole changes no
+    // triangle, and that slow drift (damped only as phi(t) grows, and longer the more
+    // particles across the surface) must not hold the stop; neighbours that jitter
+    // independently (or against each other) differ by more than each moves, and there the
+    // displacement itself is the measure. Per particle in parallel, summed in slot order:
+    // deterministic.
     const State& st = mState;
+    if (st.size() == 0) return 0.0;
     mShear.resize(st.size());
     forEachSlot([&](std::size_t i) {
         const std::uint32_t* list = st.web.list(i);
@@ -301,9 +327,12 @@ double System::rmsMotionAmongNeighbors()
         if (n > 0) mean *= 1.0 / double(n);
         mShear[i] = (st.moved[i] - mean).lengthSqr();
     });
-    double sum = 0.0;
-    for (const double d : mShear) sum += d;
-    return st.size() ? std::sqrt(sum / double(st.size())) : 0.0;
+    double shear = 0.0, moved = 0.0;
+    for (std::size_t i = 0; i < st.size(); ++i) {
+        shear += mShear[i];
+        moved += st.moved[i].lengthSqr();
+    }
+    return std::sqrt(std::min(shear, moved) / double(st.size()));
 }
 
 template<typename Body>
@@ -322,43 +351,68 @@ void System::forEachLeaf(const Body& body) const
 void System::init(const Seeds& seeds, const Progress& progress)
 {
     State& st = mState;
-    Field::Sampler sampler(mField);
+    // Every seed the field can sample (with a non-zero gradient), in seed order: sampled in
+    // parallel, each into its own record, then the others left out.
+    std::vector<SeedPoint> points(seeds.positions.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size()),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+            Field::Sampler& sampler = mSamplers.local();   // its cache changes no result (field.h)
+            for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                SeedPoint& q = points[i];
+                q.pos = seeds.positions[i];
+                q.seed = std::uint32_t(i);
+                q.valid = sampler.sample(q.pos, q.F, q.grad) && q.grad.lengthSqr() > 0.0;
+            }
+        });
+    points.erase(std::remove_if(points.begin(), points.end(), [](const SeedPoint& q) { return !q.valid; }),
+                 points.end());
+    mStats.initialCount = seeds.positions.size();
+    // The settled start (ParticleSettings::settleSpacing): the seeds thinned at their targets.
+    // Only the kept ones become particles, so the state (and the memory) follows the mesh.
+    const bool settle = mS.settleSpacing > 0.0 && seeds.radii.empty();
+    if (settle) {
+        seedTargets(points);
+        keepPoissonDisk(points);
+    }
+
     const double sigma0 = mS.initialRadius * mVoxel;
     st.resize(0);
-    std::size_t n = 0;
-    st.resize(seeds.positions.size());
-    for (std::size_t i = 0; i < seeds.positions.size(); ++i) {
-        double F;
-        Vec3d g;
-        if (!sampler.sample(seeds.positions[i], F, g) || !(g.lengthSqr() > 0.0)) continue;
-        st.pos[n] = seeds.positions[i];
-        st.F[n] = F;
-        st.grad[n] = g;
-        st.normal[n] = outwardNormal(g, mField.outsideSign());
+    st.resize(points.size());
+    forEachSlot([&](std::size_t n) {
+        const SeedPoint& q = points[n];
+        const std::size_t i = q.seed;
+        st.pos[n] = q.pos;
+        st.F[n] = q.F;
+        st.grad[n] = q.grad;
+        st.normal[n] = outwardNormal(q.grad, mField.outsideSign());
         st.force[n] = Vec3d(0.0);
         const auto given = [&](const std::vector<double>& r) {
             return i < r.size() && r[i] > 0.0 && std::isfinite(r[i]);
         };
-        st.sigma[n] = given(seeds.radii) ? seeds.radii[i] : sigma0;
-        st.sigmaHat[n] = given(seeds.desiredRadii) ? seeds.desiredRadii[i] : st.sigma[n];
-        st.curvatureC[n] = st.curvatureR[n] = st.curvatureReach[n] = 0.0;
-        st.curvaturePos[n] = Vec3d(std::numeric_limits<double>::infinity());
+        if (settle) {
+            // Its first estimate (seedTargets), and sigma = sigma-hat = its target.
+            st.sigma[n] = st.sigmaHat[n] = q.target * mVoxel;
+            st.curvatureC[n] = q.estimate.c;
+            st.curvatureR[n] = q.estimate.r;
+            st.saddle[n] = q.estimate.saddle;
+            st.curvatureReach[n] = q.reach;
+            st.curvaturePos[n] = q.pos;
+        } else {
+            st.sigma[n] = given(seeds.radii) ? seeds.radii[i] : sigma0;
+            st.sigmaHat[n] = given(seeds.desiredRadii) ? seeds.desiredRadii[i] : st.sigma[n];
+            st.curvatureC[n] = st.curvatureR[n] = st.curvatureReach[n] = 0.0;
+            st.saddle[n] = 0;
+            st.curvaturePos[n] = Vec3d(std::numeric_limits<double>::infinity());
+        }
         st.energy[n] = st.dEnergy[n] = st.speed[n] = 0.0;
         st.step[n] = mS.initialStep;
         st.moved[n] = Vec3d(0.0);
         st.dSigma[n] = st.dSigmaHat[n] = 0.0;
         st.onBoundary[n] = st.nearEq[n] = st.lost[n] = st.fate[n] = st.accepted[n] = 0;
-        st.rejected[n] = st.saddle[n] = 0;
+        st.rejected[n] = 0;
         st.id[n] = n;
-        ++n;
-    }
-    st.resize(n);
-    mStats.initialCount = seeds.positions.size();
-    // The settled start (ParticleSettings::settleSpacing): the seeds thinned at their targets.
-    if (mS.settleSpacing > 0.0 && seeds.radii.empty()) {
-        seedTargets(mSmoothA);
-        keepPoissonDisk(mSmoothA);
-    }
+    });
+    std::vector<SeedPoint>().swap(points);   // before the web: a record per seed, most of them gone
     poll(progress, "particles", 0.0);
     initialWeb();
     mNextId = st.size();
@@ -366,58 +420,72 @@ void System::init(const Seeds& seeds, const Progress& progress)
     poll(progress, "particles", 0.0);
 }
 
-void System::seedTargets(std::vector<double>& target)
+void System::seedTargets(std::vector<SeedPoint>& points) const
 {
-    State& st = mState;
-    target.resize(st.size());
-    forEachSlot([&](std::size_t i) {   // init() kept only seeds with a non-zero gradient
-        Field::Sampler& sampler = mSamplers.local();
-        // Two estimates, as the system's loop of reach and sigma-hat would make them: the
-        // first at the reach of a radius of `scale` voxels, the second at the first's target.
-        // The particle keeps the second (motion() refreshes it as it moves). Both leave out the
-        // probes that crossed a kink (estimateCurvature's valueTest): the first reach is one
-        // no particle has yet held, and a crossed estimate sets both the thinning's spacing
-        // and the start's sigma-hat, so the seeds by a union's medial plane would be kept
-        // densely and churn until the population deadline.
-        double t = mS.scale;
-        for (int pass = 0; pass < 2; ++pass) {
-            estimateAt(i, sampler, st.pos[i], st.grad[i], std::max(mS.epsilon, mS.probeReach * t), true);
-            t = std::max(particleTarget(i, {}, mS.scale), mS.minDesiredRadius);
-        }
-        target[i] = t;
-    });
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size()),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+            Field::Sampler& sampler = mSamplers.local();
+            for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                SeedPoint& q = points[i];
+                // Two estimates, as the system's loop of reach and sigma-hat would make them: the
+                // first at the reach of a radius of `scale` voxels, the second at the first's
+                // target. The particle keeps the second (motion() refreshes it as it moves).
+                // Both leave out the probes that crossed a kink (estimateCurvature's valueTest):
+                // the first reach is one no particle has yet held, and a crossed estimate sets
+                // both the thinning's spacing and the start's sigma-hat, so the seeds by a
+                // union's medial plane would be kept densely and churn until the population
+                // deadline.
+                double t = mS.scale;
+                for (int pass = 0; pass < 2; ++pass) {
+                    q.reach = std::max(mS.epsilon, mS.probeReach * t);
+                    q.estimate = estimate(sampler, q.pos, q.grad, q.reach, true);
+                    t = std::max(ownTarget(q.estimate, mS.scale), mS.minDesiredRadius);
+                }
+                q.target = t;
+            }
+        });
 }
 
-void System::estimateAt(std::size_t i, Field::Sampler& sampler, const Vec3d& p, const Vec3d& g,
-                        double reach, bool valueTest)
+System::Estimate System::estimate(Field::Sampler& sampler, const Vec3d& p, const Vec3d& g, double reach,
+                                  bool valueTest) const
 {
-    State& st = mState;
     const double glen = g.length();
     const CurvatureEstimate ce = estimateCurvature(sampler, p, g * (1.0 / glen), mS.epsilon, mVoxel, mRMax,
                                                    reach, mField.levelSet() ? 0.5 * glen : 0.0, valueTest);
-    st.curvatureC[i] = ce.c;
-    st.curvatureR[i] = featureRadius(ce, mS.bendRatio, mRMax);
-    st.saddle[i] = ce.kLow < 0.0 && ce.kHigh > 0.0;
+    return {ce.c, featureRadius(ce, mS.bendRatio, mRMax), ce.kLow < 0.0 && ce.kHigh > 0.0};
+}
+
+void System::estimateAt(std::size_t i, Field::Sampler& sampler, const Vec3d& p, const Vec3d& g,
+                        double reach)
+{
+    State& st = mState;
+    const Estimate e = estimate(sampler, p, g, reach, false);
+    st.curvatureC[i] = e.c;
+    st.curvatureR[i] = e.r;
+    st.saddle[i] = e.saddle;
     st.curvatureReach[i] = reach;
     st.curvaturePos[i] = p;
 }
 
-void System::keepPoissonDisk(const std::vector<double>& target)
+void System::keepPoissonDisk(std::vector<SeedPoint>& points) const
 {
-    State& st = mState;
     const double vox = mVoxel;
-    std::vector<std::uint8_t> keep(st.size(), 0);
+    const double outside = mField.outsideSign();
     // Greedy Poisson-disk selection in seed order (leaf by leaf, so deterministic): a seed is
     // kept unless a kept seed facing the same way lies within settleSpacing * min(t_i, t_j)
     // voxels. The kept seeds are hashed by radius class c (t under 2^c voxels) into grids of
     // cells settleSpacing * 2^c voxels wide, so a query reads at most 3 x 3 x 3 cells of each.
     const double rho = mS.settleSpacing;
-    struct ClassGrid { double cell; std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells; };
+    // A cell holds the last seed kept in it; next[] chains it to the earlier ones.
+    struct ClassGrid { double cell; std::unordered_map<std::uint64_t, std::uint32_t> cells; };
     std::vector<ClassGrid> grids;
+    std::vector<std::uint32_t> next(points.size(), ~0u);
+    std::vector<Vec3d> normal(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) normal[i] = outwardNormal(points[i].grad, outside);
     auto cellOf = [](double x, double cell) { return std::int64_t(std::floor(x / cell)); };
-    for (std::size_t i = 0; i < st.size(); ++i) {
-        const double ti = target[i];
-        const Vec3d& p = st.pos[i];
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const double ti = points[i].target;
+        const Vec3d& p = points[i].pos;
         bool free = true;
         for (const ClassGrid& g : grids) {
             if (g.cells.empty()) continue;
@@ -432,9 +500,9 @@ void System::keepPoissonDisk(const std::vector<double>& target)
             for (std::int64_t z = lo[2]; z <= hi[2] && free; ++z) {
                 const auto found = g.cells.find(detail::gridCellKey(x, y, z));
                 if (found == g.cells.end()) continue;
-                for (const std::uint32_t j : found->second) {
-                    const double d = rho * vox * std::min(ti, target[j]);
-                    if ((p - st.pos[j]).lengthSqr() < d * d && st.normal[i].dot(st.normal[j]) > 0.0) {
+                for (std::uint32_t j = found->second; j != ~0u; j = next[j]) {
+                    const double d = rho * vox * std::min(ti, points[j].target);
+                    if ((p - points[j].pos).lengthSqr() < d * d && normal[i].dot(normal[j]) > 0.0) {
                         free = false;
                         break;
                     }
@@ -442,23 +510,18 @@ void System::keepPoissonDisk(const std::vector<double>& target)
             }
             if (!free) break;
         }
+        points[i].valid = free;
         if (!free) continue;
         const std::size_t c = std::size_t(std::max(0, int(std::floor(std::log2(ti))) + 1));
         while (grids.size() <= c) grids.push_back({rho * vox * std::ldexp(1.0, int(grids.size())), {}});
         ClassGrid& g = grids[c];
-        g.cells[detail::gridCellKey(cellOf(p[0], g.cell), cellOf(p[1], g.cell), cellOf(p[2], g.cell))]
-            .push_back(std::uint32_t(i));
-        keep[i] = 1;
+        const auto slot = g.cells.try_emplace(
+            detail::gridCellKey(cellOf(p[0], g.cell), cellOf(p[1], g.cell), cellOf(p[2], g.cell)), ~0u);
+        next[i] = slot.first->second;
+        slot.first->second = std::uint32_t(i);
     }
-    std::size_t m = 0;
-    for (std::size_t i = 0; i < st.size(); ++i) {
-        if (!keep[i]) continue;
-        st.arrays.copy(i, m);
-        st.sigma[m] = st.sigmaHat[m] = target[i] * vox;
-        st.id[m] = m;
-        ++m;
-    }
-    st.resize(m);
+    points.erase(std::remove_if(points.begin(), points.end(), [](const SeedPoint& q) { return !q.valid; }),
+                 points.end());
 }
 
 void System::initialWeb()
@@ -948,12 +1011,12 @@ void System::run(const Progress& progress, const RunLimits& limits)
         ++mStats.iterations;
 
         // Paper, section 5: equilibrium when the changes in radii, positions and population are
-        // all small: the RMS displacement among the web neighbours, and the 90th percentile of
+        // all small: the RMS displacement (rmsMotion), and the 90th percentile of
         // the relative changes of the radii. A handful of particles in a region where sigma-hat
         // varies sharply (a kink of the field) keep splitting and dying, and must not hold the
         // thousands of others hostage.
         const double count = double(st.size());
-        const double motionRms = rmsMotionAmongNeighbors();
+        const double motionRms = rmsMotion();
         // Once births and deaths have stopped (a fixed population, or one that has settled)
         // sigma-hat steers nothing (it only decides births and deaths): its changes do not
         // count. Near creases the web's harmonic mean of a few tiny and many large radii moves
