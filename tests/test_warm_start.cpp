@@ -6,7 +6,11 @@
 #include "vdb_particle_iso/self_check.h"
 #include "vdb_particle_iso/warm_start.h"
 
+#include "samples/samples.h"
+
 #include <gtest/gtest.h>
+
+#include <iostream>
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/LevelSetSphere.h>
 #include <tbb/global_control.h>
@@ -144,4 +148,24 @@ TEST(WarmStart, BirthsAndDeathsAreOffOnlyWhereTheSurfaceKeptItsArea)
     EXPECT_TRUE(same.warmStart.countKept);
     EXPECT_FALSE(grown.warmStart.countKept);
     EXPECT_TRUE(vpi::checkOutputContract(grown.mesh, *grown.field).ok);
+}
+
+// A warm start whose count is free (the surface changed) settles its population after a few
+// calm iterations instead of a cold start's populationSettle: the births and deaths where the
+// surface changed come first, and the churn after them would only make the vertices swim. Two
+// spheres joined by a neck that thins from radius 2.5 to 2: the neck's particles churn.
+TEST(WarmStart, AFreeCountSettlesSoonerThanAColdStart)
+{
+    const vpi::ExtractResult first = vpi::extractIsosurface(vpi::makeVolume(vpi::samples::thinNeck(2.5)), {});
+    const vpi::PreviousFrame previous{first.particles, first.crossingSeeds};
+    const vpi::Volume thinner = vpi::makeVolume(vpi::samples::thinNeck(1.2));
+    const vpi::ExtractResult cold = vpi::extractIsosurface(thinner, {});
+    const vpi::ExtractResult warm = vpi::extractFromParticles(thinner, {}, previous);
+    std::cout << "  warm " << warm.particleStats.iterations << " iterations, " << warm.particleStats.births
+              << " births, " << warm.particleStats.deaths << " deaths, " << warm.mesh.vertices.size()
+              << " vertices; cold " << cold.particleStats.iterations << ", " << cold.mesh.vertices.size()
+              << " vertices\n";
+    EXPECT_FALSE(warm.warmStart.countKept);
+    EXPECT_TRUE(vpi::checkOutputContract(warm.mesh, *warm.field).ok);
+    EXPECT_LT(2 * warm.particleStats.iterations, cold.particleStats.iterations);
 }

@@ -65,6 +65,7 @@ struct RunLimits
 {
     int maxIterations = 0;          ///< 0: ParticleSettings::maxIterations
     bool fixedPopulation = false;   ///< no births or deaths: only positions and radii relax
+    int populationSettle = -1;      ///< -1: ParticleSettings::populationSettle
 };
 
 /// The particle system as an object that can run more than once: after a run, setScale() changes

@@ -55,6 +55,11 @@ Particles particlesFromSeeds(const Seeds& seeds, double voxelLength)
 constexpr double kSettledShare = 0.01;
 /// ... and whose crossing-edge count (its area) changed by at most this share.
 constexpr double kSameArea = 0.02;
+/// A warm start whose count is free settles its population after this many calm iterations
+/// (ParticleSettings::populationSettle, 50 for a cold start): the particles were settled on
+/// the previous frame, the births and deaths where the surface changed come in the first
+/// iterations, and the churn after them only makes the vertices swim.
+constexpr int kWarmPopulationSettle = 10;
 
 /// Under this width, in voxels, a piece of isosurface is smaller than the particles can mesh
 /// at any level of detail (a blob 2.5 voxels across is meshed; one voxel of a level set gives a
@@ -265,6 +270,7 @@ ExtractResult extractFrom(const Volume& volume, const ExtractSettings& settings,
             ParticleSystem system(*field, seeds, settings.particles, progress);
             RunLimits limits;
             limits.fixedPopulation = w.countKept = settled;
+            if (previous) limits.populationSettle = kWarmPopulationSettle;
             system.run(progress, limits);
             result.particles = system.particles();
             result.particleStats = system.stats();

@@ -986,6 +986,7 @@ void System::run(const Progress& progress, const RunLimits& limits)
     mPopulationSettled = limits.fixedPopulation;
     mStats.stopReason = "iteration cap";
     const int maxIterations = limits.maxIterations > 0 ? limits.maxIterations : mS.maxIterations;
+    const int settle = limits.populationSettle >= 0 ? limits.populationSettle : mS.populationSettle;
     // Births and deaths stop at this iteration at the latest (settings.populationDeadline).
     const int deadline = mS.populationDeadline < 1.0
                              ? int(std::ceil(mS.populationDeadline * double(mS.maxIterations)))
@@ -1030,21 +1031,21 @@ void System::run(const Progress& progress, const RunLimits& limits)
                             percentile90Below(st.size(), countSlots([&](std::size_t i) {
                                 return st.dSigmaHat[i] < mS.radiusTolerance; }), mS.radiusTolerance));
         quiet = still ? quiet + 1 : 0;
-        if (mS.populationSettle > 0 && !mPopulationSettled) {
+        if (settle > 0 && !mPopulationSettled) {
             const bool calm = double(mLastChanges) <= mS.populationTolerance * count;
             mPopulationQuiet = calm ? mPopulationQuiet + 1 : 0;
-            // Or the count has stopped moving: over the last populationSettle iterations it
+            // Or the count has stopped moving: over the last 2 * populationSettle iterations it
             // changed by at most populationTolerance * count, whatever the births and deaths in
             // between. At coarse scales about 1% of the particles split or die every iteration
             // around a steady count (the estimates move with the particles, and the targets
             // with them); that churn is no calmer after hundreds of iterations, and only
             // populationDeadline would stop it.
             mCounts.push_back(st.size());
-            const std::size_t window = 2 * std::size_t(mS.populationSettle);
+            const std::size_t window = 2 * std::size_t(settle);
             const bool steady =
                 mCounts.size() > window &&
                 std::abs(count - double(mCounts[mCounts.size() - 1 - window])) <= mS.populationTolerance * count;
-            mPopulationSettled = mPopulationQuiet >= mS.populationSettle || steady;
+            mPopulationSettled = mPopulationQuiet >= settle || steady;
         }
         mPhi += mS.phiIncrement;                               // phi(t) incremented every step
         if (quiet >= mS.quietIterations) { mStats.stopReason = "equilibrium"; break; }
