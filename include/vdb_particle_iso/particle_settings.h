@@ -181,11 +181,12 @@ struct ParticleSettings
     /// Equilibrium (paper, section 5): for quietIterations consecutive iterations, births plus
     /// deaths at most populationTolerance * count, the RMS displacement (or, when smaller, the
     /// RMS displacement relative to the web neighbours' mean: a patch sliding as a whole changes
-    /// no triangle) below positionTolerance voxels, and the 90th percentile over the particles of the relative change of sigma and of
-    /// sigma-hat below radiusTolerance. A radius under one voxel has its change taken relative to
-    /// one voxel instead: W&H eq. 10 moves sigma by the same absolute amount for the same energy
-    /// noise whatever its size, so the relative change of sub-voxel particles stays above the
-    /// tolerance from jitter alone and they would run into the iteration cap.
+    /// no triangle) below positionTolerance voxels, and the 90th percentile over the particles
+    /// of the relative change of sigma and of sigma-hat below radiusTolerance. A radius under
+    /// one voxel has its change taken relative to one voxel instead: W&H eq. 10 moves sigma by
+    /// the same absolute amount for the same energy noise whatever its size, so the relative
+    /// change of sub-voxel particles stays above the tolerance from jitter alone and they would
+    /// run into the iteration cap.
     double populationTolerance = 0.01;
     double positionTolerance = 0.02;
     double radiusTolerance = 5e-3;

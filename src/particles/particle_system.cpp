@@ -166,10 +166,10 @@ public:
     /// first estimate, the reach it was probed at and its target of sigma-hat (voxels).
     struct SeedPoint
     {
-        Vec3d pos, grad;
+        Vec3d pos, grad, normal;
         double F = 0.0;
         std::uint32_t seed = 0;   // index into Seeds (its given radii)
-        bool valid = false;
+        bool valid = false;       // sampled; after keepPoissonDisk, kept
         Estimate estimate;
         double reach = 0.0, target = 0.0;
     };
@@ -178,6 +178,11 @@ public:
     void seedTargets(std::vector<SeedPoint>& points) const;
     /// Keep a Poisson-disk subset of @a points at their targets, in order.
     void keepPoissonDisk(std::vector<SeedPoint>& points) const;
+    static void dropInvalid(std::vector<SeedPoint>& points)
+    {
+        points.erase(std::remove_if(points.begin(), points.end(), [](const SeedPoint& q) { return !q.valid; }),
+                     points.end());
+    }
     /// The bins and a complete web search at the current particles.
     void initialWeb();
     /// The curvature estimate at @a p (gradient @a g, non-zero) and reach @a reach (voxels;
@@ -362,10 +367,10 @@ void System::init(const Seeds& seeds, const Progress& progress)
                 q.pos = seeds.positions[i];
                 q.seed = std::uint32_t(i);
                 q.valid = sampler.sample(q.pos, q.F, q.grad) && q.grad.lengthSqr() > 0.0;
+                q.normal = outwardNormal(q.grad, mField.outsideSign());
             }
         });
-    points.erase(std::remove_if(points.begin(), points.end(), [](const SeedPoint& q) { return !q.valid; }),
-                 points.end());
+    dropInvalid(points);
     mStats.initialCount = seeds.positions.size();
     // The settled start (ParticleSettings::settleSpacing): the seeds thinned at their targets.
     // Only the kept ones become particles, so the state (and the memory) follows the mesh.
@@ -384,11 +389,8 @@ void System::init(const Seeds& seeds, const Progress& progress)
         st.pos[n] = q.pos;
         st.F[n] = q.F;
         st.grad[n] = q.grad;
-        st.normal[n] = outwardNormal(q.grad, mField.outsideSign());
+        st.normal[n] = q.normal;
         st.force[n] = Vec3d(0.0);
-        const auto given = [&](const std::vector<double>& r) {
-            return i < r.size() && r[i] > 0.0 && std::isfinite(r[i]);
-        };
         if (settle) {
             // Its first estimate (seedTargets), and sigma = sigma-hat = its target.
             st.sigma[n] = st.sigmaHat[n] = q.target * mVoxel;
@@ -398,6 +400,9 @@ void System::init(const Seeds& seeds, const Progress& progress)
             st.curvatureReach[n] = q.reach;
             st.curvaturePos[n] = q.pos;
         } else {
+            const auto given = [&](const std::vector<double>& r) {
+                return i < r.size() && r[i] > 0.0 && std::isfinite(r[i]);
+            };
             st.sigma[n] = given(seeds.radii) ? seeds.radii[i] : sigma0;
             st.sigmaHat[n] = given(seeds.desiredRadii) ? seeds.desiredRadii[i] : st.sigma[n];
             st.curvatureC[n] = st.curvatureR[n] = st.curvatureReach[n] = 0.0;
@@ -470,7 +475,6 @@ void System::estimateAt(std::size_t i, Field::Sampler& sampler, const Vec3d& p, 
 void System::keepPoissonDisk(std::vector<SeedPoint>& points) const
 {
     const double vox = mVoxel;
-    const double outside = mField.outsideSign();
     // Greedy Poisson-disk selection in seed order (leaf by leaf, so deterministic): a seed is
     // kept unless a kept seed facing the same way lies within settleSpacing * min(t_i, t_j)
     // voxels. The kept seeds are hashed by radius class c (t under 2^c voxels) into grids of
@@ -480,8 +484,6 @@ void System::keepPoissonDisk(std::vector<SeedPoint>& points) const
     struct ClassGrid { double cell; std::unordered_map<std::uint64_t, std::uint32_t> cells; };
     std::vector<ClassGrid> grids;
     std::vector<std::uint32_t> next(points.size(), ~0u);
-    std::vector<Vec3d> normal(points.size());
-    for (std::size_t i = 0; i < points.size(); ++i) normal[i] = outwardNormal(points[i].grad, outside);
     auto cellOf = [](double x, double cell) { return std::int64_t(std::floor(x / cell)); };
     for (std::size_t i = 0; i < points.size(); ++i) {
         const double ti = points[i].target;
@@ -502,7 +504,7 @@ void System::keepPoissonDisk(std::vector<SeedPoint>& points) const
                 if (found == g.cells.end()) continue;
                 for (std::uint32_t j = found->second; j != ~0u; j = next[j]) {
                     const double d = rho * vox * std::min(ti, points[j].target);
-                    if ((p - points[j].pos).lengthSqr() < d * d && normal[i].dot(normal[j]) > 0.0) {
+                    if ((p - points[j].pos).lengthSqr() < d * d && points[i].normal.dot(points[j].normal) > 0.0) {
                         free = false;
                         break;
                     }
@@ -520,8 +522,7 @@ void System::keepPoissonDisk(std::vector<SeedPoint>& points) const
         next[i] = slot.first->second;
         slot.first->second = std::uint32_t(i);
     }
-    points.erase(std::remove_if(points.begin(), points.end(), [](const SeedPoint& q) { return !q.valid; }),
-                 points.end());
+    dropInvalid(points);
 }
 
 void System::initialWeb()

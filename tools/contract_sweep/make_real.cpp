@@ -1,8 +1,8 @@
 // make_real [--across N] OUTDIR MEMBER... — real inputs for the contract sweep: meshes from the
 // CGAL data archive (samples::kModelArchive, Debian package libcgal-demo) turned into level sets
-// N voxels across (default 200; levelSetFromMesh), written as OUTDIR/NAME.vdb, and the topology of each level set's
-// isosurface (OpenVDB volumeToMesh at adaptivity 0, components and genera) as
-// OUTDIR/NAME.expect ("components genus genus ..."), which check.py expects of our mesh.
+// N voxels across (default 200; levelSetFromMesh), written as OUTDIR/NAME.vdb, and the topology
+// of each level set's isosurface (OpenVDB volumeToMesh at adaptivity 0, components and genera)
+// as OUTDIR/NAME.expect ("components genus genus ..."), which check.py expects of our mesh.
 #include "vdb_particle_iso/mesh_analysis.h"
 #include "vdb_particle_iso/mesh_io.h"
 #include "vdb_particle_iso/mesh_to_volume.h"
