@@ -6,6 +6,7 @@
 #include <limits>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -247,28 +248,65 @@ struct Crowd
 TEST(NeighborWeb, UpdateWithLabelsEqualsItsDefinition)
 {
     // The same crowd, labelled in three arbitrary groups: the update adds every particle in
-    // range of the particle's own group, and no other from the bins.
+    // range of the particle's own group, and no other from the bins; the same with the bins'
+    // largest radii (a search then reads fewer bins).
     const Crowd c;
     std::vector<std::uint32_t> label(Crowd::count);
     for (int k = 0; k < Crowd::count; ++k) label[k] = std::uint32_t(k % 3);
     vpi::detail::Bins bins;
-    bins.build(c.pos, 2.0);
-    vpi::detail::WebInput in{c.pos.data(), c.nrm.data(), c.sigma.data(), 0.5, 2.0, 0.0};
-    in.label = label.data();
-    vpi::detail::WebScratch scratch;
-    int added = 0;
-    for (std::uint32_t i = 0; i < std::uint32_t(Crowd::count); ++i) {
-        std::uint32_t list[vpi::detail::kMaxNeighbors];
-        const int n = vpi::detail::updateNeighbors(i, in, c.old, bins, scratch, list);
-        ASSERT_EQ(std::vector<std::uint32_t>(list, list + n),
-                  referenceUpdate(i, in, c.old, Crowd::count))
-            << "particle " << i;
-        vpi::detail::WebInput plain = in;
-        plain.label = nullptr;
-        added += n != int(referenceUpdate(i, plain, c.old, Crowd::count).size());
+    bins.build(c.pos, 0.5);
+    std::vector<double> largest;
+    bins.largestRadii(c.sigma.data(), largest);
+    for (const bool radii : {false, true}) {
+        vpi::detail::WebInput in{c.pos.data(), c.nrm.data(), c.sigma.data(), 0.5, 2.0, 0.0};
+        in.label = label.data();
+        in.binRadii = radii ? &largest : nullptr;
+        vpi::detail::WebScratch scratch;
+        int added = 0;
+        for (std::uint32_t i = 0; i < std::uint32_t(Crowd::count); ++i) {
+            std::uint32_t list[vpi::detail::kMaxNeighbors];
+            const int n = vpi::detail::updateNeighbors(i, in, c.old, bins, scratch, list);
+            ASSERT_EQ(std::vector<std::uint32_t>(list, list + n),
+                      referenceUpdate(i, in, c.old, Crowd::count))
+                << "particle " << i << (radii ? ", with the bins' radii" : "");
+            vpi::detail::WebInput plain = in;
+            plain.label = nullptr;
+            added += n != int(referenceUpdate(i, plain, c.old, Crowd::count).size());
+        }
+        EXPECT_GT(added, 0)
+            << "the labelled search found nothing the update had not: the test is too dense";
     }
-    EXPECT_GT(added, 0)
-        << "the labelled search found nothing the update had not: the test is too dense";
+}
+
+TEST(NeighborWeb, BinRadiiLeaveOutOnlyBinsWithoutAParticleInRange)
+{
+    // The crowd's radii vary by 2.5x: with the bins' largest radii, a search around particle i
+    // reaches range * max(sigma_i, sigma in the bin) instead of range * sigmaMax. It may leave
+    // out only particles out of i's range, and must leave out some.
+    const Crowd c;
+    vpi::detail::Bins bins;
+    bins.build(c.pos, 0.4);
+    std::vector<double> largest;
+    bins.largestRadii(c.sigma.data(), largest);
+    const double range = 2.0, sigmaMax = *std::max_element(c.sigma.begin(), c.sigma.end());
+    const double reach = range * sigmaMax;
+    const int rings = int(std::ceil(reach / 0.4));
+    std::size_t all = 0, kept = 0;
+    for (std::uint32_t i = 0; i < std::uint32_t(Crowd::count); ++i) {
+        std::vector<std::uint32_t> every, near;
+        bins.gather(c.pos[i], rings, every, reach);
+        bins.gather(c.pos[i], rings, near, reach, largest, range, c.sigma[i], 0.0);
+        all += every.size();
+        kept += near.size();
+        std::size_t k = 0;
+        for (const std::uint32_t j : every) {
+            if (k < near.size() && near[k] == j) { ++k; continue; }
+            EXPECT_GE((c.pos[j] - c.pos[i]).length(), range * std::max(c.sigma[i], c.sigma[j]))
+                << i << " " << j;
+        }
+        EXPECT_EQ(k, near.size());
+    }
+    EXPECT_LT(kept, all);
 }
 
 TEST(NeighborWeb, ComponentsAreLabelledByTheirSmallestIndex)

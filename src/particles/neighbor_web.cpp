@@ -262,7 +262,9 @@ const std::uint32_t* Bins::leafIds(std::size_t leaf, std::size_t& count) const
     return mImpl->taskIds.data() + mImpl->taskStart[leaf];
 }
 
-void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out, double reach) const
+template<typename BinReach2>
+void Bins::gatherBins(const Vec3d& p, int rings, std::vector<std::uint32_t>& out, double reach,
+                      const BinReach2& binReach2) const
 {
     const Impl& m = *mImpl;
     if (!m.built) return;
@@ -289,7 +291,8 @@ void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out, do
             const double gxy = gx + gap(1, dy);
             if (!(gxy < reach2)) continue;
             for (int dz = -rings; dz <= rings; ++dz) {
-                if (!(gxy + gap(2, dz) < reach2)) continue;
+                const double g = gxy + gap(2, dz);
+                if (!(g < reach2)) continue;
                 const openvdb::Coord b = c.offsetBy(dx, dy, dz);
                 const PointDataLeaf* leaf = acc.probeConstLeaf(b);
                 if (!leaf) continue;
@@ -301,11 +304,51 @@ void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out, do
                     base = m.leafStart[m.leafIndex.at(leaf)];
                     lastLeaf = leaf;
                 }
+                if (!(g < binReach2(base + begin))) continue;
                 for (openvdb::Index k = begin; k < end; ++k)
                     if (m.ids[base + k] != ~0u) out.push_back(m.ids[base + k]);
             }
         }
     }
+}
+
+void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out, double reach) const
+{
+    gatherBins(p, rings, out, reach, [](std::size_t) { return std::numeric_limits<double>::infinity(); });
+}
+
+void Bins::gather(const Vec3d& p, int rings, std::vector<std::uint32_t>& out, double reach,
+                  const std::vector<double>& largest, double range, double own, double slack) const
+{
+    const double toBins = 1.0 / mImpl->binSize * (1.0 + 1e-9);
+    gatherBins(p, rings, out, reach, [&](std::size_t slot) {
+        const double r = (range * std::max(own, largest[slot]) + slack) * toBins;
+        return r * r;
+    });
+}
+
+void Bins::largestRadii(const double* radius, std::vector<double>& largest) const
+{
+    const Impl& m = *mImpl;
+    largest.resize(m.ids.size());
+    // Each bin's entry sits at its first slot; leaves in parallel, each writing its own slots.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m.leaves.size()),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t l = r.begin(); l != r.end(); ++l) {
+                const PointDataLeaf& leaf = *m.leaves[l];
+                const std::size_t base = m.leafStart[l];
+                openvdb::Index begin = 0;
+                for (openvdb::Index v = 0; v < PointDataLeaf::NUM_VOXELS; ++v) {
+                    const openvdb::Index end = openvdb::Index(leaf.getValue(v));
+                    if (begin == end) continue;
+                    double most = 0.0;
+                    for (openvdb::Index k = begin; k < end; ++k)
+                        if (m.ids[base + k] != ~0u) most = std::max(most, radius[m.ids[base + k]]);
+                    largest[base + begin] = most;
+                    begin = end;
+                }
+            }
+        });
 }
 
 const std::vector<Vec3d>& Bins::positions() const { return mImpl->positions; }
@@ -345,7 +388,9 @@ void addFromBins(std::uint32_t i, const WebInput& in, const Bins& bins, WebScrat
     const double reach = in.range * in.sigmaMax + 2.0 * in.drift;
     const int rings = std::max(1, std::min(8, int(std::ceil(reach / bins.binSize() - 1e-9))));
     s.binHits.clear();
-    bins.gather(in.positions[i], rings, s.binHits, reach);
+    if (in.binRadii) bins.gather(in.positions[i], rings, s.binHits, reach, *in.binRadii, in.range,
+                                 in.sigma[i], 2.0 * in.drift);
+    else bins.gather(in.positions[i], rings, s.binHits, reach);
     for (std::uint32_t j : s.binHits) {
         if (j == i || (seenValid && s.seen[j] == s.stamp) || (label && label[j] != label[i]) ||
             !sameSheet(in, i, j))

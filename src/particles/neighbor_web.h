@@ -87,6 +87,15 @@ public:
     /// leaving out the bins whose box lies @a reach or farther from @a p (world units).
     void gather(const openvdb::math::Vec3d& p, int rings, std::vector<std::uint32_t>& out,
                 double reach = std::numeric_limits<double>::infinity()) const;
+    /// Also leaving out the bins whose box lies range * max(@a own, the bin's entry of
+    /// @a largest) + @a slack or farther from @a p: with largestRadii(), the bins that hold no
+    /// particle j within range * max(@a own, sigma_j) of p.
+    void gather(const openvdb::math::Vec3d& p, int rings, std::vector<std::uint32_t>& out,
+                double reach, const std::vector<double>& largest, double range, double own,
+                double slack) const;
+    /// The largest of @a radius (indexed by particle) in every bin, for gather(): an entry per
+    /// bin slot, valid for these radii and this build or renumbering only.
+    void largestRadii(const double* radius, std::vector<double>& largest) const;
     /// The positions given to build(), renumbered by renumber() (a child has its parent's).
     const std::vector<openvdb::math::Vec3d>& positions() const;
     /// After births and deaths: @a oldToNew maps the old indices to the new (~0u: died);
@@ -102,6 +111,11 @@ public:
 
 private:
     struct Impl;
+    /// gather()'s search; binReach2(slot): the squared reach (bin units) of the bin whose first
+    /// slot that is.
+    template<typename BinReach2>
+    void gatherBins(const openvdb::math::Vec3d& p, int rings, std::vector<std::uint32_t>& out,
+                    double reach, const BinReach2& binReach2) const;
     std::unique_ptr<Impl> mImpl;
 };
 
@@ -126,6 +140,8 @@ struct WebInput
     double sigmaMax;       ///< largest sigma in the system (world)
     double range = 2.0;    ///< j is in range of i when |r_ij| < range * max(sigma_i, sigma_j)
     double drift = 0.0;    ///< largest distance any particle moved since the bins were built
+    /// Bins::largestRadii of sigma, or null: a bin search then reaches range * sigmaMax.
+    const std::vector<double>* binRadii = nullptr;
     /// Set: updateNeighbors also searches the bins for every particle, accepting only particles
     /// with the same label (labelComponents of the old web). Null: the paper's rule only.
     const std::uint32_t* label = nullptr;

@@ -267,6 +267,7 @@ private:
     double mDrift = 0.0;            // largest |pos - mBins.positions()|
     bool mRebuilt = false;          // the bins were rebuilt since the last web update
     std::vector<std::uint32_t> mLabel;   // web components at the last rebuild (labelComponents)
+    std::vector<double> mBinRadii;       // Bins::largestRadii of sigma for this web pass
     std::vector<double> mTarget;    // smoothed curvature radius (voxels), 0 where none yet
     std::vector<double> mSmoothA, mSmoothB;   // the smoothing passes' inverse radii
     int mPopulationQuiet = 0;       // consecutive iterations with little churn
@@ -534,7 +535,9 @@ void System::initialWeb()
     updateBins(true);
     // Initial web: search the bins (paper, section 3).
     const double sigmaMax = n ? *std::max_element(st.sigma.begin(), st.sigma.end()) : 0.0;
-    const WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), sigmaMax, mS.webRange, 0.0};
+    mBins.largestRadii(st.sigma.data(), mBinRadii);
+    WebInput in{st.pos.data(), st.normal.data(), st.sigma.data(), sigmaMax, mS.webRange, 0.0};
+    in.binRadii = &mBinRadii;
     forEachLeaf([&](std::uint32_t i, Field::Sampler&, WebScratch& scratch) {
         st.web.count[i] = std::uint8_t(searchNeighbors(i, in, mBins, scratch, st.web.list(i)));
     });
@@ -629,6 +632,10 @@ void System::webAndForces(bool forcesToo)
         in.label = mLabel.data();
         mRebuilt = false;
     }
+    // The bins' largest radii: a particle's bin search reaches range * sigma of the particles
+    // there (or its own) instead of range * sigmaMax.
+    mBins.largestRadii(st.sigma.data(), mBinRadii);
+    in.binRadii = &mBinRadii;
     forEachLeaf([&](std::uint32_t i, Field::Sampler&, WebScratch& scratch) {
         std::uint32_t* list = st.nextWeb.list(i);
         const int count = updateNeighbors(i, in, st.web, mBins, scratch, list);
