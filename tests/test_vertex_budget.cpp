@@ -199,6 +199,42 @@ TEST(VertexBudget, UnreachableBudgetReturnsTheClosestMeshNotAnEmptyOne)
     EXPECT_EQ(t.components[0].genus, 0);
 }
 
+/// A large surface far from its budget (a sphere of radius 60 voxels, about 68k seeds, at 400
+/// vertices): the first round runs at the scale the seeds predict (VertexBudget::coarseStart)
+/// instead of at full detail, and the budget is reached in at most one more round, with under
+/// half the particle steps of the search from the full-detail round; the mesh is the sphere.
+TEST(VertexBudget, ALargeSurfaceFarFromItsBudgetStartsAtThePredictedScale)
+{
+    vpi::initialize();
+    const vpi::Volume vol = vpi::makeVolume(vpi::samples::sphere(60.0), "sphere");
+    const vpi::Field field(vol, 0.0);
+    const vpi::Seeds seeds = vpi::seedParticles(field);
+    ASSERT_GE(seeds.positions.size(), 50000u);
+    vpi::VertexBudget budget;
+    budget.target = 400;
+    const vpi::BudgetResult coarse = vpi::meshToBudget(field, seeds, {}, {}, budget);
+    budget.coarseStart = 0.0;
+    const vpi::BudgetResult full = vpi::meshToBudget(field, seeds, {}, {}, budget);
+    for (const auto* r : {&coarse, &full}) {
+        for (const vpi::BudgetRound& b : r->budget.rounds)
+            std::cout << "  scale " << b.scale << ": " << b.vertices << " vertices, " << b.iterations
+                      << " iterations, population change " << b.populationChange << "\n";
+        std::cout << "  " << r->particleStats.particleSteps << " particle steps\n";
+    }
+    EXPECT_EQ(full.budget.rounds.front().scale, 1.0);
+    EXPECT_GT(coarse.budget.rounds.front().scale, 2.0);
+    EXPECT_LE(coarse.budget.rounds.size(), 2u);
+    EXPECT_TRUE(coarse.budget.reached);
+    EXPECT_TRUE(full.budget.reached);
+    EXPECT_LT(2 * coarse.particleStats.particleSteps, full.particleStats.particleSteps);
+    const vpi::SelfCheck check = vpi::checkOutputContract(coarse.mesh, field);
+    EXPECT_TRUE(check.ok) << check.summary;
+    const vpi::TopologyReport t = vpi::analyzeTopology(coarse.mesh);
+    EXPECT_TRUE(t.closedManifold());
+    ASSERT_EQ(t.components.size(), 1u);
+    EXPECT_EQ(t.components[0].genus, 0);
+}
+
 TEST(VertexBudget, AdjustPopulationMakesExactlyTheAskedChange)
 {
     // Deterministic fine-tuning births and deaths (ParticleSystem::adjustPopulation), and a run

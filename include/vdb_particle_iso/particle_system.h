@@ -117,6 +117,15 @@ public:
     /// minDesiredRadius included, the smoothing left out). Equals size() at the current scale.
     /// @throw vpi::Error (InvalidSetting) when @a scale is not a positive finite number.
     double predictCount(double scale) const;
+    /// What the settled start's seeds say of the count at @a settings' scale, before any run:
+    /// the sum over every @a stride-th seed (times @a stride) of its share of the isosurface's
+    /// area, a crossing edge's |n| / |n|_1 voxel^2, over the square of its first target of
+    /// sigma-hat (voxels, as the settled start estimates it). At scale 1 level sets of real
+    /// meshes settle at about 0.42 times it, whatever their resolution; the smoothing of the
+    /// targets and the feature bound make coarse scales and small shapes vary more.
+    /// @throw vpi::Error (InvalidSetting) for bad settings or a zero @a stride.
+    static double seedCountMeasure(const Field& field, const Seeds& seeds,
+                                   const ParticleSettings& settings, std::size_t stride = 1);
     const ParticleStats& stats() const;
     /// The current particles with their web recomputed at the current positions.
     Particles particles();

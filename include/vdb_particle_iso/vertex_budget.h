@@ -43,7 +43,8 @@
 // at all (births and deaths go on at every iteration), so the count is noisy: a search by the
 // scale alone steps over the budget or goes on to scales where the mesh falls apart.
 // Fine-tuning sets the count.
-// The first round (the finest, at the caller's scale) gives the reference topology: a coarser
+// The first round (at the caller's scale, or with coarseStart at the scale the seeds predict
+// for the target on a large surface far above it) gives the reference topology: a coarser
 // round whose mesh has other components, genus or borders (a surface too thin for the particle
 // size: a thin ring can close up), or that fails the output contract the
 // first round met (a thin part cut off), is not returned while some round kept both, and
@@ -94,6 +95,14 @@ struct VertexBudget
     /// component at any scale, so a coarse budget meets a count that coarser scales no longer
     /// lower; a search by the scale alone would go on to ever coarser scales and miss it.
     double floorExponent = 0.5;
+    /// A coarse first round: when the seeds predict (ParticleSystem::seedCountMeasure) that the
+    /// caller's scale would give more than target / coarseStart vertices, the first round is at
+    /// the scale they predict for the target instead, and the search goes on from there; a first
+    /// round that fails the output contract starts the search again at the caller's scale. Only
+    /// from 50,000 seeds on, and where the predicted count falls at least as scale^-1.75 (no
+    /// feature bound holding much of the surface). The full-detail round it saves is most of a
+    /// large budget's time. 0: always at the caller's scale.
+    double coarseStart = 0.75;
 };
 
 /// One run of the particle system and the triangulation at one scale.

@@ -32,6 +32,20 @@ namespace {
 /// The smallest angle (degrees) that a bisecting round keeps when the first round had it.
 constexpr double kKeptMinAngle = 20.0;
 
+/// Particles a level set of a real mesh settles at per unit of the seeds' count measure
+/// (ParticleSystem::seedCountMeasure): 0.41-0.44 at scale 1 on an armadillo 100 to 800
+/// voxels across and a bunny 100 and 200 across.
+constexpr double kSettledPerMeasure = 0.42;
+/// Seeds the coarse start's measure reads (every n-th seed beyond them).
+constexpr std::size_t kMeasureSeeds = 20000;
+/// The coarse first round is at most this factor coarser than the caller's scale, where the
+/// seeds' count falls at least as scale^-kCoarseStartSlope, and only from this many seeds: on
+/// a smaller surface the full-detail round costs little, and the measure's calibration (small
+/// shapes settle at 0.5-0.56 of it, kSettledPerMeasure) can cost a round more than it saves.
+constexpr double kCoarseStartMax = 8.0;
+constexpr double kCoarseStartSlope = 1.75;
+constexpr std::size_t kCoarseStartSeeds = 50000;
+
 double logCount(const BudgetRound& r) { return std::log(double(std::max<std::size_t>(r.vertices, 1))); }
 
 /// The count's local exponent from round @a prev to round @a last: -d log(vertices) / d log(scale)
@@ -136,13 +150,14 @@ std::vector<std::tuple<bool, int, std::size_t>> topologySignature(const Triangle
     return sig;
 }
 
-} // namespace
-
-BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const ParticleSettings& particles,
+/// The scale search from a first round at particles.scale (meshToBudget). With
+/// @a abandonUnmet, a first round whose mesh fails the output contract ends it; @a firstMet
+/// says whether that round met it.
+BudgetResult searchBudget(const Field& field, const Seeds& seeds, const ParticleSettings& particles,
                           const TriangulationSettings& triangulation, const VertexBudget& budget,
-                          const Progress& progress, const RunLimits& firstRound)
+                          const Progress& progress, const RunLimits& firstRound, bool abandonUnmet,
+                          bool& firstMet)
 {
-    validate(budget);
     ParticleSystem system(field, seeds, particles, progress);
     BudgetResult out, current;
     out.budget.target = budget.target;
@@ -220,6 +235,13 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
             return signature == reference && (met || !firstMetContract);
         };
         bool kept = mesh();
+        if (round == 0) {
+            firstMet = firstMetContract;
+            if (abandonUnmet && !firstMet) {
+                out.particleStats = system.stats();
+                return out;
+            }
+        }
         BudgetRound r;
         // A redistribution that went wrong starts again from the seeds (see restartLeftOut). At
         // the predicted scale only for a lost topology: the fine-tuning that follows relaxes
@@ -388,6 +410,64 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
     }
     out.particleStats = system.stats();
     return out;
+}
+
+/// The scale of a coarse first round (VertexBudget::coarseStart), or none: the seeds' count
+/// measure (ParticleSystem::seedCountMeasure) times kSettledPerMeasure, solved for the target
+/// in log-log steps.
+std::optional<double> coarseStartScale(const Field& field, const Seeds& seeds,
+                                       const ParticleSettings& particles, const VertexBudget& budget,
+                                       const RunLimits& firstRound)
+{
+    if (!(budget.coarseStart > 0.0) || firstRound.fixedPopulation || particles.settleSpacing <= 0.0 ||
+        !seeds.radii.empty() || seeds.positions.size() < kCoarseStartSeeds)
+        return std::nullopt;
+    const std::size_t stride = std::max<std::size_t>(1, seeds.positions.size() / kMeasureSeeds);
+    auto count = [&](double scale) {
+        ParticleSettings at = particles;
+        at.scale = scale;
+        return kSettledPerMeasure * ParticleSystem::seedCountMeasure(field, seeds, at, stride);
+    };
+    const double target = double(budget.target);
+    double s0 = particles.scale, n0 = count(s0);
+    if (!(target < budget.coarseStart * n0)) return std::nullopt;
+    // count ~ scale^-k: k = 2 first, then from the last two (a secant in log-log). Where the
+    // count falls more slowly than scale^-kCoarseStartSlope, the feature bound holds part of
+    // the surface (holes, necks, small parts), where a coarse round can lose what the
+    // full-detail one keeps: no coarse start.
+    double k = 2.0;
+    for (int step = 0; step < 3; ++step) {
+        const double s1 = std::min(s0 * std::pow(n0 / target, 1.0 / k), kCoarseStartMax * particles.scale);
+        if (!(s1 > s0)) return std::nullopt;
+        const double n1 = count(s1);
+        k = std::log(n0 / n1) / std::log(s1 / s0);
+        if (!(k >= kCoarseStartSlope)) return std::nullopt;
+        if (std::abs(n1 / target - 1.0) <= 0.5 * budget.tolerance) return s1;
+        s0 = s1;
+        n0 = n1;
+    }
+    return s0;
+}
+
+} // namespace
+
+BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const ParticleSettings& particles,
+                          const TriangulationSettings& triangulation, const VertexBudget& budget,
+                          const Progress& progress, const RunLimits& firstRound)
+{
+    validate(budget);
+    particles.validate(field);
+    bool met = false;
+    if (const std::optional<double> scale = coarseStartScale(field, seeds, particles, budget, firstRound)) {
+        ParticleSettings coarse = particles;
+        coarse.scale = *scale;
+        BudgetResult out = searchBudget(field, seeds, coarse, triangulation, budget, progress,
+                                        firstRound, true, met);
+        if (met) return out;
+        // A coarse first round that failed the output contract (a thin part cut off) is no
+        // reference: the search starts again at the caller's scale.
+    }
+    return searchBudget(field, seeds, particles, triangulation, budget, progress, firstRound, false, met);
 }
 
 } // namespace vpi

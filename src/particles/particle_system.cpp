@@ -176,6 +176,8 @@ public:
     /// The settled start (ParticleSettings::settleSpacing): each seed's first curvature
     /// estimate and its target of sigma-hat.
     void seedTargets(std::vector<SeedPoint>& points) const;
+    /// ParticleSystem::seedCountMeasure at the settings' scale.
+    double seedCountMeasure(const Seeds& seeds, std::size_t stride) const;
     /// Keep a Poisson-disk subset of @a points at their targets, in order.
     void keepPoissonDisk(std::vector<SeedPoint>& points) const;
     static void dropInvalid(std::vector<SeedPoint>& points)
@@ -424,6 +426,32 @@ void System::init(const Seeds& seeds, const Progress& progress)
     mNextId = st.size();
     mPhi = mS.phiStart;
     poll(progress, "particles", 0.0);
+}
+
+double System::seedCountMeasure(const Seeds& seeds, std::size_t stride) const
+{
+    // Every stride-th seed the field can sample, with its first target (seedTargets); each
+    // term in its own slot, summed in seed order: deterministic at any thread count.
+    std::vector<SeedPoint> points((seeds.positions.size() + stride - 1) / stride);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size()),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+            Field::Sampler& sampler = mSamplers.local();
+            for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                SeedPoint& q = points[i];
+                q.pos = seeds.positions[i * stride];
+                q.valid = sampler.sample(q.pos, q.F, q.grad) && q.grad.lengthSqr() > 0.0;
+            }
+        });
+    dropInvalid(points);
+    seedTargets(points);
+    double sum = 0.0;
+    for (const SeedPoint& q : points) {
+        // A crossing edge's share of the isosurface: |n| / |n|_1 voxel^2.
+        const Vec3d& g = q.grad;
+        const double share = g.length() / (std::abs(g[0]) + std::abs(g[1]) + std::abs(g[2]));
+        sum += share / (q.target * q.target);
+    }
+    return sum * double(stride);
 }
 
 void System::seedTargets(std::vector<SeedPoint>& points) const
@@ -1216,6 +1244,20 @@ double ParticleSystem::predictCount(double scale) const
     double count = 0.0;
     mImpl->arena.execute([&] { count = mImpl->system->predictCount(scale); });
     return count;
+}
+
+double ParticleSystem::seedCountMeasure(const Field& field, const Seeds& seeds,
+                                        const ParticleSettings& settings, std::size_t stride)
+{
+    settings.validate(field);
+    if (stride == 0) throw Error(Error::Kind::InvalidSetting, "ParticleSystem::seedCountMeasure: the stride must be positive");
+    Impl impl(field, settings);
+    double measure = 0.0;
+    impl.arena.execute([&] {
+        const System system(field, settings, impl.stats);
+        measure = system.seedCountMeasure(seeds, stride);
+    });
+    return measure;
 }
 
 const ParticleStats& ParticleSystem::stats() const { return mImpl->stats; }
