@@ -429,20 +429,20 @@ std::optional<double> coarseStartScale(const Field& field, const Seeds& seeds,
         return kSettledPerMeasure * ParticleSystem::seedCountMeasure(field, seeds, at, stride);
     };
     const double target = double(budget.target);
-    double s0 = particles.scale, n0 = count(s0);
-    if (!(target < budget.coarseStart * n0)) return std::nullopt;
+    const double first = particles.scale, atFirst = count(first);
+    if (!(target < budget.coarseStart * atFirst)) return std::nullopt;
     // count ~ scale^-k: k = 2 first, then from the last two (a secant in log-log). Where the
-    // count falls more slowly than scale^-kCoarseStartSlope, the feature bound holds part of
-    // the surface (holes, necks, small parts), where a coarse round can lose what the
-    // full-detail one keeps: no coarse start.
-    double k = 2.0;
+    // count has fallen more slowly than scale^-kCoarseStartSlope since the caller's scale, the
+    // feature bound holds part of the surface (holes, necks, small parts), where a coarse round
+    // can lose what the full-detail one keeps: no coarse start.
+    double s0 = first, n0 = atFirst, k = 2.0;
     for (int step = 0; step < 3; ++step) {
-        const double s1 = std::min(s0 * std::pow(n0 / target, 1.0 / k), kCoarseStartMax * particles.scale);
+        const double s1 = std::min(s0 * std::pow(n0 / target, 1.0 / k), kCoarseStartMax * first);
         if (!(s1 > s0)) return std::nullopt;
         const double n1 = count(s1);
-        k = std::log(n0 / n1) / std::log(s1 / s0);
-        if (!(k >= kCoarseStartSlope)) return std::nullopt;
+        if (!(std::log(atFirst / n1) >= kCoarseStartSlope * std::log(s1 / first))) return std::nullopt;
         if (std::abs(n1 / target - 1.0) <= 0.5 * budget.tolerance) return s1;
+        k = std::max(std::log(n0 / n1) / std::log(s1 / s0), 0.5);
         s0 = s1;
         n0 = n1;
     }
