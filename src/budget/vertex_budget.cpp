@@ -33,15 +33,14 @@ namespace {
 constexpr double kKeptMinAngle = 20.0;
 
 /// Particles a level set of a real mesh settles at per unit of the seeds' count measure
-/// (ParticleSystem::seedCountMeasure): 0.41-0.44 at scale 1 on an armadillo 100 to 800
-/// voxels across and a bunny 100 and 200 across.
+/// (ParticleSystem::seedCountMeasure), at any resolution.
 constexpr double kSettledPerMeasure = 0.42;
 /// Seeds the coarse start's measure reads (every n-th seed beyond them).
 constexpr std::size_t kMeasureSeeds = 20000;
 /// The coarse first round is at most this factor coarser than the caller's scale, where the
 /// seeds' count falls at least as scale^-kCoarseStartSlope, and only from this many seeds: on
-/// a smaller surface the full-detail round costs little, and the measure's calibration (small
-/// shapes settle at 0.5-0.56 of it, kSettledPerMeasure) can cost a round more than it saves.
+/// a smaller surface the full-detail round costs little, and small, simple shapes settle at
+/// more than kSettledPerMeasure, so a coarse start can cost a round more than it saves.
 constexpr double kCoarseStartMax = 8.0;
 constexpr double kCoarseStartSlope = 1.75;
 constexpr std::size_t kCoarseStartSeeds = 50000;
