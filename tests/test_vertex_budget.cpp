@@ -423,6 +423,26 @@ TEST(VertexBudget, RealModelFarBelowTheFreeCountKeepsTheSurface)
     }
 }
 
+/// The real model at 3000 vertices: its seeds' count follows the scale to about 2.6 and then
+/// flattens (the ears' feature bound). The first round is at the coarsest scale short of that
+/// instead of at full detail, and the budget is reached from there with the bunny's surface.
+TEST(VertexBudget, TheRealModelFarAboveItsFloorStartsCoarse)
+{
+    if (!vpi::samples::modelAvailable()) GTEST_SKIP() << "the real model's mesh is not installed";
+    const vpi::ExtractResult r = extractToBudget(vpi::samples::model(200.0), "model", 3000);
+    ASSERT_FALSE(r.budget.rounds.empty());
+    const vpi::BudgetRound& first = r.budget.rounds.front();
+    EXPECT_GT(first.scale, 2.0);
+    EXPECT_LT(first.scale, 3.0);
+    EXPECT_TRUE(r.budget.reached);
+    EXPECT_LE(r.budget.rounds.size(), 2u);
+    const vpi::SelfCheck check = vpi::checkOutputContract(r.mesh, *r.field);
+    EXPECT_TRUE(check.ok) << check.summary;
+    const vpi::TopologyReport t = vpi::analyzeTopology(r.mesh);
+    ASSERT_EQ(t.components.size(), 1u);
+    EXPECT_EQ(t.components[0].genus, 0);
+}
+
 /// The real model at 300 vertices, below what its ears can be held with: the fine-tuning to
 /// ~300 kept the genus and the one component but cut an ear off (the isosurface 70 voxels from
 /// the mesh), and that mesh was returned and failed the self-check. Rounds that fail the output

@@ -97,11 +97,12 @@ struct VertexBudget
     double floorExponent = 0.5;
     /// A coarse first round: when the seeds predict (ParticleSystem::seedCountMeasure) that the
     /// caller's scale would give more than target / coarseStart vertices, the first round is at
-    /// the scale they predict for the target instead, and the search goes on from there; a first
-    /// round that fails the output contract starts the search again at the caller's scale. Only
-    /// from 50,000 seeds on, and where the predicted count falls at least as scale^-1.75 (no
-    /// feature bound holding much of the surface). The full-detail round it saves is most of a
-    /// large budget's time. 0: always at the caller's scale.
+    /// the scale they predict for the target instead, or at the coarsest one toward it down to
+    /// which their count still falls at least as scale^-1.75 (no feature bound holding much of
+    /// the surface), and the search goes on from there; a first round that fails the output
+    /// contract starts the search again at the caller's scale. Only from 50,000 seeds on. The
+    /// full-detail round it saves is most of a large budget's time. 0: always at the caller's
+    /// scale.
     double coarseStart = 0.75;
 };
 

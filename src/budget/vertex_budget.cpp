@@ -433,19 +433,22 @@ std::optional<double> coarseStartScale(const Field& field, const Seeds& seeds,
     // count ~ scale^-k: k = 2 first, then from the last two (a secant in log-log). Where the
     // count has fallen more slowly than scale^-kCoarseStartSlope since the caller's scale, the
     // feature bound holds part of the surface (holes, necks, small parts), where a coarse round
-    // can lose what the full-detail one keeps: no coarse start.
+    // can lose what the full-detail one keeps: the first round is at the last scale short of
+    // that, if any, and the search goes on from there.
+    std::optional<double> kept;
     double s0 = first, n0 = atFirst, k = 2.0;
     for (int step = 0; step < 3; ++step) {
         const double s1 = std::min(s0 * std::pow(n0 / target, 1.0 / k), kCoarseStartMax * first);
-        if (!(s1 > s0)) return std::nullopt;
+        if (!(s1 > s0)) break;
         const double n1 = count(s1);
-        if (!(std::log(atFirst / n1) >= kCoarseStartSlope * std::log(s1 / first))) return std::nullopt;
-        if (std::abs(n1 / target - 1.0) <= 0.5 * budget.tolerance) return s1;
+        if (!(std::log(atFirst / n1) >= kCoarseStartSlope * std::log(s1 / first))) break;
+        kept = s1;
+        if (std::abs(n1 / target - 1.0) <= 0.5 * budget.tolerance) break;
         k = std::max(std::log(n0 / n1) / std::log(s1 / s0), 0.5);
         s0 = s1;
         n0 = n1;
     }
-    return s0;
+    return kept;
 }
 
 } // namespace
