@@ -105,9 +105,7 @@ struct ExtractResult
     WarmStartStats warmStart;
     /// The number of crossing-edge seeds of the field (seeding.h), warm start or not.
     std::size_t crossingSeeds = 0;
-    /// The isosurface's area from those seeds (world units squared): a surface of normal n
-    /// crosses |n_x| + |n_y| + |n_z| grid edges per voxel of area, so each seed counts one voxel
-    /// of area over that sum, whatever the surface's orientation to the grid.
+    /// The isosurface's area from those seeds (world units squared; seeding.h, seedArea).
     double crossingArea = 0.0;
     /// The particles per unit area a coherent next frame keeps (previousFrame()): the count over
     /// crossingArea, or for a warm frame whose count stayed within kDensityBand of the density

@@ -14,6 +14,7 @@
 #include "vdb_particle_iso/field.h"
 #include "vdb_particle_iso/particles.h"
 
+#include <cmath>
 #include <vector>
 
 namespace vpi {
@@ -41,5 +42,14 @@ Seeds seedParticles(const Field& field, const Progress& progress = {});
 /// The number of seeds seedParticles() makes, counted without making them (for a memory
 /// estimate before the seeds and particles are allocated).
 std::size_t countSeeds(const Field& field, const Progress& progress = {});
+
+/// The isosurface area one crossing-edge seed stands for, in voxels squared, from the normal
+/// (or gradient) @a n there: a surface of normal n crosses |n_x| + |n_y| + |n_z| grid edges per
+/// voxel of area, so |n| / |n|_1, whatever its orientation to the grid; 0 for a zero @a n.
+inline double seedArea(const openvdb::Vec3d& n)
+{
+    const double l1 = std::abs(n.x()) + std::abs(n.y()) + std::abs(n.z());
+    return l1 > 0.0 ? n.length() / l1 : 0.0;
+}
 
 } // namespace vpi

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <optional>
 #include <tuple>
+#include <utility>
 
 namespace vpi {
 
@@ -150,12 +151,12 @@ std::vector<std::tuple<bool, int, std::size_t>> topologySignature(const Triangle
 }
 
 /// The scale search from a first round at particles.scale (meshToBudget). With
-/// @a abandonUnmet, a first round whose mesh fails the output contract ends it; @a firstMet
-/// says whether that round met it.
-BudgetResult searchBudget(const Field& field, const Seeds& seeds, const ParticleSettings& particles,
-                          const TriangulationSettings& triangulation, const VertexBudget& budget,
-                          const Progress& progress, const RunLimits& firstRound, bool abandonUnmet,
-                          bool& firstMet)
+/// @a abandonUnmet, none when that round's mesh fails the output contract.
+std::optional<BudgetResult> searchBudget(const Field& field, const Seeds& seeds,
+                                         const ParticleSettings& particles,
+                                         const TriangulationSettings& triangulation,
+                                         const VertexBudget& budget, const Progress& progress,
+                                         const RunLimits& firstRound, bool abandonUnmet)
 {
     ParticleSystem system(field, seeds, particles, progress);
     BudgetResult out, current;
@@ -234,13 +235,7 @@ BudgetResult searchBudget(const Field& field, const Seeds& seeds, const Particle
             return signature == reference && (met || !firstMetContract);
         };
         bool kept = mesh();
-        if (round == 0) {
-            firstMet = firstMetContract;
-            if (abandonUnmet && !firstMet) {
-                out.particleStats = system.stats();
-                return out;
-            }
-        }
+        if (round == 0 && abandonUnmet && !firstMetContract) return std::nullopt;
         BudgetRound r;
         // A redistribution that went wrong starts again from the seeds (see restartLeftOut). At
         // the predicted scale only for a lost topology: the fine-tuning that follows relaxes
@@ -458,18 +453,16 @@ BudgetResult meshToBudget(const Field& field, const Seeds& seeds, const Particle
                           const Progress& progress, const RunLimits& firstRound)
 {
     validate(budget);
-    particles.validate(field);
-    bool met = false;
     if (const std::optional<double> scale = coarseStartScale(field, seeds, particles, budget, firstRound)) {
         ParticleSettings coarse = particles;
         coarse.scale = *scale;
-        BudgetResult out = searchBudget(field, seeds, coarse, triangulation, budget, progress,
-                                        firstRound, true, met);
-        if (met) return out;
+        if (std::optional<BudgetResult> out =
+                searchBudget(field, seeds, coarse, triangulation, budget, progress, firstRound, true))
+            return std::move(*out);
         // A coarse first round that failed the output contract (a thin part cut off) is no
         // reference: the search starts again at the caller's scale.
     }
-    return searchBudget(field, seeds, particles, triangulation, budget, progress, firstRound, false, met);
+    return std::move(*searchBudget(field, seeds, particles, triangulation, budget, progress, firstRound, false));
 }
 
 } // namespace vpi

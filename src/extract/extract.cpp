@@ -165,10 +165,7 @@ namespace {
 double crossingArea(const Seeds& seeds, double voxel)
 {
     double area = 0.0;
-    for (const openvdb::Vec3d& n : seeds.normals) {
-        const double l1 = std::abs(n.x()) + std::abs(n.y()) + std::abs(n.z());
-        if (l1 > 0.0) area += n.length() / l1;
-    }
+    for (const openvdb::Vec3d& n : seeds.normals) area += seedArea(n);
     return area * voxel * voxel;
 }
 

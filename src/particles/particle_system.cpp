@@ -178,6 +178,9 @@ public:
     void seedTargets(std::vector<SeedPoint>& points) const;
     /// ParticleSystem::seedCountMeasure at the settings' scale.
     double seedCountMeasure(const Seeds& seeds, std::size_t stride) const;
+    /// Every @a stride-th seed the field can sample (a non-zero gradient), in seed order:
+    /// sampled in parallel, each into its own record, then the others left out.
+    std::vector<SeedPoint> sampledSeeds(const Seeds& seeds, std::size_t stride) const;
     /// Keep a Poisson-disk subset of @a points at their targets, in order.
     void keepPoissonDisk(std::vector<SeedPoint>& points) const;
     static void dropInvalid(std::vector<SeedPoint>& points)
@@ -359,21 +362,7 @@ void System::forEachLeaf(const Body& body) const
 void System::init(const Seeds& seeds, const Progress& progress)
 {
     State& st = mState;
-    // Every seed the field can sample (with a non-zero gradient), in seed order: sampled in
-    // parallel, each into its own record, then the others left out.
-    std::vector<SeedPoint> points(seeds.positions.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size()),
-        [&](const tbb::blocked_range<std::size_t>& r) {
-            Field::Sampler& sampler = mSamplers.local();   // its cache changes no result (field.h)
-            for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                SeedPoint& q = points[i];
-                q.pos = seeds.positions[i];
-                q.seed = std::uint32_t(i);
-                q.valid = sampler.sample(q.pos, q.F, q.grad) && q.grad.lengthSqr() > 0.0;
-                q.normal = outwardNormal(q.grad, mField.outsideSign());
-            }
-        });
-    dropInvalid(points);
+    std::vector<SeedPoint> points = sampledSeeds(seeds, 1);
     mStats.initialCount = seeds.positions.size();
     // The settled start (ParticleSettings::settleSpacing): the seeds thinned at their targets.
     // Only the kept ones become particles, so the state (and the memory) follows the mesh.
@@ -428,29 +417,32 @@ void System::init(const Seeds& seeds, const Progress& progress)
     poll(progress, "particles", 0.0);
 }
 
-double System::seedCountMeasure(const Seeds& seeds, std::size_t stride) const
+std::vector<System::SeedPoint> System::sampledSeeds(const Seeds& seeds, std::size_t stride) const
 {
-    // Every stride-th seed the field can sample, with its first target (seedTargets); each
-    // term in its own slot, summed in seed order: deterministic at any thread count.
     std::vector<SeedPoint> points((seeds.positions.size() + stride - 1) / stride);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size()),
         [&](const tbb::blocked_range<std::size_t>& r) {
-            Field::Sampler& sampler = mSamplers.local();
+            Field::Sampler& sampler = mSamplers.local();   // its cache changes no result (field.h)
             for (std::size_t i = r.begin(); i != r.end(); ++i) {
                 SeedPoint& q = points[i];
-                q.pos = seeds.positions[i * stride];
+                q.seed = std::uint32_t(i * stride);
+                q.pos = seeds.positions[q.seed];
                 q.valid = sampler.sample(q.pos, q.F, q.grad) && q.grad.lengthSqr() > 0.0;
+                q.normal = outwardNormal(q.grad, mField.outsideSign());
             }
         });
     dropInvalid(points);
+    return points;
+}
+
+double System::seedCountMeasure(const Seeds& seeds, std::size_t stride) const
+{
+    // Each seed's first target (seedTargets); summed in seed order: deterministic at any
+    // thread count.
+    std::vector<SeedPoint> points = sampledSeeds(seeds, stride);
     seedTargets(points);
     double sum = 0.0;
-    for (const SeedPoint& q : points) {
-        // A crossing edge's share of the isosurface: |n| / |n|_1 voxel^2.
-        const Vec3d& g = q.grad;
-        const double share = g.length() / (std::abs(g[0]) + std::abs(g[1]) + std::abs(g[2]));
-        sum += share / (q.target * q.target);
-    }
+    for (const SeedPoint& q : points) sum += seedArea(q.grad) / (q.target * q.target);
     return sum * double(stride);
 }
 
